@@ -144,3 +144,65 @@ def sparse_similarity(features: Sequence[np.ndarray]) -> sp.csr_matrix:
     return sp.csr_matrix(
         (values.astype(np.float32), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n), dtype=np.float32
     )
+
+
+def top_k_candidates(features_i: np.ndarray, features_j: np.ndarray, k: int) -> Correspondences:
+    """The k most similar points of j for every point of i (k = 1: :func:`nearest_neighbours`).
+
+    Parameters
+    ----------
+    features_i : (V_i, F) float32
+        Row-normalised features of instance i.
+    features_j : (V_j, F) float32
+        Row-normalised features of instance j.
+    k : int
+        Candidates per point of i (capped at V_j).
+
+    Returns
+    -------
+    Correspondences
+        V_i x min(k, V_j) matches, grouped by source point, best candidate first.
+    """
+    sim = features_i @ features_j.T
+    k = min(k, sim.shape[1])
+    order = np.argsort(-sim, axis=1, kind="stable")[:, :k]
+    source = np.repeat(np.arange(sim.shape[0], dtype=np.int64), k)
+    target = order.reshape(-1).astype(np.int64)
+    return Correspondences(source=source, target=target, score=sim[source, target].astype(np.float32))
+
+
+READOUTS = ("argmax", "threshold", "top")
+
+
+def read_out(block: np.ndarray, rule: str = "argmax", *, threshold: float = 0.5, fraction: float = 0.25) -> Correspondences:
+    """Correspondences from a synchronised block C*_ij.
+
+    Parameters
+    ----------
+    block : (V_i, V_j) float32
+        Soft correspondences in [0, 1].
+    rule : {"argmax", "threshold", "top"}, optional
+        "argmax" (the paper): every non-empty row at its maximum; "threshold": only rows
+        whose maximum exceeds ``threshold`` (MatchALS's X > 0.5); "top": the ``fraction``
+        of rows with the highest maxima (at least 3 rows when there are that many).
+    threshold : float, optional
+    fraction : float, optional
+        In (0, 1].
+
+    Returns
+    -------
+    Correspondences
+        Ordered by source row.
+    """
+    if rule not in READOUTS:
+        raise ValueError(f"rule must be one of {READOUTS}; got {rule!r}")
+    best = row_argmax(block)
+    if rule == "argmax" or len(best) == 0:
+        return best
+    if rule == "threshold":
+        keep = best.score > threshold
+    else:
+        count = min(len(best), max(3, int(np.ceil(fraction * block.shape[0]))))
+        keep = np.zeros(len(best), dtype=bool)
+        keep[np.argsort(-best.score, kind="stable")[:count]] = True
+    return Correspondences(best.source[keep], best.target[keep], best.score[keep])

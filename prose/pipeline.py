@@ -17,12 +17,13 @@ from typing import Mapping
 import numpy as np
 
 from .config import ProseConfig
-from .features.appearance import ViTExtractor
-from .features.fuse import fuse
+from .consistency import consistent_registration
+from .features.appearance import ViTExtractor, best_rotation
+from .features.fuse import fuse_frame
 from .features.geometry import FpfhParams, OnnxPointDescriptor, fpfh, object_size
 from .features.vit_model import default_vit
 from .lift import InstanceCloud, lift_instance
-from .matching import block_offsets, nearest_neighbours, sparse_similarity
+from .matching import Correspondences, block_offsets, nearest_neighbours, read_out, sparse_similarity, top_k_candidates
 from .observation import Observation, choose_anchor
 from .registration import icp, ransac, ransac_open3d
 from .sampling import farthest_point_sampling
@@ -79,7 +80,18 @@ class Diagnostics:
     coarse : dict of int -> Correspondences
         Pi^0 from the anchor to each instance (nearest neighbours in feature space).
     refined : dict of int -> Correspondences
-        Pi from the anchor to each instance after synchronisation (empty when sync is off).
+        Pi from the anchor to each instance after synchronisation, read out by
+        ``sync_readout`` (empty when sync is off).
+    modality_matches : dict of int -> dict of str -> Correspondences
+        Nearest-neighbour matches from the anchor to each instance per single modality
+        ("appearance", "geometry"; fused mode only), to show what each modality contributes.
+    registration_input : dict of int -> Correspondences
+        What registration received per instance (``refined``, or the ``match_candidates``
+        nearest candidates without sync).
+    registration_inliers : dict of int -> Correspondences
+        The inliers of the final pose among ``registration_input``.
+    crop_angles_rad : dict of int -> float
+        In-plane crop rotation chosen per instance (0 for the anchor and without search).
     sync : SyncResult or None
         The synchroniser's output (query any pair with ``sync.correspondences(bi, bj)``,
         block indices = positions in ``instances``).
@@ -95,6 +107,10 @@ class Diagnostics:
     refined: dict = field(default_factory=dict)
     sync: SyncResult | None = None
     ransac_iterations: dict = field(default_factory=dict)
+    modality_matches: dict = field(default_factory=dict)
+    registration_input: dict = field(default_factory=dict)
+    registration_inliers: dict = field(default_factory=dict)
+    crop_angles_rad: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -151,6 +167,7 @@ def relative_poses(
     config: ProseConfig = ProseConfig(),
     *,
     clouds: Mapping[int, np.ndarray] | None = None,
+    modality_features: Mapping[str, Mapping[int, np.ndarray]] | None = None,
 ) -> Estimate:
     """Correspondences, synchronisation and registration for sampled, featured instances.
 
@@ -166,6 +183,9 @@ def relative_poses(
         Uses sync, alpha, lambda_, sync_*, ransac_*, icp*, seed.
     clouds : dict of int -> (n_i, 3) float64, optional
         Full instance clouds for ICP (required when ``config.icp``).
+    modality_features : dict of str -> dict of int -> (W_i, D) float32, optional
+        Single-modality features (e.g. "appearance", "geometry"), only for the
+        per-modality matches of the diagnostics.
 
     Returns
     -------
@@ -181,6 +201,10 @@ def relative_poses(
 
     t0 = time.perf_counter()
     coarse = {j: nearest_neighbours(features[anchor], features[j]) for j in others}
+    modality_matches = {
+        j: {name: nearest_neighbours(f[anchor], f[j]) for name, f in (modality_features or {}).items()}
+        for j in others
+    }
     S = sparse_similarity([features[i] for i in instances]) if config.sync else None
     timings["matching"] = time.perf_counter() - t0
 
@@ -199,13 +223,27 @@ def relative_poses(
             rng=np.random.default_rng([config.seed, 0]),
         )
         a = instances.index(anchor)
-        refined = {j: sync_result.correspondences(a, instances.index(j)) for j in others}
+        refined = {
+            j: read_out(
+                sync_result.block(a, instances.index(j)),
+                config.sync_readout,
+                threshold=config.sync_readout_threshold,
+                fraction=config.sync_readout_fraction,
+            )
+            for j in others
+        }
     timings["sync"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    poses, failed, iterations = [], [], {}
+    poses, failed, iterations, inputs, inliers = [], [], {}, {}, {}
     for j in others:
-        corr = refined[j] if config.sync else coarse[j]
+        if config.sync:
+            corr = refined[j]
+        elif config.match_candidates > 1:
+            corr = top_k_candidates(features[anchor], features[j], config.match_candidates)
+        else:
+            corr = coarse[j]
+        inputs[j] = corr
         if len(corr) < 3:
             failed.append(Failure(j, f"too few correspondences with the anchor for RANSAC: {len(corr)} < 3"))
             continue
@@ -214,6 +252,7 @@ def relative_poses(
         if config.icp:
             T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance, max_iterations=config.icp_iterations)
         iterations[j] = result.iterations
+        inliers[j] = Correspondences(corr.source[result.inliers], corr.target[result.inliers], corr.score[result.inliers])
         poses.append(RelativePose(j, T, result.n_inliers, len(corr), result.inlier_ratio))
     timings["registration"] = time.perf_counter() - t0
 
@@ -225,6 +264,9 @@ def relative_poses(
         refined=refined,
         sync=sync_result,
         ransac_iterations=iterations,
+        modality_matches=modality_matches,
+        registration_input=inputs,
+        registration_inliers=inliers,
     )
     return Estimate(anchor=anchor, poses=tuple(poses), failed=tuple(failed), timings=timings, diagnostics=diagnostics)
 
@@ -246,7 +288,15 @@ def _check_solver_inputs(samples, features, anchor) -> None:
 
 
 def _register(src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConfig):
-    """RANSAC with the configured backend; the numpy one is seeded per (seed, instance)."""
+    """The configured registration; the numpy RANSAC is seeded per (seed, instance)."""
+    if config.registration == "consistent":
+        return consistent_registration(
+            src,
+            dst,
+            threshold=config.ransac_threshold,
+            tolerance=config.consistency_tolerance,
+            n_seeds=config.consistency_seeds,
+        )
     options = dict(
         threshold=config.ransac_threshold, max_iterations=config.ransac_iterations, confidence=config.ransac_confidence
     )
@@ -334,35 +384,36 @@ class ProseEstimator:
 
         ids = sorted(clouds)
         t0 = time.perf_counter()
-        appearance = dict.fromkeys(ids)
+        appearance, angles = None, {i: 0.0 for i in ids}
         if c.features != "geometry":
-            vit = self.appearance_model()
-            appearance = dict(zip(ids, vit(obs.image, [obs.masks[i] for i in ids], [pixels[i] for i in ids])))
+            appearance, angles = self._appearance(obs, ids, anchor, pixels)
         timings["appearance"] = time.perf_counter() - t0
 
         t0 = time.perf_counter()
-        geometry = dict.fromkeys(ids)
+        geometry = None
         if c.features != "appearance":
             geometry = {i: g[picks[i]] for i, g in self._geometry(clouds).items()}
         timings["geometry"] = time.perf_counter() - t0
 
         t0 = time.perf_counter()
-        features = {
-            i: fuse(
-                appearance[i],
-                geometry[i],
-                mode=c.features,
-                appearance_weight=c.appearance_weight,
-                geometry_weight=c.geometry_weight,
-            )
-            for i in ids
-        }
+        options = dict(fusion=c.fusion, appearance_weight=c.appearance_weight, geometry_weight=c.geometry_weight)
+        features = fuse_frame(appearance, geometry, mode=c.features, **options)
+        modality_features = {}
+        if c.features == "fused":
+            modality_features = {
+                name: fuse_frame(appearance if name == "appearance" else None, geometry if name == "geometry" else None,
+                                 mode=name, **options)
+                for name in ("appearance", "geometry")
+            }
         timings["fusion"] = time.perf_counter() - t0
 
-        result = relative_poses(samples, features, anchor, c, clouds={i: cl.points for i, cl in clouds.items()})
+        result = relative_poses(
+            samples, features, anchor, c, clouds={i: cl.points for i, cl in clouds.items()},
+            modality_features=modality_features,
+        )
         timings.update(result.timings)
         timings["total"] = time.perf_counter() - start
-        diagnostics = dataclasses.replace(result.diagnostics, sample_pixels=pixels)
+        diagnostics = dataclasses.replace(result.diagnostics, sample_pixels=pixels, crop_angles_rad=angles)
         return dataclasses.replace(
             result,
             failed=tuple(sorted(failed + list(result.failed), key=lambda f: f.instance)),
@@ -382,13 +433,33 @@ class ProseEstimator:
             return obs.anchor
         return choose_anchor(obs.visible_pixels(), sorted(clouds))
 
+    def _appearance(
+        self, obs: Observation, ids: list[int], anchor: int, pixels: Mapping[int, np.ndarray]
+    ) -> tuple[dict[int, np.ndarray], dict[int, float]]:
+        """ViT features at the sampled pixels, each non-anchor crop at its best in-plane rotation.
+
+        Returns
+        -------
+        features : dict of int -> (W_i, A) float32
+        angles : dict of int -> float
+            Chosen crop rotation per instance, radians (0 for the anchor).
+        """
+        c = self.config
+        angles_rad = tuple(2.0 * np.pi * r / c.appearance_rotations for r in range(c.appearance_rotations))
+        vit = self.appearance_model()
+        rotated = dict(zip(ids, vit(obs.image, [obs.masks[i] for i in ids], [pixels[i] for i in ids], angles_rad)))
+        best = {i: 0 if i == anchor else best_rotation(rotated[anchor][0], rotated[i]) for i in ids}
+        return {i: rotated[i][best[i]] for i in ids}, {i: angles_rad[best[i]] for i in ids}
+
     def _geometry(self, clouds: Mapping[int, InstanceCloud]) -> dict[int, np.ndarray]:
         """Geometric descriptors of every point of every instance, (n_i, G) float32 each."""
         c = self.config
         if c.geometry_descriptor == "onnx":
             model = self.point_model()
             return {i: model(cl.points) for i, cl in clouds.items()}
-        params = FpfhParams(c.fpfh_normal_radius, c.fpfh_feature_radius, c.fpfh_normal_max_nn, c.fpfh_feature_max_nn)
+        params = FpfhParams(
+            c.fpfh_normal_radius, c.fpfh_feature_radius, c.fpfh_normal_max_nn, c.fpfh_feature_max_nn, c.fpfh_voxel
+        )
         size = object_size([cl.points for cl in clouds.values()])
         return {i: fpfh(cl.points, size=size, params=params) for i, cl in clouds.items()}
 

@@ -7,7 +7,10 @@ is duck-typed: ``estimate(problem)`` reads ``problem.image``, ``.depth_m``, ``.K
 
 Variants (the paper's ablations plus a classic baseline):
 
-- ``prose``: the paper's defaults (fused features, synchronisation, RANSAC);
+- ``prose``: the measured defaults (fused features, synchronisation, RANSAC, plus the
+  improvements of :data:`prose.config.PAPER_SETTINGS`);
+- ``prose-paper`` / ``prose-paper-coarse``: the paper-faithful configuration, with and
+  without synchronisation;
 - ``prose-coarse``: no synchronisation (coarse nearest-neighbour correspondences, Pi^0);
 - ``prose-appearance`` / ``prose-geometry``: one feature modality only (with synchronisation);
 - ``fpfh-ransac``: the classic geometric pipeline — FPFH on a denser sample (1500 points per
@@ -18,7 +21,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from prose.config import ProseConfig
+from prose.config import PAPER_SETTINGS, ProseConfig
 from prose.observation import Observation
 from prose.pipeline import ProseEstimator
 
@@ -58,6 +61,8 @@ def _factory(name: str, **preset: Any):
 
 make_prose = _factory("prose")
 make_prose_coarse = _factory("prose-coarse", sync=False)
+make_prose_paper = _factory("prose-paper", **PAPER_SETTINGS)
+make_prose_paper_coarse = _factory("prose-paper-coarse", **PAPER_SETTINGS, sync=False)
 make_prose_appearance = _factory("prose-appearance", features="appearance")
 make_prose_geometry = _factory("prose-geometry", features="geometry")
 make_fpfh_ransac = _factory("fpfh-ransac", features="geometry", sync=False, n_samples=FPFH_BASELINE_SAMPLES)

@@ -179,14 +179,34 @@ def ransac(
         done += count
         if done >= required_iterations(best_count / m, confidence):
             break
-    T = to_matrix(best_R, best_t + dst_mean - best_R @ src_mean)
+    T, inliers = refit_on_inliers(to_matrix(best_R, best_t + dst_mean - best_R @ src_mean), src, dst, threshold)
+    return RansacResult(T=T, inliers=inliers, iterations=done)
+
+
+def refit_on_inliers(T: np.ndarray, src: np.ndarray, dst: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares refit of a hypothesis on its inliers, kept if it has at least as many.
+
+    Parameters
+    ----------
+    T : (4, 4) float64
+        Hypothesis.
+    src, dst : (m, 3) float64
+        Correspondences, metres.
+    threshold : float
+        Inlier distance, metres.
+
+    Returns
+    -------
+    T : (4, 4) float64
+    inliers : (m,) bool
+    """
     inliers = _inliers(T, src, dst, threshold)
     if np.count_nonzero(inliers) >= 3:
         refit = kabsch(src[inliers], dst[inliers])
         refit_inliers = _inliers(refit, src, dst, threshold)
         if np.count_nonzero(refit_inliers) >= np.count_nonzero(inliers):
             T, inliers = refit, refit_inliers
-    return RansacResult(T=T, inliers=inliers, iterations=done)
+    return T, inliers
 
 
 def _point_terms(src: np.ndarray, dst: np.ndarray) -> np.ndarray:

@@ -45,8 +45,37 @@ def square_box(mask: np.ndarray, padding: float) -> tuple[float, float, float]:
     return (left + right - side) / 2.0, (top + bottom - side) / 2.0, side
 
 
-def crop_resize(image: np.ndarray, box: tuple[float, float, float], size: int) -> np.ndarray:
-    """Cut ``box`` out of ``image`` and resize it to ``size`` x ``size`` (bilinear, black outside).
+def crop_transform(box: tuple[float, float, float], size: int, angle_rad: float = 0.0) -> np.ndarray:
+    """Affine map from image pixels to pixels of the resized (and rotated) crop.
+
+    Parameters
+    ----------
+    box : (x0, y0, side)
+        From :func:`square_box`.
+    size : int
+        Crop side in pixels.
+    angle_rad : float, optional
+        In-plane rotation of the crop content about the crop centre, radians (positive =
+        counter-clockwise as displayed, image y pointing down).
+
+    Returns
+    -------
+    (2, 3) float64
+        ``[x_crop, y_crop] = M @ [u, v, 1]`` with pixel centres at integer coordinates.
+    """
+    x0, y0, side = box
+    s = size / side
+    scale = np.array([[s, 0.0, -x0 * s - 0.5], [0.0, s, -y0 * s - 0.5]])
+    if angle_rad == 0.0:
+        return scale
+    centre = (size - 1) / 2.0
+    c, n = np.cos(angle_rad), np.sin(angle_rad)
+    rot = np.array([[c, n, centre - c * centre - n * centre], [-n, c, centre + n * centre - c * centre]])
+    return rot[:, :2] @ scale + np.column_stack([np.zeros(2), np.zeros(2), rot[:, 2]])
+
+
+def crop_resize(image: np.ndarray, box: tuple[float, float, float], size: int, angle_rad: float = 0.0) -> np.ndarray:
+    """Cut ``box`` out of ``image``, resize it to ``size`` x ``size`` and rotate it (bilinear, black outside).
 
     Parameters
     ----------
@@ -56,22 +85,47 @@ def crop_resize(image: np.ndarray, box: tuple[float, float, float], size: int) -
         From :func:`square_box`.
     size : int
         Output side in pixels.
+    angle_rad : float, optional
+        In-plane rotation (see :func:`crop_transform`).
 
     Returns
     -------
     (size, size, 3) uint8
     """
-    x0, y0, side = box
-    s = size / side
-    M = np.array([[s, 0.0, -x0 * s - 0.5], [0.0, s, -y0 * s - 0.5]])
+    M = crop_transform(box, size, angle_rad)
     return cv2.warpAffine(image, M, (size, size), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
 
 
-def to_crop_coordinates(pixels: np.ndarray, box: tuple[float, float, float], size: int) -> np.ndarray:
+def to_crop_coordinates(
+    pixels: np.ndarray, box: tuple[float, float, float], size: int, angle_rad: float = 0.0
+) -> np.ndarray:
     """Map image pixels (u, v) to pixel coordinates of the resized crop, (n, 2) float64."""
-    x0, y0, side = box
-    s = size / side
-    return (pixels - np.array([x0, y0])) * s - 0.5
+    M = crop_transform(box, size, angle_rad)
+    return pixels @ M[:, :2].T + M[:, 2]
+
+
+def best_rotation(reference: np.ndarray, candidates: np.ndarray) -> int:
+    """Index of the candidate feature set that best matches the reference set.
+
+    The score of a candidate is the mean, over the reference rows, of the highest cosine
+    similarity to any candidate row (how well every reference point finds a partner).
+
+    Parameters
+    ----------
+    reference : (n, C) float32
+        Features of the reference instance (e.g. the anchor at angle 0).
+    candidates : (R, m, C) float32
+        Features of another instance under R crop rotations.
+
+    Returns
+    -------
+    int
+        In [0, R); ties go to the lowest index.
+    """
+    ref = reference / np.maximum(np.linalg.norm(reference, axis=1, keepdims=True), 1e-12)
+    cand = candidates / np.maximum(np.linalg.norm(candidates, axis=2, keepdims=True), 1e-12)
+    scores = np.einsum("nc,rmc->rnm", ref, cand).max(axis=2).mean(axis=1)
+    return int(np.argmax(scores))
 
 
 def sample_grid(grid: np.ndarray, xy: np.ndarray) -> np.ndarray:
@@ -179,9 +233,13 @@ class ViTExtractor:
         return np.concatenate(grids, axis=0)
 
     def __call__(
-        self, image: np.ndarray, masks: Sequence[np.ndarray], pixels: Sequence[np.ndarray]
+        self,
+        image: np.ndarray,
+        masks: Sequence[np.ndarray],
+        pixels: Sequence[np.ndarray],
+        angles_rad: Sequence[float] = (0.0,),
     ) -> list[np.ndarray]:
-        """Appearance features at the given pixels of every instance.
+        """Appearance features at the given pixels of every instance, for every crop rotation.
 
         Parameters
         ----------
@@ -191,16 +249,24 @@ class ViTExtractor:
             Instance masks (crop boxes), none empty.
         pixels : sequence of (n_i, 2) float64
             Pixels (u, v) at which to sample each instance's tokens.
+        angles_rad : sequence of float, optional
+            In-plane rotations of the crop (:func:`crop_transform`); each instance is run
+            once per angle.
 
         Returns
         -------
-        list of (n_i, C) float32
+        list of (R, n_i, C) float32
+            R = ``len(angles_rad)``; entry r holds the features under rotation r.
         """
         rgb = np.repeat(image[:, :, None], 3, axis=2) if image.ndim == 2 else image
         boxes = [square_box(m, self.padding) for m in masks]
-        crops = np.stack([crop_resize(rgb, box, self.crop_size) for box in boxes])
+        crops = np.stack([crop_resize(rgb, box, self.crop_size, a) for box in boxes for a in angles_rad])
         grids = self.tokens(crops)
+        grids = grids.reshape(len(boxes), len(angles_rad), *grids.shape[1:])
         return [
-            sample_grid(grid, to_crop_coordinates(px, box, self.crop_size))
-            for grid, box, px in zip(grids, boxes, pixels)
+            np.stack([
+                sample_grid(grid, to_crop_coordinates(px, box, self.crop_size, a))
+                for grid, a in zip(instance_grids, angles_rad)
+            ])
+            for instance_grids, box, px in zip(grids, boxes, pixels)
         ]

@@ -40,11 +40,18 @@ def object_size(clouds: Sequence[np.ndarray]) -> float:
 
 @dataclass(frozen=True)
 class FpfhParams:
-    """FPFH radii as fractions of the object size (see :func:`object_size`).
+    """FPFH radii and sampling density as fractions of the object size (see :func:`object_size`).
 
-    Rule: normal radius = ``normal_radius`` x size, feature radius = ``feature_radius`` x
-    size, defaults 0.1 and 0.25 (for a 60 mm part: 6 mm and 15 mm). One size for all
-    instances, so the same physical neighbourhood is described on every instance.
+    Rule: the cloud is first voxel-downsampled with a voxel of ``voxel`` x size, then normals
+    use the neighbours within ``normal_radius`` x size and FPFH those within
+    ``feature_radius`` x size (defaults 0.02, 0.1 and 0.25: for a 60 mm part 1.2 mm voxels,
+    6 mm and 15 mm). One size for all instances, so the same physical neighbourhood is
+    described on every instance, and the voxel grid makes the neighbour counts independent
+    of the camera distance and resolution. The neighbour caps only guard memory: at the
+    default density a planar patch holds about (0.25 / 0.02)^2 pi ~ 490 points within the
+    feature radius, below the default cap, so the radii are the real ones. (A cap below the
+    count silently shrinks the radius: with caps 30 / 100 on a 10 k-point cloud the
+    effective radii were 2-7 times smaller than the nominal ones.)
 
     Attributes
     ----------
@@ -54,39 +61,52 @@ class FpfhParams:
         FPFH radius / object size.
     normal_max_nn, feature_max_nn : int
         Neighbour caps of Open3D's hybrid search.
+    voxel : float
+        Voxel side / object size of the downsampling before FPFH; 0 = use every point.
     """
 
     normal_radius: float = 0.1
     feature_radius: float = 0.25
-    normal_max_nn: int = 30
-    feature_max_nn: int = 100
+    normal_max_nn: int = 400
+    feature_max_nn: int = 2000
+    voxel: float = 0.02
 
 
 def fpfh(points: np.ndarray, *, size: float, params: FpfhParams = FpfhParams()) -> np.ndarray:
     """FPFH descriptors of every point (Open3D), normals oriented towards the camera.
+
+    With ``params.voxel > 0`` the descriptors are computed on the voxel-downsampled cloud
+    and every input point takes the descriptor of its nearest downsampled point.
 
     Parameters
     ----------
     points : (n, 3) float64
         Instance points in the camera frame, metres.
     size : float
-        Object size in metres (:func:`object_size`), scales the radii.
+        Object size in metres (:func:`object_size`), scales the radii and the voxel.
     params : FpfhParams, optional
-        Radius rule and neighbour caps.
+        Radius rule, density and neighbour caps.
 
     Returns
     -------
     (n, 33) float32
     """
     import open3d as o3d
+    from scipy.spatial import cKDTree
 
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    if params.voxel > 0:
+        cloud = cloud.voxel_down_sample(params.voxel * size)
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(params.normal_radius * size, params.normal_max_nn))
     cloud.orient_normals_towards_camera_location(np.zeros(3))
     feature = o3d.pipelines.registration.compute_fpfh_feature(
         cloud, o3d.geometry.KDTreeSearchParamHybrid(params.feature_radius * size, params.feature_max_nn)
     )
-    return np.asarray(feature.data, dtype=np.float32).T.copy()
+    descriptors = np.asarray(feature.data, dtype=np.float32).T
+    if params.voxel <= 0:
+        return descriptors.copy()
+    _, nearest = cKDTree(np.asarray(cloud.points)).query(points)
+    return descriptors[nearest]
 
 
 class OnnxPointDescriptor:

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from prose.features.fuse import fuse, l2_normalise
+from prose.features.fuse import centre_modality, fuse, fuse_frame, l2_normalise
 from prose.features.geometry import FpfhParams, OnnxPointDescriptor, fpfh, object_size
 
 
@@ -74,3 +74,39 @@ def test_onnx_point_descriptor_plugin(tmp_path, batched, tiny_models):
 def test_onnx_point_descriptor_errors(tmp_path):
     with pytest.raises(FileNotFoundError, match="point-descriptor model not found"):
         OnnxPointDescriptor(tmp_path / "missing.onnx")
+
+
+def test_fpfh_radii_are_the_nominal_ones_at_any_density():
+    # The same surface sampled at two densities must get (nearly) the same descriptors when the
+    # voxel grid sets the density; with tight neighbour caps and no grid the dense cloud's
+    # effective radius shrinks and its descriptors drift away.
+    rng = np.random.default_rng(0)
+    sparse, dense = _bumpy_patch(n=3000, seed=1), _bumpy_patch(n=30000, seed=2)
+    size = object_size([dense])
+    probe = sparse[::50]
+    def at_probe(cloud, params):
+        f = fpfh(np.vstack([probe, cloud]), size=size, params=params)[: len(probe)]
+        return l2_normalise(f)
+    grid = FpfhParams()
+    capped = FpfhParams(normal_max_nn=30, feature_max_nn=100, voxel=0.0)
+    agree_grid = np.median(np.sum(at_probe(sparse, grid) * at_probe(dense, grid), axis=1))
+    agree_capped = np.median(np.sum(at_probe(sparse, capped) * at_probe(dense, capped), axis=1))
+    assert agree_grid > 0.97 and agree_grid > agree_capped + 0.02
+
+
+def test_centred_fusion_balances_the_modalities():
+    rng = np.random.default_rng(1)
+    # geometry: non-negative histograms with a large shared component (cosines near 1)
+    geometry = {i: (5.0 + rng.random((50, 33))).astype(np.float32) for i in range(3)}
+    appearance = {i: rng.normal(size=(50, 16)).astype(np.float32) for i in range(3)}
+    centred = centre_modality(geometry)
+    raw_cos = l2_normalise(geometry[0]) @ l2_normalise(geometry[1]).T
+    cen_cos = centred[0] @ centred[1].T
+    assert raw_cos.min() > 0.9 and abs(float(cen_cos.mean())) < 0.1
+    fused = fuse_frame(appearance, geometry, fusion="centred")
+    assert fused.keys() == appearance.keys() and fused[0].shape == (50, 49)
+    np.testing.assert_allclose(np.linalg.norm(fused[2], axis=1), 1.0, rtol=1e-5)
+    paper = fuse_frame(appearance, geometry, fusion="paper")
+    np.testing.assert_allclose(paper[1], fuse(appearance[1], geometry[1]))
+    with pytest.raises(ValueError, match="fusion must be one of"):
+        fuse_frame(appearance, geometry, fusion="mean")

@@ -5,6 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import prose
+from prose.config import PAPER_SETTINGS
 from prose.features.fuse import l2_normalise
 from prose.registration import to_matrix
 from prose.sampling import farthest_point_sampling
@@ -179,6 +180,13 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(sync="yes"), "ProseConfig.sync must be True or False; got 'yes'"),
         (dict(appearance_weight=0, geometry_weight=0), "must not both be 0"),
         (dict(providers=["CPUExecutionProvider"]), "ProseConfig.providers must be a tuple"),
+        (dict(fusion="sum"), "ProseConfig.fusion must be one of"),
+        (dict(appearance_rotations=0), "ProseConfig.appearance_rotations must be an integer >= 1; got 0"),
+        (dict(match_candidates=0), "ProseConfig.match_candidates must be an integer >= 1; got 0"),
+        (dict(sync_readout="max"), "ProseConfig.sync_readout must be one of"),
+        (dict(sync_readout_fraction=1.5), r"ProseConfig.sync_readout_fraction must be in \(0, 1\]; got 1.5"),
+        (dict(registration="icp"), "ProseConfig.registration must be one of"),
+        (dict(fpfh_voxel=-0.01), "ProseConfig.fpfh_voxel must be a finite number >= 0; got -0.01"),
     ],
 )
 def test_config_validation(kwargs, message):
@@ -186,10 +194,41 @@ def test_config_validation(kwargs, message):
         prose.ProseConfig(**kwargs)
 
 
-def test_config_defaults_are_the_papers():
+def test_config_defaults_are_the_papers_where_not_measured_better():
     c = prose.ProseConfig()
     assert (c.n_samples, c.alpha, c.lambda_, c.sync_iterations) == (400, 0.2, 50.0, 40)
     assert (c.ransac_threshold, c.ransac_iterations, c.features, c.sync, c.icp) == (0.005, 100_000, "fused", True, False)
+    paper = prose.ProseConfig.paper()
+    assert (paper.fusion, paper.appearance_rotations, paper.match_candidates) == ("paper", 1, 1)
+    assert (paper.sync_readout, paper.registration) == ("argmax", "ransac")
+    assert prose.ProseConfig.paper(n_samples=50).n_samples == 50
+    changed = {k for k, v in c.to_dict().items() if paper.to_dict()[k] != v}
+    assert changed == set(PAPER_SETTINGS) - {k for k, v in PAPER_SETTINGS.items() if getattr(c, k) == v}
+
+
+@pytest.mark.parametrize("options", [
+    dict(appearance_rotations=4),
+    dict(sync=False, match_candidates=4, registration="consistent"),
+    dict(sync_readout="top", registration="consistent"),
+    dict(fusion="paper", sync_readout="threshold"),
+])
+def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
+    _, obs = _scene(synth, n=3, seed=1)
+    config = _fast_config(tiny_vit_path, **options)
+    a, b = prose.estimate(obs, config), prose.estimate(obs, config)
+    assert [p.instance for p in a.poses] == [p.instance for p in b.poses] and len(a.poses) == 2
+    for pa, pb in zip(a.poses, b.poses):
+        np.testing.assert_array_equal(pa.T, pb.T)
+    d = a.diagnostics
+    for p in a.poses:
+        j = p.instance
+        assert set(d.modality_matches[j]) == {"appearance", "geometry"}
+        reg, inl = d.registration_input[j], d.registration_inliers[j]
+        assert len(inl) == p.inliers and set(zip(inl.source, inl.target)) <= set(zip(reg.source, reg.target))
+        if not config.sync:
+            assert len(reg) == len(d.coarse[j]) * config.match_candidates
+    assert d.crop_angles_rad[a.anchor] == 0.0
+    assert set(d.crop_angles_rad.values()) <= {2 * np.pi * r / config.appearance_rotations for r in range(8)}
 
 
 @pytest.mark.slow

@@ -1,0 +1,212 @@
+"""Where PROSE loses accuracy: per-stage correspondence precision and whole-scene AR per variant.
+
+    .venv/bin/python benchmarks/study_prose_accuracy.py DATASET [DATASET ...] \
+        --variant paper-coarse default-coarse ... [--scenes 0 1 2] [--max-pairs-per-image 12] \
+        [--vsd] [--out results.json]
+
+For every image and object of a BOP dataset (binsim-generated, with PRENCH metadata) every
+variant of PROSE (a ProseConfig override set, table ``VARIANTS``) is run on the visible
+masks, and for every anchor -> instance pair, with ground truth:
+
+- precision of the matches of each stage (single-modality nearest neighbours "appearance" and
+  "geometry", fused nearest neighbours "coarse", synchronised "sync", what registration
+  received "reg_input", its inliers "inliers"): a match (s, t) is right when sample t of
+  instance j lies within 0.05 x diameter of where the GT relative pose maps anchor sample s
+  (minimum over the object's symmetries, continuous ones subsampled to at most 64 steps);
+- "chance": the expected precision of a uniformly random target;
+- "ceiling": the fraction of anchor samples that have any sample of j within 0.05 d of their
+  true counterpart (co-visibility: no matcher can be right on the others);
+- "gt_wins": whether the GT pose has more inliers (5 mm) among the registration input than the
+  estimate had (registration, not matching, lost the pair);
+- the BOP errors of the pose: AR (without VSD unless ``--vsd``), ADD(S) < 0.1 d, RE, TE.
+
+Prints one Markdown table (dataset x variant) and writes every figure to ``--out``.
+Choose settings on one set of seeds and report on another: pass datasets generated with
+different ``--seed``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from binsim.bop.models import DatasetModels
+from binsim.bop.reader import BopScene, scene_ids
+from binsim.eval.records import TargetErrors
+from binsim.eval.scoring import summarize
+from binsim.evaluation import image_problems, score_pair
+from machine import describe_machine
+from prose.config import PAPER_SETTINGS, ProseConfig
+from prose.observation import Observation
+from prose.pipeline import ProseEstimator
+
+PAPER = dict(PAPER_SETTINGS)
+SHIPPED_FPFH = dict(fpfh_normal_max_nn=30, fpfh_feature_max_nn=100, fpfh_voxel=0.0)
+
+#: Variant name -> ProseConfig overrides.
+VARIANTS = {
+    "shipped-coarse": {**PAPER, **SHIPPED_FPFH, "sync": False},
+    "paper-coarse": {**PAPER, "sync": False},
+    "paper": {**PAPER},
+    "+centred-coarse": {**PAPER, "sync": False, "fusion": "centred"},
+    "+rot8-coarse": {**PAPER, "sync": False, "appearance_rotations": 8},
+    "+top5-coarse": {**PAPER, "sync": False, "match_candidates": 5},
+    "+consistent-coarse": {**PAPER, "sync": False, "registration": "consistent"},
+    "default-coarse": {"sync": False},
+    "default": {},
+    "default-top5-coarse": {"sync": False, "match_candidates": 5},
+    "default-geometry-coarse": {"sync": False, "features": "geometry"},
+    "default-appearance-coarse": {"sync": False, "features": "appearance"},
+}
+
+STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")
+MAX_SYMMETRIES = 64
+
+
+def true_distances(samples_a, samples_j, pose_a, pose_j, symmetries):
+    """(W_a, W_j) metres: distance of sample t of j to the GT image of anchor sample s (min over symmetries)."""
+    step = max(1, int(np.ceil(len(symmetries) / MAX_SYMMETRIES)))
+    model_a = (samples_a - pose_a[:3, 3]) @ pose_a[:3, :3]  # anchor samples in model coordinates
+    best = np.full((len(samples_a), len(samples_j)), np.inf)
+    for sym in symmetries[::step]:
+        T = pose_j @ sym
+        mapped = model_a @ T[:3, :3].T + T[:3, 3]
+        np.minimum(best, np.linalg.norm(mapped[:, None] - samples_j[None], axis=2), out=best)
+    return best
+
+
+def precision(dist, corr, tol):
+    """Fraction of matches (source, target) within ``tol``; None without matches."""
+    if corr is None or len(corr) == 0:
+        return None
+    return float(np.mean(dist[corr.source, corr.target] < tol))
+
+
+def pair_stages(est, j, dist, tol, threshold):
+    """Per-stage figures of pair (anchor, j) from PROSE's diagnostics."""
+    d = est.diagnostics
+    modal = d.modality_matches.get(j, {})
+    stages = {
+        "appearance": modal.get("appearance"),
+        "geometry": modal.get("geometry"),
+        "coarse": d.coarse.get(j),
+        "sync": d.refined.get(j),
+        "reg_input": d.registration_input.get(j),
+        "inliers": d.registration_inliers.get(j),
+    }
+    row = {name: precision(dist, corr, tol) for name, corr in stages.items()}
+    within = dist < tol
+    row["chance"] = float(within.mean())
+    row["ceiling"] = float(within.any(axis=1).mean())
+    reg = stages["reg_input"]
+    if reg is not None and len(reg):
+        gt_inliers = int(np.count_nonzero(dist[reg.source, reg.target] < threshold))
+        row["gt_wins"] = gt_inliers > len(stages["inliers"] or ())
+    return row
+
+
+def run_variant(dataset: Path, name: str, scenes, max_pairs: int, vsd: bool):
+    """Per-pair rows and TargetErrors of one variant on one dataset."""
+    config = ProseConfig(**VARIANTS[name])
+    estimator = ProseEstimator(config)
+    models = DatasetModels(dataset)
+    rows, targets, seconds = [], [], []
+    for scene_id in scenes:
+        scene = BopScene(dataset, "test", scene_id)
+        for im_id in scene.image_ids():
+            obs, entries = image_problems(scene, im_id, models=models)
+            for entry in entries:
+                gt_ids = list(entry["gt_ids"])
+                anchor = gt_ids.index(entry["anchor"])
+                model = models[entry["obj_id"]]
+                frame = Observation(image=obs.image, depth=obs.depth_m, K=obs.K,
+                                    masks=list(obs.masks_visib[gt_ids]), anchor=anchor)
+                start = time.perf_counter()
+                est = estimator.estimate(frame)
+                seconds.append(time.perf_counter() - start)
+                d = est.diagnostics
+                tol = 0.05 * model.diameter_m
+                for pair in entry["pairs"][:max_pairs]:
+                    j = gt_ids.index(pair["gt_id"])
+                    pose = est.pose(j) if any(p.instance == j for p in est.poses) else None
+                    row = {"scene_id": scene_id, "im_id": im_id, "gt_id": pair["gt_id"],
+                           "inst_count": len(gt_ids), "difficulty": pair["difficulty"]}
+                    if j in d.samples and anchor in d.samples:
+                        dist = true_distances(d.samples[anchor], d.samples[j], obs.poses[entry["anchor"]],
+                                              obs.poses[pair["gt_id"]], model.eval_model.symmetries)
+                        row.update(pair_stages(est, j, dist, tol, config.ransac_threshold))
+                    errors = score_pair(pose, obs, entry["anchor"], pair["gt_id"], model, vsd=vsd)
+                    row["re_deg"] = errors.re_deg if errors.estimated else None
+                    rows.append(row)
+                    targets.append(TargetErrors(
+                        scene_id=scene_id, im_id=im_id, obj_id=entry["obj_id"], gt_id=pair["gt_id"], errors=errors,
+                        diameter_m=model.diameter_m, im_width_px=int(obs.depth_m.shape[1]),
+                        symmetric=bool(model.eval_model.symmetric), difficulty=pair["difficulty"],
+                        inst_count=len(gt_ids),
+                    ))
+    return rows, targets, seconds
+
+
+def mean_of(rows, key):
+    values = [r[key] for r in rows if r.get(key) is not None]
+    return float(np.mean(values)) if values else None
+
+
+def summary_row(rows, targets, seconds, vsd: bool):
+    s = summarize(targets)
+    out = {key: mean_of(rows, key) for key in (*STAGES, "chance", "ceiling", "gt_wins")}
+    out.update(
+        pairs=len(rows), ar=s.ar if vsd else s.ar_without_vsd, adds=s.adds_accuracy,
+        re_median_deg=s.re_median_deg, te_median_mm=1000 * s.te_median_m,
+        s_per_image=statistics.median(seconds) if seconds else None,
+    )
+    return out
+
+
+def fmt(value, pct=True):
+    if value is None or (isinstance(value, float) and not np.isfinite(value)):
+        return "-"
+    return f"{100 * value:.1f}" if pct else f"{value:.1f}"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("datasets", nargs="+", type=Path)
+    parser.add_argument("--variant", nargs="+", default=["paper-coarse", "default-coarse"], choices=sorted(VARIANTS))
+    parser.add_argument("--scenes", nargs="+", type=int)
+    parser.add_argument("--max-pairs-per-image", type=int, default=1000)
+    parser.add_argument("--vsd", action="store_true", help="score VSD too (AR = BOP19 AR; default: (MSSD+MSPD)/2)")
+    parser.add_argument("--out", type=Path)
+    args = parser.parse_args(argv)
+    print(describe_machine(("numpy", "onnxruntime", "open3d-cpu")))
+    results = {}
+    header = ("| dataset | variant | pairs | app | geo | coarse | sync | reg in | inliers | chance | ceiling "
+              "| GT wins | AR | ADD(S) | RE med | TE med mm | s/img |")
+    lines = [header, "|" + "---|" * (header.count("|") - 1)]
+    for dataset in args.datasets:
+        scenes = args.scenes if args.scenes is not None else scene_ids(dataset, "test")
+        for name in args.variant:
+            rows, targets, seconds = run_variant(dataset, name, scenes, args.max_pairs_per_image, args.vsd)
+            row = summary_row(rows, targets, seconds, args.vsd)
+            results[f"{dataset.name}/{name}"] = {"summary": row, "pairs": rows}
+            lines.append(
+                f"| {dataset.name} | {name} | {row['pairs']} | "
+                + " | ".join(fmt(row[k]) for k in (*STAGES, "chance", "ceiling", "gt_wins", "ar", "adds"))
+                + f" | {fmt(row['re_median_deg'], False)} | {fmt(row['te_median_mm'], False)}"
+                + f" | {fmt(row['s_per_image'], False)} |"
+            )
+            print(lines[-1], flush=True)
+    print("\n".join(lines))
+    if args.out:
+        args.out.write_text(json.dumps({"args": vars(args) | {"datasets": [str(d) for d in args.datasets],
+                                                                "out": str(args.out)}, "results": results},
+                                       indent=1, default=str))
+
+
+if __name__ == "__main__":
+    main()
