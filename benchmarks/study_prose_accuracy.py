@@ -62,6 +62,20 @@ VARIANTS = {
     "default-top5-coarse": {"sync": False, "match_candidates": 5},
     "default-geometry-coarse": {"sync": False, "features": "geometry"},
     "default-appearance-coarse": {"sync": False, "features": "appearance"},
+    "default-consistent-coarse": {"sync": False, "registration": "consistent"},
+    "default-consistent5mm-coarse": {"sync": False, "registration": "consistent", "consistency_tolerance": 0.005},
+    "default-top3-consistent5mm-coarse": {"sync": False, "match_candidates": 3, "registration": "consistent",
+                                          "consistency_tolerance": 0.005},
+    "default-top3-coarse": {"sync": False, "match_candidates": 3},
+    "default-union-coarse": {"sync": False, "match_union": True},
+    "default-union-consistent5mm-coarse": {"sync": False, "match_union": True, "registration": "consistent",
+                                           "consistency_tolerance": 0.005},
+    "default-geometry-consistent5mm-coarse": {"sync": False, "features": "geometry", "registration": "consistent",
+                                              "consistency_tolerance": 0.005},
+    "default-sync-top": {"sync_readout": "top"},
+    "default-sync-threshold": {"sync_readout": "threshold"},
+    "default-sync-top-consistent5mm": {"sync_readout": "top", "registration": "consistent",
+                                       "consistency_tolerance": 0.005},
 }
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")
@@ -110,12 +124,18 @@ def pair_stages(est, j, dist, tol, threshold):
     return row
 
 
-def run_variant(dataset: Path, name: str, scenes, max_pairs: int, vsd: bool):
-    """Per-pair rows and TargetErrors of one variant on one dataset."""
-    config = ProseConfig(**VARIANTS[name])
-    estimator = ProseEstimator(config)
+def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool):
+    """Per-pair rows, TargetErrors and seconds per image of every variant on one dataset.
+
+    Features are computed once per image for all variants that share their feature settings.
+    """
+    configs = {name: ProseConfig(**VARIANTS[name]) for name in names}
+    extractors = {}
+    for name, config in configs.items():
+        key = repr(sorted(config.feature_settings().items()))
+        extractors.setdefault(key, (ProseEstimator(config), []))[1].append(name)
     models = DatasetModels(dataset)
-    rows, targets, seconds = [], [], []
+    out = {name: ([], [], []) for name in names}
     for scene_id in scenes:
         scene = BopScene(dataset, "test", scene_id)
         for im_id in scene.image_ids():
@@ -124,32 +144,43 @@ def run_variant(dataset: Path, name: str, scenes, max_pairs: int, vsd: bool):
                 gt_ids = list(entry["gt_ids"])
                 anchor = gt_ids.index(entry["anchor"])
                 model = models[entry["obj_id"]]
-                frame = Observation(image=obs.image, depth=obs.depth_m, K=obs.K,
-                                    masks=list(obs.masks_visib[gt_ids]), anchor=anchor)
-                start = time.perf_counter()
-                est = estimator.estimate(frame)
-                seconds.append(time.perf_counter() - start)
-                d = est.diagnostics
-                tol = 0.05 * model.diameter_m
-                for pair in entry["pairs"][:max_pairs]:
-                    j = gt_ids.index(pair["gt_id"])
-                    pose = est.pose(j) if any(p.instance == j for p in est.poses) else None
-                    row = {"scene_id": scene_id, "im_id": im_id, "gt_id": pair["gt_id"],
-                           "inst_count": len(gt_ids), "difficulty": pair["difficulty"]}
-                    if j in d.samples and anchor in d.samples:
-                        dist = true_distances(d.samples[anchor], d.samples[j], obs.poses[entry["anchor"]],
-                                              obs.poses[pair["gt_id"]], model.eval_model.symmetries)
-                        row.update(pair_stages(est, j, dist, tol, config.ransac_threshold))
-                    errors = score_pair(pose, obs, entry["anchor"], pair["gt_id"], model, vsd=vsd)
-                    row["re_deg"] = errors.re_deg if errors.estimated else None
-                    rows.append(row)
-                    targets.append(TargetErrors(
-                        scene_id=scene_id, im_id=im_id, obj_id=entry["obj_id"], gt_id=pair["gt_id"], errors=errors,
-                        diameter_m=model.diameter_m, im_width_px=int(obs.depth_m.shape[1]),
-                        symmetric=bool(model.eval_model.symmetric), difficulty=pair["difficulty"],
-                        inst_count=len(gt_ids),
-                    ))
-    return rows, targets, seconds
+                frame_obs = Observation(image=obs.image, depth=obs.depth_m, K=obs.K,
+                                        masks=list(obs.masks_visib[gt_ids]), anchor=anchor)
+                for estimator, group in extractors.values():
+                    frame = estimator.frame_features(frame_obs)
+                    for name in group:
+                        est = estimator.estimate_from_features(frame, configs[name])
+                        rows, targets = pair_results(est, entry, gt_ids, obs, model, configs[name], vsd,
+                                                     scene_id, im_id, max_pairs)
+                        out[name][0].extend(rows)
+                        out[name][1].extend(targets)
+                        out[name][2].append(est.timings["total"])
+    return out
+
+
+def pair_results(est, entry, gt_ids, obs, model, config, vsd, scene_id, im_id, max_pairs):
+    """Stage figures (one row per pair) and the BOP errors (TargetErrors) of one estimate."""
+    d = est.diagnostics
+    anchor = gt_ids.index(entry["anchor"])
+    rows, targets = [], []
+    for pair in entry["pairs"][:max_pairs]:
+        j = gt_ids.index(pair["gt_id"])
+        row = {"scene_id": scene_id, "im_id": im_id, "gt_id": pair["gt_id"], "inst_count": len(gt_ids),
+               "difficulty": pair["difficulty"]}
+        if j in d.samples and anchor in d.samples:
+            dist = true_distances(d.samples[anchor], d.samples[j], obs.poses[entry["anchor"]],
+                                  obs.poses[pair["gt_id"]], model.eval_model.symmetries)
+            row.update(pair_stages(est, j, dist, 0.05 * model.diameter_m, config.ransac_threshold))
+        pose = est.pose(j) if any(p.instance == j for p in est.poses) else None
+        errors = score_pair(pose, obs, entry["anchor"], pair["gt_id"], model, vsd=vsd)
+        row["re_deg"] = errors.re_deg if errors.estimated else None
+        rows.append(row)
+        targets.append(TargetErrors(
+            scene_id=scene_id, im_id=im_id, obj_id=entry["obj_id"], gt_id=pair["gt_id"], errors=errors,
+            diameter_m=model.diameter_m, im_width_px=int(obs.depth_m.shape[1]),
+            symmetric=bool(model.eval_model.symmetric), difficulty=pair["difficulty"], inst_count=len(gt_ids),
+        ))
+    return rows, targets
 
 
 def mean_of(rows, key):
@@ -190,8 +221,8 @@ def main(argv=None):
     lines = [header, "|" + "---|" * (header.count("|") - 1)]
     for dataset in args.datasets:
         scenes = args.scenes if args.scenes is not None else scene_ids(dataset, "test")
-        for name in args.variant:
-            rows, targets, seconds = run_variant(dataset, name, scenes, args.max_pairs_per_image, args.vsd)
+        per_variant = run_variants(dataset, args.variant, scenes, args.max_pairs_per_image, args.vsd)
+        for name, (rows, targets, seconds) in per_variant.items():
             row = summary_row(rows, targets, seconds, args.vsd)
             results[f"{dataset.name}/{name}"] = {"summary": row, "pairs": rows}
             lines.append(

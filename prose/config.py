@@ -14,12 +14,23 @@ GEOMETRY_DESCRIPTORS = ("fpfh", "onnx")
 RANSAC_BACKENDS = ("numpy", "open3d")
 REGISTRATIONS = ("ransac", "consistent")
 
+#: The fields that :meth:`prose.pipeline.ProseEstimator.frame_features` reads: two configs
+#: equal on them give the same features, so matching and registration options can be
+#: compared on one set of features (``estimate_from_features``).
+FEATURE_FIELDS = (
+    "n_samples", "features", "appearance_weight", "geometry_weight", "vit_model", "vit_block", "crop_size",
+    "crop_padding", "vit_batch_size", "geometry_descriptor", "point_model", "fpfh_normal_radius",
+    "fpfh_feature_radius", "fpfh_normal_max_nn", "fpfh_feature_max_nn", "fpfh_voxel", "fusion",
+    "appearance_rotations", "providers", "cache_dir", "min_points", "outlier_neighbors", "outlier_std_ratio",
+)
+
 #: The settings in which the measured defaults depart from the paper's method (Sec. 3):
 #: ``ProseConfig.paper()`` applies them, ``prose-paper`` runs them.
 PAPER_SETTINGS = {
     "fusion": "paper",
     "appearance_rotations": 1,
     "match_candidates": 1,
+    "match_union": False,
     "sync_readout": "argmax",
     "registration": "ransac",
 }
@@ -112,6 +123,9 @@ class ProseConfig:
     match_candidates : int
         Candidates per anchor point given to registration when ``sync`` is off: the k most
         similar points (1 = the paper's nearest neighbour, Pi^0).
+    match_union : bool
+        Also give registration the nearest neighbours of each single modality (fused mode):
+        late fusion, so that the right matches of either modality can vote for the pose.
 
     Registration
     ------------
@@ -163,6 +177,7 @@ class ProseConfig:
     fusion: str = "centred"
     appearance_rotations: int = 8
     match_candidates: int = 1
+    match_union: bool = False
     providers: tuple[str, ...] | None = None
     cache_dir: str | None = None
     min_points: int = 30
@@ -227,7 +242,7 @@ class ProseConfig:
         check_int(p + "min_points", self.min_points, minimum=3)
         check_int(p + "outlier_neighbors", self.outlier_neighbors, minimum=0)
         check_positive(p + "outlier_std_ratio", self.outlier_std_ratio)
-        for name in ("sync", "icp"):
+        for name in ("sync", "icp", "match_union"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{p}{name} must be True or False; got {getattr(self, name)!r}")
         check_positive(p + "alpha", self.alpha, allow_zero=True)
@@ -260,6 +275,10 @@ class ProseConfig:
     def paper(cls, **overrides) -> "ProseConfig":
         """The paper-faithful configuration (:data:`PAPER_SETTINGS`), with ``overrides`` applied on top."""
         return cls(**{**PAPER_SETTINGS, **overrides})
+
+    def feature_settings(self) -> dict:
+        """The :data:`FEATURE_FIELDS` of this config (a key for caching features)."""
+        return {name: getattr(self, name) for name in FEATURE_FIELDS}
 
     def to_dict(self) -> dict:
         """Plain-type dictionary of every field (JSON-serialisable)."""

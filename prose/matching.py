@@ -206,3 +206,19 @@ def read_out(block: np.ndarray, rule: str = "argmax", *, threshold: float = 0.5,
         keep = np.zeros(len(best), dtype=bool)
         keep[np.argsort(-best.score, kind="stable")[:count]] = True
     return Correspondences(best.source[keep], best.target[keep], best.score[keep])
+
+
+def union(*sets: Correspondences) -> Correspondences:
+    """The distinct (source, target) pairs of several correspondence sets, first occurrence kept.
+
+    Returns
+    -------
+    Correspondences
+        Ordered by (source, target); the score is the one of the first set holding the pair.
+    """
+    source = np.concatenate([c.source for c in sets])
+    target = np.concatenate([c.target for c in sets])
+    score = np.concatenate([c.score for c in sets])
+    pairs = np.stack([source, target], axis=1)
+    _, first = np.unique(pairs, axis=0, return_index=True)
+    return Correspondences(source[first], target[first], score[first])

@@ -23,7 +23,15 @@ from .features.fuse import fuse_frame
 from .features.geometry import FpfhParams, OnnxPointDescriptor, fpfh, object_size
 from .features.vit_model import default_vit
 from .lift import InstanceCloud, lift_instance
-from .matching import Correspondences, block_offsets, nearest_neighbours, read_out, sparse_similarity, top_k_candidates
+from .matching import (
+    Correspondences,
+    block_offsets,
+    nearest_neighbours,
+    read_out,
+    sparse_similarity,
+    top_k_candidates,
+    union,
+)
 from .observation import Observation, choose_anchor
 from .registration import icp, ransac, ransac_open3d
 from .sampling import farthest_point_sampling
@@ -87,7 +95,8 @@ class Diagnostics:
         ("appearance", "geometry"; fused mode only), to show what each modality contributes.
     registration_input : dict of int -> Correspondences
         What registration received per instance (``refined``, or the ``match_candidates``
-        nearest candidates without sync).
+        nearest candidates without sync; with ``match_union`` joined by the single-modality
+        matches).
     registration_inliers : dict of int -> Correspondences
         The inliers of the final pose among ``registration_input``.
     crop_angles_rad : dict of int -> float
@@ -111,6 +120,43 @@ class Diagnostics:
     registration_input: dict = field(default_factory=dict)
     registration_inliers: dict = field(default_factory=dict)
     crop_angles_rad: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class FrameFeatures:
+    """Everything PROSE computes before matching, for one frame.
+
+    Attributes
+    ----------
+    anchor : int
+        0-based index of the anchor instance.
+    samples : dict of int -> (W_i, 3) float64
+        Farthest-point samples of every usable instance, metres.
+    sample_pixels : dict of int -> (W_i, 2) float64
+        Their pixels (u, v).
+    clouds : dict of int -> (n_i, 3) float64
+        Full instance clouds, metres.
+    features : dict of int -> (W_i, F) float32
+        Fused (or single-modality) unit features of the samples.
+    modality_features : dict of str -> dict of int -> (W_i, D) float32
+        Each modality alone (fused mode only; for diagnostics).
+    crop_angles_rad : dict of int -> float
+        Crop rotation chosen per instance.
+    failed : tuple of Failure
+        Instances without enough depth.
+    timings : dict of str -> float
+        Seconds: lift, sampling, appearance, geometry, fusion, features_total.
+    """
+
+    anchor: int
+    samples: dict
+    sample_pixels: dict
+    clouds: dict
+    features: dict
+    modality_features: dict
+    crop_angles_rad: dict
+    failed: tuple
+    timings: dict
 
 
 @dataclass(frozen=True)
@@ -243,6 +289,8 @@ def relative_poses(
             corr = top_k_candidates(features[anchor], features[j], config.match_candidates)
         else:
             corr = coarse[j]
+        if config.match_union and modality_matches[j]:
+            corr = union(corr, *modality_matches[j].values())
         inputs[j] = corr
         if len(corr) < 3:
             failed.append(Failure(j, f"too few correspondences with the anchor for RANSAC: {len(corr)} < 3"))
@@ -358,6 +406,24 @@ class ProseEstimator:
         ValueError
             When fewer than two instances have enough points, or the given anchor has too few.
         """
+        return self.estimate_from_features(self.frame_features(obs))
+
+    def frame_features(self, obs: Observation) -> FrameFeatures:
+        """Lift, sample and describe every instance of a frame (everything before matching).
+
+        Parameters
+        ----------
+        obs : Observation
+
+        Returns
+        -------
+        FrameFeatures
+
+        Raises
+        ------
+        ValueError
+            As :meth:`estimate`.
+        """
         c = self.config
         start = time.perf_counter()
         timings: dict[str, float] = {}
@@ -406,17 +472,45 @@ class ProseEstimator:
                 for name in ("appearance", "geometry")
             }
         timings["fusion"] = time.perf_counter() - t0
-
-        result = relative_poses(
-            samples, features, anchor, c, clouds={i: cl.points for i, cl in clouds.items()},
+        timings["features_total"] = time.perf_counter() - start
+        return FrameFeatures(
+            anchor=anchor,
+            samples=samples,
+            sample_pixels=pixels,
+            clouds={i: cl.points for i, cl in clouds.items()},
+            features=features,
             modality_features=modality_features,
+            crop_angles_rad=angles,
+            failed=tuple(failed),
+            timings=timings,
         )
-        timings.update(result.timings)
-        timings["total"] = time.perf_counter() - start
-        diagnostics = dataclasses.replace(result.diagnostics, sample_pixels=pixels, crop_angles_rad=angles)
+
+    def estimate_from_features(self, frame: FrameFeatures, config: ProseConfig | None = None) -> Estimate:
+        """Matching, synchronisation and registration on the features of :meth:`frame_features`.
+
+        Parameters
+        ----------
+        frame : FrameFeatures
+        config : ProseConfig, optional
+            Settings of the stages after the features (default: this estimator's); lets a
+            study compare matching and registration options on the same features.
+
+        Returns
+        -------
+        Estimate
+        """
+        result = relative_poses(
+            frame.samples, frame.features, frame.anchor, config or self.config, clouds=frame.clouds,
+            modality_features=frame.modality_features,
+        )
+        timings = {**frame.timings, **result.timings}
+        timings["total"] = timings.pop("features_total") + sum(result.timings.values())
+        diagnostics = dataclasses.replace(
+            result.diagnostics, sample_pixels=dict(frame.sample_pixels), crop_angles_rad=dict(frame.crop_angles_rad)
+        )
         return dataclasses.replace(
             result,
-            failed=tuple(sorted(failed + list(result.failed), key=lambda f: f.instance)),
+            failed=tuple(sorted(list(frame.failed) + list(result.failed), key=lambda f: f.instance)),
             timings=timings,
             diagnostics=diagnostics,
         )

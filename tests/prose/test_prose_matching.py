@@ -2,7 +2,16 @@ import numpy as np
 import pytest
 
 from prose.features.fuse import l2_normalise
-from prose.matching import block_offsets, nearest_neighbours, read_out, row_argmax, sparse_similarity, top_k_candidates
+from prose.matching import (
+    Correspondences,
+    block_offsets,
+    nearest_neighbours,
+    read_out,
+    row_argmax,
+    sparse_similarity,
+    top_k_candidates,
+    union,
+)
 
 
 def _features(rng, n, dim=16):
@@ -65,3 +74,11 @@ def test_read_out_rules():
     assert len(read_out(block, "top", fraction=0.1)) == 3  # at least 3 rows
     with pytest.raises(ValueError, match="rule must be one of"):
         read_out(block, "best")
+
+
+def test_union_keeps_distinct_pairs_once():
+    a = Correspondences(np.array([0, 1, 2]), np.array([5, 6, 7]), np.array([0.9, 0.8, 0.7], np.float32))
+    b = Correspondences(np.array([1, 2]), np.array([6, 3]), np.array([0.1, 0.2], np.float32))
+    u = union(a, b)
+    assert list(zip(u.source.tolist(), u.target.tolist())) == [(0, 5), (1, 6), (2, 3), (2, 7)]
+    np.testing.assert_allclose(u.score, [0.9, 0.8, 0.2, 0.7])

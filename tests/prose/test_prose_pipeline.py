@@ -209,6 +209,7 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
 @pytest.mark.parametrize("options", [
     dict(appearance_rotations=4),
     dict(sync=False, match_candidates=4, registration="consistent"),
+    dict(sync=False, match_union=True),
     dict(sync_readout="top", registration="consistent"),
     dict(fusion="paper", sync_readout="threshold"),
 ])
@@ -225,8 +226,12 @@ def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
         assert set(d.modality_matches[j]) == {"appearance", "geometry"}
         reg, inl = d.registration_input[j], d.registration_inliers[j]
         assert len(inl) == p.inliers and set(zip(inl.source, inl.target)) <= set(zip(reg.source, reg.target))
-        if not config.sync:
+        if not config.sync and not config.match_union:
             assert len(reg) == len(d.coarse[j]) * config.match_candidates
+        if config.match_union:
+            pairs = set(zip(reg.source.tolist(), reg.target.tolist()))
+            for corr in (d.coarse[j], *d.modality_matches[j].values()):
+                assert set(zip(corr.source.tolist(), corr.target.tolist())) <= pairs
     assert d.crop_angles_rad[a.anchor] == 0.0
     assert set(d.crop_angles_rad.values()) <= {2 * np.pi * r / config.appearance_rotations for r in range(8)}
 
