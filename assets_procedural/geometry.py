@@ -363,6 +363,17 @@ def box_uv(vertices_m: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return np.stack([u, v], axis=-1).astype(np.float32)
 
 
+def extent_m(solid: Manifold) -> np.ndarray:
+    """(3,) float64: size of the solid's axis-aligned bounding box along x, y, z, metres."""
+    bounds = np.asarray(solid.bounding_box(), dtype=np.float64)
+    return bounds[3:] - bounds[:3]
+
+
+def ellipse_perimeter(a_m: float, b_m: float) -> float:
+    """Perimeter of an ellipse with semi-axes ``a_m``, ``b_m`` (Ramanujan's approximation), metres."""
+    return float(np.pi * (3.0 * (a_m + b_m) - np.sqrt((3.0 * a_m + b_m) * (a_m + 3.0 * b_m))))
+
+
 def point_set_diameter(points_m: np.ndarray) -> float:
     """Largest distance between two of the points, metres (exact, through the convex hull)."""
     points = np.asarray(points_m, dtype=np.float64)

@@ -1,117 +1,425 @@
-"""Procedural label textures: bands, text-like glyph rows, logos and barcodes.
+"""Procedural label textures: packaging artwork laid out on panels, for wraps and box atlases.
 
-A real product label gives a pose method distinctive, non-repeating features; these textures
-imitate that structure (without any font or image file) so that appearance features have
-something to match. ``richness`` scales how much structure a label carries, from a plain
-colour (0) to a busy label (1), for texture sweeps on the same geometry.
+A real product label gives a pose method distinctive, non-repeating features at every scale:
+a brand name in large type, printed photographs, logos, lines of text at several sizes, dense
+small print, an EAN-13 barcode and a QR-like block, over gradients and colour bands. These
+textures draw that structure with real fonts and photographs shipped by registry packages
+(:mod:`assets_procedural.print_sources`), at least :data:`PANEL_PX` pixels across every panel,
+so that a close camera still sees print rather than blur (the renderers sample them with
+mip-maps, so a far camera sees no shimmer).
+
+``richness`` in [0, 1] scales how much structure a label carries on the same geometry:
+0 = the plain base colour (the object keeps its geometric symmetries); about 0.2 = a
+gradient, a colour band and the brand name; 0.5 = a few text rows, a logo, a photograph and
+the barcode; 1 = a busy label (several photographs and logos, dense small print, a code
+block, a fine print pattern). Every panel of one label differs from the others (front,
+back and sides carry different artwork), so a label breaks the object's symmetries.
+Every instance of an object shares its texture, as real copies do: the texture is part of
+the asset, built once per object.
+
+Two layouts match the UV maps of :func:`assets_procedural.geometry.finish_visual`:
+:func:`wrap_label` for ``uv="cylindrical"`` (u = azimuth, v = height) and :func:`box_label`
+for ``uv="box"`` (a 3 x 2 atlas of the six faces, each panel drawn at its face's aspect and
+mirrored where the projection mirrors it, so text reads the right way round).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import cv2
 import numpy as np
 from PIL import Image, ImageDraw
 
-#: Default texture size (height, width) in pixels; width 2x height suits cylindrical wraps.
-DEFAULT_SIZE = (512, 1024)
+from assets_procedural import print_marks, print_sources
+
+#: Minimum number of texture pixels across a label panel (the short side of a wrap, each atlas cell).
+PANEL_PX = 1024
+#: Upper bound of a wrap label's width (GL textures of this size are supported everywhere).
+MAX_TEXTURE_PX = 4096
+
+#: Richness from which each kind of artwork appears (the counts of repeated kinds grow with it).
+BRAND_FROM, PHOTO_FROM, BARCODE_FROM, SMALL_PRINT_FROM, CODE_FROM, PATTERN_FROM = 0.15, 0.4, 0.5, 0.6, 0.8, 0.9
+
+#: Box atlas: cell (row, col) of each face in the order of ``box_uv``: +x, -x, +y, -y, +z, -z; the
+#: face's in-plane axes (u, v) and whether the projection mirrors it seen from outside.
+_BOX_FACES = (
+    ((0, 0), (1, 2), False),
+    ((0, 1), (1, 2), True),
+    ((0, 2), (0, 2), True),
+    ((1, 0), (0, 2), False),
+    ((1, 1), (0, 1), False),
+    ((1, 2), (0, 1), True),
+)
+
+
+@dataclass(frozen=True)
+class Palette:
+    """Colours of one label: background, a second background colour, ink and three accents (RGB 0-255)."""
+
+    background: tuple[int, int, int]
+    background2: tuple[int, int, int]
+    ink: tuple[int, int, int]
+    accents: tuple[tuple[int, int, int], ...]
 
 
 def _colour(rng: np.random.Generator, *, light: bool | None = None) -> tuple[int, int, int]:
-    hue_rgb = rng.uniform(0.0, 1.0, 3)
+    rgb = rng.uniform(0.0, 1.0, 3)
     if light is True:
-        hue_rgb = 0.65 + 0.35 * hue_rgb
+        rgb = 0.65 + 0.35 * rgb
     elif light is False:
-        hue_rgb = 0.05 + 0.45 * hue_rgb
-    return tuple(int(255 * c) for c in hue_rgb)
+        rgb = 0.05 + 0.45 * rgb
+    return tuple(int(255 * c) for c in rgb)
 
 
-def label_texture(
+def palette(rng: np.random.Generator, *, base_rgb: tuple[int, int, int] | None = None) -> Palette:
+    """A label palette: light or dark background with contrasting ink, from ``rng``."""
+    dark = base_rgb is None and rng.uniform() < 0.3
+    background = tuple(int(c) for c in base_rgb) if base_rgb is not None else _colour(rng, light=not dark)
+    luminance = 0.3 * background[0] + 0.59 * background[1] + 0.11 * background[2]
+    ink = _colour(rng, light=True) if luminance < 128 else _colour(rng, light=False)
+    return Palette(background, _colour(rng, light=luminance >= 128), ink, tuple(_colour(rng) for _ in range(3)))
+
+
+def wrap_label(
     rng: np.random.Generator,
     *,
-    size: tuple[int, int] = DEFAULT_SIZE,
-    richness: float = 1.0,
+    richness: float,
+    aspect: float,
+    height_px: int = PANEL_PX,
     base_rgb: tuple[int, int, int] | None = None,
 ) -> np.ndarray:
-    """Draw a label texture.
+    """A label wrapped once around a body of revolution (``uv="cylindrical"``).
 
     Parameters
     ----------
     rng : numpy.random.Generator
-        All layout and colour choices come from it (same state -> same image).
-    size : (height, width) pixels
+        All layout, content and colour choices come from it (same state -> same image).
     richness : float in [0, 1]
-        0 = plain base colour; about 0.3 = a few bands; 1 = bands, several text rows, logos and
-        a barcode.
+        See the module docstring.
+    aspect : float > 0
+        Label width / height on the object (circumference / height), so that print is not
+        stretched; the texture width is ``aspect * height_px`` clipped to
+        [``height_px``, :data:`MAX_TEXTURE_PX`].
+    height_px : int
+        Texture height in pixels (>= :data:`PANEL_PX` for the realism the renderers expect).
     base_rgb : (3,) ints, optional
         Background colour; drawn from ``rng`` when not given.
 
     Returns
     -------
-    (height, width, 3) uint8
+    (height_px, width_px, 3) uint8, row 0 = top of the label (v = 1)
     """
+    _check_richness(richness)
+    if not aspect > 0.0:
+        raise ValueError(f"aspect must be > 0 (label width / height); got {aspect!r}")
+    width = int(np.clip(round(aspect * height_px), height_px, MAX_TEXTURE_PX))
+    colours = palette(rng, base_rgb=base_rgb)
+    return _panel(rng, (height_px, width), richness, colours, role="wrap")
+
+
+def box_label(
+    rng: np.random.Generator,
+    *,
+    richness: float,
+    extent_m: tuple[float, float, float],
+    cell_px: int = PANEL_PX,
+    base_rgb: tuple[int, int, int] | None = None,
+) -> np.ndarray:
+    """Six panels in the 3 x 2 atlas of ``uv="box"``: image top row +x, -x, +y; bottom row -y, +z, -z.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    richness : float in [0, 1]
+    extent_m : (3,) floats
+        Bounding-box size of the object along x, y, z, metres: each panel is drawn at its
+        face's aspect ratio and then fitted to its ``cell_px`` square cell, so print keeps its
+        proportions on the object. The two largest faces carry the front and back artwork.
+    cell_px : int
+        Side of each atlas cell in pixels.
+    base_rgb : (3,) ints, optional
+
+    Returns
+    -------
+    (2 * cell_px, 3 * cell_px, 3) uint8
+    """
+    _check_richness(richness)
+    extent = np.asarray(extent_m, dtype=np.float64).reshape(-1)
+    if extent.shape != (3,) or not np.all(extent > 0.0):
+        raise ValueError(f"extent_m must be 3 positive sizes in metres; got {extent_m!r}")
+    colours = palette(rng, base_rgb=base_rgb)
+    atlas = np.empty((2 * cell_px, 3 * cell_px, 3), dtype=np.uint8)
+    areas = [extent[u] * extent[v] for _, (u, v), _ in _BOX_FACES]
+    order = np.argsort(areas, kind="stable")[::-1]
+    roles = {int(order[0]): "front", int(order[1]): "back"}
+    for face, ((row, col), (u, v), mirrored) in enumerate(_BOX_FACES):
+        aspect = extent[u] / extent[v]
+        size = (cell_px, int(round(cell_px * aspect))) if aspect >= 1.0 else (int(round(cell_px / aspect)), cell_px)
+        panel = _panel(rng, size, richness, colours, role=roles.get(face, "side"))
+        if mirrored:
+            panel = panel[:, ::-1]
+        if panel.shape[:2] != (cell_px, cell_px):
+            panel = cv2.resize(panel, (cell_px, cell_px), interpolation=cv2.INTER_AREA)
+        atlas[row * cell_px : (row + 1) * cell_px, col * cell_px : (col + 1) * cell_px] = panel
+    return atlas
+
+
+def _check_richness(richness: float) -> None:
     if not 0.0 <= richness <= 1.0:
         raise ValueError(f"richness must be in [0, 1]; got {richness!r}")
+
+
+def _panel(rng: np.random.Generator, size: tuple[int, int], richness: float, colours: Palette, *, role: str) -> np.ndarray:
+    """One panel (height, width): background, then artwork in cells of a random guillotine layout."""
     height, width = size
-    base = base_rgb if base_rgb is not None else _colour(rng, light=True)
-    image = Image.new("RGB", (width, height), tuple(int(c) for c in base))
-    draw = ImageDraw.Draw(image)
+    image = Image.new("RGB", (width, height), colours.background)
     if richness <= 0.0:
         return np.asarray(image, dtype=np.uint8).copy()
-
-    n_bands = 1 + int(round(3 * richness))
-    for _ in range(n_bands):
-        y0 = int(rng.uniform(0, 0.9) * height)
-        band_h = int(rng.uniform(0.04, 0.18) * height)
-        draw.rectangle([0, y0, width, y0 + band_h], fill=_colour(rng))
-
-    n_rows = int(round(8 * richness))
-    for _ in range(n_rows):
-        _text_row(draw, rng, width, height)
-
-    n_logos = int(round(4 * richness))
-    for _ in range(n_logos):
-        cx, cy = rng.uniform(0.05, 0.95) * width, rng.uniform(0.1, 0.9) * height
-        r = rng.uniform(0.04, 0.12) * height
-        if rng.uniform() < 0.5:
-            draw.ellipse([cx - r, cy - r, cx + r, cy + r], fill=_colour(rng), outline=_colour(rng, light=False), width=4)
-        else:
-            n = int(rng.integers(3, 7))
-            angles = np.linspace(0, 2 * np.pi, 2 * n, endpoint=False) + rng.uniform(0, np.pi)
-            radii = np.where(np.arange(2 * n) % 2 == 0, r, 0.45 * r)
-            draw.polygon([(cx + q * np.cos(a), cy + q * np.sin(a)) for q, a in zip(radii, angles)], fill=_colour(rng))
-
-    if richness >= 0.5:
-        _barcode(draw, rng, width, height)
+    _background(image, rng, richness, colours)
+    kinds = _artwork(rng, richness, role, width / height)
+    margin = int(0.04 * min(width, height))
+    cells = _guillotine(rng, (margin, margin, width - margin, height - margin), len(kinds))
+    # Big artwork into big cells: cells by area, artwork in the order it was listed (largest first).
+    cells.sort(key=lambda c: -(c[2] - c[0]) * (c[3] - c[1]))
+    for kind, cell in zip(kinds, cells):
+        _DRAW[kind](image, rng, cell, colours)
     return np.asarray(image, dtype=np.uint8).copy()
 
 
-def _text_row(draw: ImageDraw.ImageDraw, rng: np.random.Generator, width: int, height: int) -> None:
-    """A row of glyph-like marks: words of small rectangles and strokes of varying width."""
-    glyph_h = rng.uniform(0.02, 0.06) * height
-    x = rng.uniform(0.0, 0.5) * width
-    y = rng.uniform(0.05, 0.92) * height
-    end = min(width, x + rng.uniform(0.2, 0.6) * width)
-    ink = _colour(rng, light=False)
-    while x < end:
-        for _ in range(int(rng.integers(2, 9))):
-            glyph_w = glyph_h * rng.uniform(0.35, 0.8)
-            kind = rng.integers(0, 3)
-            if kind == 0:
-                draw.rectangle([x, y, x + glyph_w, y + glyph_h], outline=ink, width=max(1, int(glyph_h / 6)))
-            elif kind == 1:
-                draw.ellipse([x, y, x + glyph_w, y + glyph_h], outline=ink, width=max(1, int(glyph_h / 6)))
-            else:
-                draw.line([x, y + glyph_h, x + glyph_w, y], fill=ink, width=max(1, int(glyph_h / 5)))
-            x += glyph_w * 1.25
-        x += glyph_h * 0.9
+def _artwork(rng: np.random.Generator, richness: float, role: str, panels: float) -> list[str]:
+    """Kinds of artwork on a panel, largest first; ``panels`` = width / height of the panel."""
+    front = role in ("front", "wrap")
+    info = role in ("back", "side", "wrap")
+    scale = max(1.0, panels)
+    kinds = []
+    if richness >= PHOTO_FROM and front:
+        kinds += ["photo"] * (1 + int(richness >= CODE_FROM and panels >= 2.0))
+    if richness >= PHOTO_FROM and role == "back":
+        kinds.append("photo")
+    if richness >= BRAND_FROM and role != "side":
+        kinds.append("brand")
+    if richness >= SMALL_PRINT_FROM and info:
+        kinds.append("small_print")
+    kinds += ["text"] * int(round(3.0 * richness * scale * rng.uniform(0.7, 1.3)))
+    kinds += ["logo"] * int(round(2.0 * richness * scale * rng.uniform(0.5, 1.0)))
+    if richness >= BARCODE_FROM and info:
+        kinds.append("barcode")
+    if richness >= CODE_FROM and info:
+        kinds.append("code")
+    if role == "side" and not kinds and richness > 0.0:
+        kinds.append("text")
+    return kinds
 
 
-def _barcode(draw: ImageDraw.ImageDraw, rng: np.random.Generator, width: int, height: int) -> None:
-    """A black-on-white barcode block."""
-    bw, bh = 0.12 * width, 0.14 * height
-    x0, y0 = rng.uniform(0.05, 0.8) * width, rng.uniform(0.1, 0.8) * height
-    draw.rectangle([x0 - 6, y0 - 6, x0 + bw + 6, y0 + bh + 6], fill=(255, 255, 255))
-    x = x0
-    while x < x0 + bw:
-        bar = rng.uniform(1.0, 5.0)
-        draw.rectangle([x, y0, x + bar, y0 + bh], fill=(10, 10, 10))
-        x += bar + rng.uniform(1.0, 5.0)
+def _guillotine(rng: np.random.Generator, box: tuple[int, int, int, int], count: int) -> list[tuple[int, int, int, int]]:
+    """Split ``box`` (x0, y0, x1, y1) into ``count`` cells: cut the largest cell across its long side."""
+    cells = [box]
+    while len(cells) < count:
+        cells.sort(key=lambda c: (c[2] - c[0]) * (c[3] - c[1]))
+        x0, y0, x1, y1 = cells.pop()
+        t = rng.uniform(0.35, 0.65)
+        if x1 - x0 >= y1 - y0:
+            xm = int(x0 + t * (x1 - x0))
+            cells += [(x0, y0, xm, y1), (xm, y0, x1, y1)]
+        else:
+            ym = int(y0 + t * (y1 - y0))
+            cells += [(x0, y0, x1, ym), (x0, ym, x1, y1)]
+    return cells
+
+
+def _background(image: Image.Image, rng: np.random.Generator, richness: float, colours: Palette) -> None:
+    """Gradient towards the second colour, colour bands (straight or slanted), a fine pattern when busy."""
+    width, height = image.size
+    t = np.linspace(0.0, 1.0, height if rng.uniform() < 0.6 else width, dtype=np.float32)
+    strength = min(1.0, 1.5 * richness) * rng.uniform(0.4, 1.0)
+    ramp = np.asarray(colours.background, np.float32) + strength * t[:, None] * (
+        np.asarray(colours.background2, np.float32) - np.asarray(colours.background, np.float32)
+    )
+    ramp = ramp.clip(0, 255).astype(np.uint8)
+    grid = np.broadcast_to(ramp[:, None, :], (height, width, 3)) if len(t) == height else np.broadcast_to(ramp[None], (height, width, 3))
+    image.paste(Image.fromarray(np.ascontiguousarray(grid)))
+    draw = ImageDraw.Draw(image)
+    for _ in range(int(round(3 * richness))):
+        y0 = rng.uniform(0.0, 0.9) * height
+        band = rng.uniform(0.03, 0.15) * height
+        slant = rng.uniform(-0.15, 0.15) * height if rng.uniform() < 0.5 else 0.0
+        colour = colours.accents[int(rng.integers(0, len(colours.accents)))]
+        draw.polygon([(0, y0), (width, y0 + slant), (width, y0 + slant + band), (0, y0 + band)], fill=colour)
+    if richness >= PATTERN_FROM:
+        step = int(rng.integers(10, 22))
+        x0, y0 = rng.uniform(0, 0.5) * width, rng.uniform(0, 0.5) * height
+        x1, y1 = x0 + rng.uniform(0.3, 0.5) * width, y0 + rng.uniform(0.3, 0.5) * height
+        dot = colours.accents[int(rng.integers(0, len(colours.accents)))]
+        for y in np.arange(y0, y1, step):
+            for x in np.arange(x0 + (step / 2 if int((y - y0) / step) % 2 else 0), x1, step):
+                r = 0.22 * step * (1.0 + (x - x0) / max(x1 - x0, 1.0))
+                draw.ellipse([x - r, y - r, x + r, y + r], fill=dot)
+
+
+def _fit_font(draw: ImageDraw.ImageDraw, font_index: int, text: str, max_w: float, max_h: float):
+    """The largest size of font ``font_index`` at which ``text`` fits into max_w x max_h pixels."""
+    size = max(6, int(max_h))
+    font = print_sources.font(font_index, size)
+    length = font.getlength(text)
+    if length > max_w:
+        size = max(6, int(size * max_w / length))
+        font = print_sources.font(font_index, size)
+    return font
+
+
+def _cell_canvas(cell: tuple[int, int, int, int], *, rotate: bool) -> Image.Image:
+    w, h = cell[2] - cell[0], cell[3] - cell[1]
+    return Image.new("RGBA", (h, w) if rotate else (w, h), (0, 0, 0, 0))
+
+
+def _paste(image: Image.Image, canvas: Image.Image, cell: tuple[int, int, int, int], *, rotate: bool) -> None:
+    if rotate:
+        canvas = canvas.transpose(Image.Transpose.ROTATE_90)
+    image.paste(canvas, (cell[0], cell[1]), canvas)
+
+
+def _draw_brand(image: Image.Image, rng: np.random.Generator, cell, colours: Palette) -> None:
+    """The brand name in large bold type, on a rounded backdrop half of the time; vertical in tall cells."""
+    rotate = (cell[3] - cell[1]) > 1.6 * (cell[2] - cell[0])
+    canvas = _cell_canvas(cell, rotate=rotate)
+    draw = ImageDraw.Draw(canvas)
+    w, h = canvas.size
+    name = print_marks.word(rng, syllables=(2, 3)).upper() if rng.uniform() < 0.5 else print_marks.word(rng, syllables=(2, 4)).capitalize()
+    font = _fit_font(draw, int(rng.choice([1, 4, 2])), name, 0.9 * w, 0.6 * h)
+    left, top, right, bottom = draw.textbbox((0, 0), name, font=font)
+    x, y = (w - (right - left)) / 2 - left, (h - (bottom - top)) / 2 - top
+    ink = colours.accents[int(rng.integers(0, 3))] if rng.uniform() < 0.5 else colours.ink
+    if rng.uniform() < 0.5:
+        pad = 0.15 * (bottom - top)
+        backdrop = colours.background if ink != colours.background else colours.background2
+        draw.rounded_rectangle([x + left - 2 * pad, y + top - pad, x + right + 2 * pad, y + bottom + pad], radius=pad, fill=backdrop)
+    draw.text((x, y), name, font=font, fill=ink)
+    _paste(image, canvas, cell, rotate=rotate)
+
+
+def _draw_text(image: Image.Image, rng: np.random.Generator, cell, colours: Palette) -> None:
+    """A few lines of running text in one font and size (size from the cell height)."""
+    rotate = (cell[3] - cell[1]) > 2.5 * (cell[2] - cell[0]) and rng.uniform() < 0.5
+    canvas = _cell_canvas(cell, rotate=rotate)
+    draw = ImageDraw.Draw(canvas)
+    w, h = canvas.size
+    lines = int(rng.integers(1, 6))
+    size = int(np.clip(h / (1.35 * lines), 10, 90))
+    font = print_sources.font(int(rng.integers(0, len(print_sources.FONTS))), size)
+    ink = colours.ink if rng.uniform() < 0.7 else colours.accents[int(rng.integers(0, 3))]
+    y = 0.0
+    while y + size <= h:
+        text = print_marks.sentence(rng)
+        while text and font.getlength(text) > w:
+            text = text[: int(len(text) * w / font.getlength(text)) - 1]
+        draw.text((0, y), text, font=font, fill=ink)
+        y += 1.35 * size
+        if rng.uniform() < 0.15:
+            break
+    _paste(image, canvas, cell, rotate=rotate)
+
+
+def _draw_small_print(image: Image.Image, rng: np.random.Generator, cell, colours: Palette) -> None:
+    """Dense small print on a light box: a nutrition-style table with rules, then an ingredients list."""
+    x0, y0, x1, y1 = cell
+    draw = ImageDraw.Draw(image)
+    draw.rectangle([x0, y0, x1, y1], fill=(248, 248, 244), outline=colours.ink, width=2)
+    size = int(rng.integers(11, 18))
+    font, bold = print_sources.font(0, size), print_sources.font(1, size)
+    y, pad = y0 + size * 0.5, size * 0.6
+    rows = int(rng.integers(3, 9))
+    for i in range(rows):
+        if y + size > y1 - pad:
+            break
+        draw.text((x0 + pad, y), print_marks.word(rng).capitalize(), font=bold if i == 0 else font, fill=(20, 20, 20))
+        value = f"{rng.uniform(0, 300):.1f} {('g', 'kJ', 'mg', '%')[int(rng.integers(0, 4))]}"
+        draw.text((x1 - pad - font.getlength(value), y), value, font=font, fill=(20, 20, 20))
+        y += 1.3 * size
+        draw.line([x0 + pad, y - 0.15 * size, x1 - pad, y - 0.15 * size], fill=(60, 60, 60), width=1)
+    while y + size <= y1 - pad:
+        text = print_marks.sentence(rng, words=(6, 14))
+        while text and font.getlength(text) > x1 - x0 - 2 * pad:
+            text = text[:-1]
+        draw.text((x0 + pad, y), text, font=font, fill=(30, 30, 30))
+        y += 1.25 * size
+
+
+def _draw_logo(image: Image.Image, rng: np.random.Generator, cell, colours: Palette) -> None:
+    """A procedural logo, with a short word under it half of the time."""
+    x0, y0, x1, y1 = cell
+    draw = ImageDraw.Draw(image)
+    radius = 0.42 * min(x1 - x0, y1 - y0)
+    with_word = rng.uniform() < 0.5 and (y1 - y0) > 1.2 * (x1 - x0) * 0.6
+    cy = y0 + (0.42 if with_word else 0.5) * (y1 - y0)
+    if with_word:
+        radius *= 0.75
+    chosen = [colours.accents[int(i)] for i in rng.permutation(3)]
+    print_marks.draw_logo(draw, rng, ((x0 + x1) / 2, cy), radius, (chosen[0], chosen[1], colours.ink))
+    if with_word:
+        text = print_marks.word(rng, syllables=(2, 3)).upper()
+        font = _fit_font(draw, 1, text, 0.9 * (x1 - x0), 0.14 * (y1 - y0))
+        draw.text(((x0 + x1) / 2, cy + radius * 1.1), text, font=font, fill=colours.ink, anchor="mt")
+
+
+def _draw_photo(image: Image.Image, rng: np.random.Generator, cell, colours: Palette) -> None:
+    """A random crop of one of the shipped photographs, fitted to the cell, with a frame or rounded corners."""
+    x0, y0, x1, y1 = cell
+    w, h = x1 - x0, y1 - y0
+    source = print_sources.photo(int(rng.integers(0, len(print_sources.PHOTOS))))
+    sh, sw = source.shape[:2]
+    scale = rng.uniform(0.45, 1.0)
+    ch = int(min(sh, sw * h / w) * scale)
+    cw = int(ch * w / h)
+    top, left = int(rng.integers(0, sh - ch + 1)), int(rng.integers(0, sw - cw + 1))
+    crop = source[top : top + ch, left : left + cw]
+    if rng.uniform() < 0.5:
+        crop = crop[:, ::-1]
+    picture = cv2.resize(np.ascontiguousarray(crop), (w, h), interpolation=cv2.INTER_AREA if cw > w else cv2.INTER_CUBIC)
+    mask = Image.new("L", (w, h), 0)
+    ImageDraw.Draw(mask).rounded_rectangle([0, 0, w - 1, h - 1], radius=int(rng.uniform(0.0, 0.2) * min(w, h)), fill=255)
+    image.paste(Image.fromarray(picture), (x0, y0), mask)
+    if rng.uniform() < 0.5:
+        ImageDraw.Draw(image).rectangle([x0, y0, x1 - 1, y1 - 1], outline=colours.ink, width=max(2, min(w, h) // 60))
+
+
+def _draw_barcode(image: Image.Image, rng: np.random.Generator, cell, colours: Palette) -> None:
+    """An EAN-13 barcode with its digits on a white quiet zone, as large as the cell allows."""
+    x0, y0, x1, y1 = cell
+    w, h = x1 - x0, y1 - y0
+    code = print_marks.random_ean13(rng)
+    bars = print_marks.ean13_modules(code)
+    module = max(1, int(min(w / 113.0, h / 60.0)))  # 95 modules + 2 x 9 quiet zone; height ~ 0.5 width
+    bw, bh = 113 * module, int(min(h, 0.55 * 113 * module))
+    bx, by = x0 + (w - bw) // 2, y0 + (h - bh) // 2
+    draw = ImageDraw.Draw(image)
+    draw.rectangle([bx, by, bx + bw, by + bh], fill=(255, 255, 255))
+    digits_h = int(0.16 * bh)
+    print_marks.draw_modules(draw, bars[None, :], (bx + 9 * module, by + module * 3, bx + 104 * module, by + bh - digits_h), (15, 15, 15))
+    font = print_sources.font(5, max(6, int(0.9 * digits_h)))
+    draw.text((bx + bw / 2, by + bh - 0.05 * digits_h), f"{code[0]} {code[1:7]} {code[7:]}", font=font, fill=(15, 15, 15), anchor="mb")
+
+
+def _draw_code(image: Image.Image, rng: np.random.Generator, cell, colours: Palette) -> None:
+    """A QR-like block with a white quiet zone."""
+    x0, y0, x1, y1 = cell
+    modules = print_marks.qr_like_modules(rng, size=int(rng.choice([21, 25, 29])))
+    n = modules.shape[0] + 8
+    module = max(1, int(min(x1 - x0, y1 - y0) / n))
+    side = n * module
+    bx, by = x0 + (x1 - x0 - side) // 2, y0 + (y1 - y0 - side) // 2
+    draw = ImageDraw.Draw(image)
+    draw.rectangle([bx, by, bx + side, by + side], fill=(255, 255, 255))
+    inner = 4 * module
+    print_marks.draw_modules(draw, modules, (bx + inner, by + inner, bx + side - inner, by + side - inner), (10, 10, 10))
+
+
+_DRAW = {
+    "brand": _draw_brand,
+    "text": _draw_text,
+    "small_print": _draw_small_print,
+    "logo": _draw_logo,
+    "photo": _draw_photo,
+    "barcode": _draw_barcode,
+    "code": _draw_code,
+}

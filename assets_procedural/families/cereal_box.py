@@ -19,11 +19,11 @@ from typing import Mapping
 import numpy as np
 
 from assets_procedural.asset import Symmetries
-from assets_procedural.geometry import box, finish_visual, rigid, rotation_matrix
+from assets_procedural.geometry import box, extent_m, finish_visual, rigid, rotation_matrix
 from assets_procedural.materials import LABEL
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
-from assets_procedural.texture import label_texture
+from assets_procedural.texture import box_label
 
 PARAMS = (
     ParamSpec("height", 0.2, 0.3, 0.28, "m", "height of the box (z)"),
@@ -52,7 +52,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     solid = box((w, d, h)).refine(_REFINE).warp_batch(push)
 
     richness = params["label_richness"]
-    texture = label_texture(rng, richness=richness)
+    texture = box_label(rng, richness=richness, extent_m=extent_m(solid))
     half_turns = tuple(rigid(rotation_matrix(axis, np.pi)) for axis in np.eye(3))
     symmetries = Symmetries(discrete=half_turns) if richness == 0.0 else Symmetries()
     return finish_visual(solid, uv="box", material=LABEL, texture_rgb=texture, symmetries=symmetries)

@@ -30,7 +30,7 @@ from assets_procedural.geometry import (
 from assets_procedural.materials import LABEL
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
-from assets_procedural.texture import label_texture
+from assets_procedural.texture import wrap_label
 
 PARAMS = (
     ParamSpec("rim_radius", 0.035, 0.05, 0.041, "m", "outer radius of the body at the rim"),
@@ -118,7 +118,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     solid = body + (handle - cavity)
     convex_parts = _collision_parts(body, path, (0.5 * t, 0.5 * width), r_bot, slope, w, z_floor, grow)
 
-    texture = label_texture(rng, richness=params["label_richness"])
+    texture = wrap_label(rng, richness=params["label_richness"], aspect=np.pi * (r_top + r_bot) / h)
     return finish_visual(
         solid,
         uv="cylindrical",

@@ -17,11 +17,11 @@ from typing import Mapping
 import numpy as np
 
 from assets_procedural.asset import Symmetries
-from assets_procedural.geometry import extrude, finish_visual, revolve, rigid, rotation_matrix, transformed
+from assets_procedural.geometry import extent_m, extrude, finish_visual, revolve, rigid, rotation_matrix, transformed
 from assets_procedural.materials import LABEL
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
-from assets_procedural.texture import label_texture
+from assets_procedural.texture import box_label
 
 PARAMS = (
     ParamSpec("width", 0.065, 0.1, 0.09, "m", "carton width along x (the cap is shifted along it)"),
@@ -74,7 +74,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     )
     parts = [body, transformed(flange, place_cap), transformed(cap_top, place_cap)]
 
-    texture = label_texture(rng, richness=params["label_richness"])
+    texture = box_label(rng, richness=params["label_richness"], extent_m=extent_m(solid))
     return finish_visual(
         solid, uv="box", material=LABEL, texture_rgb=texture, symmetries=Symmetries(), convex_parts=parts
     )

@@ -17,11 +17,11 @@ from typing import Mapping
 import numpy as np
 
 from assets_procedural.asset import Symmetries
-from assets_procedural.geometry import extrude, finish_visual, rigid, rotational_symmetries, transformed
+from assets_procedural.geometry import extent_m, extrude, finish_visual, rigid, rotational_symmetries, transformed
 from assets_procedural.materials import LABEL
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
-from assets_procedural.texture import label_texture
+from assets_procedural.texture import box_label
 
 PARAMS = (
     ParamSpec("side", 0.06, 0.1, 0.07, "m", "side of the square base"),
@@ -60,7 +60,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     parts = [transformed(extrude(roof, a), place), transformed(extrude(fin, a), place)]
 
     richness = params["label_richness"]
-    texture = label_texture(rng, richness=richness)
+    texture = box_label(rng, richness=richness, extent_m=extent_m(solid))
     symmetries = (
         Symmetries(discrete=rotational_symmetries((0.0, 0.0, 1.0), 2)) if richness == 0.0 else Symmetries()
     )

@@ -19,11 +19,11 @@ from typing import Mapping
 import numpy as np
 
 from assets_procedural.asset import Symmetries
-from assets_procedural.geometry import box, finish_visual, hulls_in_cells, revolve, rigid, transformed
+from assets_procedural.geometry import box, ellipse_perimeter, finish_visual, hulls_in_cells, revolve, rigid, transformed
 from assets_procedural.materials import LABEL
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
-from assets_procedural.texture import label_texture
+from assets_procedural.texture import wrap_label
 
 PARAMS = (
     ParamSpec("height", 0.15, 0.25, 0.2, "m", "overall height, base to cap top"),
@@ -83,7 +83,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     slabs = [box((1.0, 1.0, z1 - z0)).translate((0.0, 0.0, 0.5 * (z0 + z1))) for z0, z1 in zip(levels[:-1], levels[1:])]
     parts = hulls_in_cells(body, slabs) + [neck, cap, lip]
 
-    texture = label_texture(rng, richness=params["label_richness"])
+    texture = wrap_label(rng, richness=params["label_richness"], aspect=ellipse_perimeter(r, aspect * r) / params["height"])
     return finish_visual(
         solid, uv="cylindrical", material=LABEL, texture_rgb=texture, symmetries=Symmetries(), convex_parts=parts
     )

@@ -16,7 +16,7 @@ from assets_procedural.geometry import finish_visual, revolve
 from assets_procedural.materials import LABEL
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
-from assets_procedural.texture import label_texture
+from assets_procedural.texture import wrap_label
 
 PARAMS = (
     ParamSpec("radius", 0.026, 0.04, 0.033, "m", "outer radius of the body"),
@@ -43,7 +43,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     ]
     solid = revolve(profile)
     richness = params["label_richness"]
-    texture = label_texture(rng, richness=richness)
+    texture = wrap_label(rng, richness=richness, aspect=2.0 * np.pi * r / h)
     symmetries = Symmetries(
         continuous=(ContinuousSymmetry(axis=np.array([0.0, 0.0, 1.0]), offset_m=np.zeros(3)),)
     ) if richness == 0.0 else Symmetries()

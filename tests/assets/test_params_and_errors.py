@@ -32,18 +32,3 @@ def test_visual_model_arrays_are_read_only():
     _, visual, _ = ap.recipe("soda_can").visual(None, np.random.default_rng(0))
     with pytest.raises(ValueError):
         visual.vertices_m[0, 0] = 1.0
-
-
-def test_texture_is_deterministic_and_richness_scales_structure():
-    from assets_procedural.texture import label_texture
-
-    a = label_texture(np.random.default_rng(3), richness=1.0)
-    b = label_texture(np.random.default_rng(3), richness=1.0)
-    np.testing.assert_array_equal(a, b)
-    plain = label_texture(np.random.default_rng(3), richness=0.0)
-    low = label_texture(np.random.default_rng(3), richness=0.3)
-    assert plain.reshape(-1, 3).std(axis=0).max() == 0.0
-    grad = lambda im: np.abs(np.diff(im.astype(float), axis=1)).mean()
-    assert grad(plain) < grad(low) < grad(a)
-    with pytest.raises(ValueError, match=r"richness must be in \[0, 1\]; got 2"):
-        label_texture(np.random.default_rng(0), richness=2)

@@ -75,3 +75,35 @@ def test_unknown_renderer_is_named(pile):
     assets, scene = pile
     with pytest.raises(ValueError, match="unknown renderer 'vulkan'; choose one of"):
         open_renderer("vulkan", assets, scene, width=32, height=32)
+
+
+def _checker_cube(size_m: float, texture_px: int):
+    import assets_procedural as ap
+    from assets_procedural.geometry import box, finish_visual
+    from assets_procedural.materials import LABEL
+
+    checker = ((np.indices((texture_px, texture_px)).sum(axis=0) % 2) * 255).astype(np.uint8)
+    visual, symmetries = finish_visual(
+        box((size_m, size_m, size_m)), uv="box", material=LABEL, texture_rgb=np.repeat(checker[..., None], 3, axis=2),
+        symmetries=ap.Symmetries(),
+    )
+    return ap.ObjectAsset("checker", {}, visual, symmetries, (visual.vertices_m,), True)
+
+
+@pytest.mark.parametrize("backend", ["mujoco", "pyrender"])
+def test_textures_are_mip_mapped(backend):
+    """A 1-pixel checkerboard seen from afar averages to grey (mip-maps) instead of aliasing."""
+    from binsim.scene import InstanceState, SceneState
+
+    asset = _checker_cube(0.1, 1536)
+    pose = np.eye(4)
+    pose[2, 3] = 0.06
+    scene = SceneState((InstanceState(1, pose),), Container("table", (0.3, 0.3), 0.0, 0.01), 0.0, 1)
+    K = np.array([[300.0, 0, 79.5], [0, 300.0, 59.5], [0, 0, 1]])
+    camera = Camera(K=K, width=160, height=120, world_to_cam=look_at(np.array([0.0, -0.02, 0.9]), np.array([0.0, 0.0, 0.06])))
+    with open_renderer(backend, {1: asset}, scene, width=160, height=120) as renderer:
+        frame = renderer.render(camera, Lighting(lights=(), ambient=0.6))
+    top = frame.instance_ids == 1
+    assert top.sum() > 400
+    gray = frame.rgb[top].astype(float).mean(axis=1)
+    assert gray.std() < 12.0, gray.std()  # aliasing would give a spread of tens of levels
