@@ -82,7 +82,7 @@ def look_at(eye_m: np.ndarray, target_m: np.ndarray, *, up_hint=(0.0, 0.0, 1.0))
     up = np.asarray(up_hint, float)
     if abs(z @ up) > 0.999:
         up = np.array([0.0, 1.0, 0.0])
-    x = np.cross(z, -up)
+    x = np.cross(-up, z)  # image x = (image down) x (forward), image down ~ -up
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
     rot = np.stack([x, y, z])  # rows: camera axes in world coordinates
