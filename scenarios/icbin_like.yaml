@@ -6,6 +6,7 @@
 # 0.65 x 0.5 m bin with 0.2 m walls.
 name: icbin_like
 seed: 0
+label_richness: 1.0    # printed packaging as in the real dataset (0 plain .. 1 busy)
 objects:
   - family: coffee_cup
   - family: juice_carton

@@ -3,6 +3,7 @@
 # 2-6 single distractors (metal parts: the families that are not targets), PrimeSense Carmine.
 name: icmi_like
 seed: 0
+label_richness: 1.0    # printed packaging as in the real dataset (0 plain .. 1 busy)
 objects:
   - family: coffee_cup
   - family: juice_carton

@@ -1,11 +1,13 @@
-# A small scene set (the base of the README's main job, sweep_demo.yaml): 4-5 textured juice
-# cartons in a tote, seen from above at 480 x 360 with an ideal sensor. About a minute per
+# A small scene set (the base of the README's main job, sweep_demo.yaml): 4-5 juice cartons
+# printed as real ones are (label_richness 1: brand name, photographs, text, barcode, each face
+# different) in a tote, seen from above at 480 x 360 with an ideal sensor. About a minute per
 # image for PROSE (synchronisation dominates), a second for generation, on 2 cores.
 name: quick
 seed: 0
 objects:
   - family: juice_carton
     params: {height: 0.14, width: 0.08}
+label_richness: 1.0    # 0 = plain colour (the carton's geometric symmetries hold), 1 = busy print
 instances: [4, 5]
 placement:
   mode: bin
