@@ -1,10 +1,15 @@
-"""Seconds per scene split into physics / render / write.
+"""Seconds per scene split into physics / render / write, and seconds per rendered image.
 
-For 10, 30 and 60 instances of a convex family (soda_can, one hull) and a non-convex one
-(hex_nut, CoACD pieces), both renderers, at 640x480 and 1440x1080. Medians over repeats;
-physics is timed once per (family, count) and seed, rendering per renderer and resolution.
+For 10, 30 and 60 instances of a convex family (soda_can, one hull, a label texture) and a
+non-convex one (hex_nut, CoACD pieces), both renderers, at 640x480 and 1440x1080. Medians
+over repeats; physics is timed once per (family, count) and seed, rendering per renderer and
+resolution. ``render s`` = renderer set-up (model, textures) + the first view; ``view s`` = a
+further view of the same scene (rgb, depth, ids, amodal masks). Lights: one view's draw of
+the ``--lighting`` presets (``binsim.lighting``; default: the scenario default, which casts
+shadows); ``--no-shadows`` turns shadows off.
 
 Usage: .venv/bin/python benchmarks/bench_generate.py [--repeats N] [--counts 10 30 60]
+       [--families soda_can hex_nut] [--renderers mujoco pyrender] [--lighting PRESET ...] [--no-shadows]
 """
 
 from __future__ import annotations
@@ -25,9 +30,9 @@ import assets_procedural as ap  # noqa: E402
 from binsim.bop.writer import SceneRecord, ViewRecord, write_scene  # noqa: E402
 from binsim.camera import sample_camera  # noqa: E402
 from binsim.config import CameraConfig, PhysicsConfig  # noqa: E402
+from binsim.lighting import LightingConfig, sample_lighting  # noqa: E402
 from binsim.physics import settle_pile  # noqa: E402
 from binsim.render import open_renderer  # noqa: E402
-from binsim.render.base import sample_lighting  # noqa: E402
 from binsim.scene import Container  # noqa: E402
 
 BIN = Container("bin", (0.6, 0.4), 0.25, 0.01)
@@ -40,10 +45,14 @@ def main() -> None:
     parser.add_argument("--counts", type=int, nargs="+", default=[10, 30, 60])
     parser.add_argument("--families", nargs="+", default=["soda_can", "hex_nut"])
     parser.add_argument("--renderers", nargs="+", default=["mujoco", "pyrender"])
+    parser.add_argument("--lighting", nargs="+", default=list(LightingConfig.presets))
+    parser.add_argument("--no-shadows", action="store_true")
     args = parser.parse_args()
+    lighting_config = LightingConfig(presets=tuple(args.lighting), shadows=not args.no_shadows)
     print(describe_machine(("numpy", "mujoco")))
-    print(f"medians over {args.repeats} scenes; render = renderer set-up + one view (rgb, depth, ids, amodal masks)")
-    print(f"{'family':10s} {'n':>3s} {'geoms':>6s} {'physics s':>10s} {'renderer':>9s} {'res':>10s} {'render s':>9s} {'write s':>8s} {'total s':>8s}")
+    print(f"medians over {args.repeats} scenes; render = renderer set-up + one view (rgb, depth, ids, amodal masks); "
+          f"view = one more view; lighting {lighting_config}")
+    print(f"{'family':10s} {'n':>3s} {'geoms':>6s} {'physics s':>10s} {'renderer':>9s} {'res':>10s} {'render s':>9s} {'view s':>7s} {'write s':>8s} {'total s':>8s}")
     for family in args.families:
         asset = ap.recipe(family).build(None, np.random.default_rng(0))
         for count in args.counts:
@@ -58,24 +67,28 @@ def main() -> None:
             for renderer_name in args.renderers:
                 for res_name, (width, height, focal) in RESOLUTIONS.items():
                     config = CameraConfig(resolution=(width, height), fx=focal, fy=focal, distance_m=(0.9, 1.0), elevation_deg=(80, 90))
-                    render, write = [], []
+                    render, view, write = [], [], []
                     for seed, scene in enumerate(scenes):
                         rng = np.random.default_rng(seed)
-                        camera = sample_camera(config, BIN, rng=rng)
-                        lighting = sample_lighting((1, 3), (0.3, 0.7), (0.1, 0.3), rng=rng)
+                        cameras = [sample_camera(config, BIN, rng=rng) for _ in range(2)]
+                        lights = [sample_lighting(lighting_config, c, np.zeros(3), rng=rng) for c in cameras]
                         start = time.perf_counter()
                         with open_renderer(renderer_name, {1: asset}, scene, width=width, height=height) as renderer:
-                            frame = renderer.render(camera, lighting)
-                        render.append(time.perf_counter() - start)
+                            frame = renderer.render(cameras[0], lights[0])
+                            render.append(time.perf_counter() - start)
+                            start = time.perf_counter()
+                            renderer.render(cameras[1], lights[1])
+                            view.append(time.perf_counter() - start)
+                        camera = cameras[0]
                         view = ViewRecord(camera, frame.rgb, frame.depth_m, frame.depth_m, frame.instance_ids, frame.amodal_masks)
                         with tempfile.TemporaryDirectory() as tmp:
                             start = time.perf_counter()
                             write_scene(Path(tmp), "test", SceneRecord(0, scene, [view]), modality="rgb")
                             write.append(time.perf_counter() - start)
-                    p, r, w = np.median(physics), np.median(render), np.median(write)
+                    p, r, v, w = np.median(physics), np.median(render), np.median(view), np.median(write)
                     print(
                         f"{family:10s} {count:3d} {count * len(asset.collision_pieces):6d} {p:10.2f} {renderer_name:>9s} "
-                        f"{res_name:>10s} {r:9.2f} {w:8.2f} {p + r + w:8.2f}", flush=True,
+                        f"{res_name:>10s} {r:9.2f} {v:7.2f} {w:8.2f} {p + r + w:8.2f}", flush=True,
                     )
 
 

@@ -34,6 +34,7 @@ import yaml
 
 import assets_procedural as ap
 from assets_procedural.params import resolve_params
+from binsim.lighting import LIGHTING_KEYS, LightingConfig, read_lighting
 from binsim.sensors import SensorChoice, SensorParameterError, UnknownSensorError, get_sensor
 
 
@@ -200,25 +201,6 @@ class CameraConfig:
 
 
 @dataclass(frozen=True)
-class LightingConfig:
-    """Randomised lighting: a camera-side fill light plus ``lights`` directional lights.
-
-    Attributes
-    ----------
-    lights : (int, int)
-        Range of the number of extra lights above the scene.
-    intensity : (float, float)
-        Range of each light's diffuse intensity (0-1, MuJoCo units).
-    ambient : (float, float)
-        Range of the ambient term.
-    """
-
-    lights: tuple[int, int] = (1, 3)
-    intensity: tuple[float, float] = (0.3, 0.7)
-    ambient: tuple[float, float] = (0.1, 0.3)
-
-
-@dataclass(frozen=True)
 class PhysicsConfig:
     """Drop-and-settle settings (see ``binsim.physics``).
 
@@ -326,7 +308,7 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
         images_per_scene=top.integer("images_per_scene", 1, low=1, high=1000),
         placement=_placement(top, objects),
         camera=_camera(top, sensor),
-        lighting=_lighting(top),
+        lighting=read_lighting(top.child("lighting", LIGHTING_KEYS)),
         physics=_physics(top),
         sensor=sensor,
         source=source,
@@ -391,15 +373,6 @@ def _camera(top: KeyReader, sensor: SensorChoice) -> CameraConfig:
         elevation_deg=r.range("elevation_deg", [65.0, 90.0], low=10.0, high=90.0),
         azimuth_deg=r.range("azimuth_deg", [0.0, 360.0], low=-360.0, high=720.0),
         target_jitter_m=r.number("target_jitter_m", 0.02, low=0.0, high=1.0),
-    )
-
-
-def _lighting(top: KeyReader) -> LightingConfig:
-    r = top.child("lighting", tuple(f.name for f in fields(LightingConfig)))
-    return LightingConfig(
-        lights=r.range("lights", [1, 3], low=0, high=8, integer=True),
-        intensity=r.range("intensity", [0.3, 0.7], low=0.0, high=1.0),
-        ambient=r.range("ambient", [0.1, 0.3], low=0.0, high=1.0),
     )
 
 

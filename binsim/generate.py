@@ -34,7 +34,7 @@ from binsim.models import write_models_folder
 from binsim.physics import settle_pile
 from binsim.prench import annotate_image, model_samples
 from binsim.render import open_renderer
-from binsim.render.base import sample_lighting
+from binsim.lighting import sample_lighting
 from binsim.scene import Container
 from binsim.sensors import get_sensor
 
@@ -132,8 +132,7 @@ def build_scene(
     with open_renderer(options.renderer, assets, state, width=width, height=height) as renderer:
         for _ in range(scenario.images_per_scene):
             camera = sample_camera(scenario.camera, container, rng=view_rng)
-            light = scenario.lighting
-            lighting = sample_lighting(light.lights, light.intensity, light.ambient, rng=view_rng)
+            lighting = sample_lighting(scenario.lighting, camera, np.zeros(3), rng=view_rng)
             frame = renderer.render(camera, lighting)
             if not frame.instance_ids.any():
                 raise ValueError(

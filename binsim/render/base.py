@@ -14,24 +14,8 @@ import numpy as np
 from assets_procedural import ObjectAsset
 from assets_procedural.asset import readonly
 from binsim.camera import Camera
+from binsim.lighting import Light, Lighting  # noqa: F401  (the lights every renderer takes)
 from binsim.scene import SceneState
-
-
-@dataclass(frozen=True)
-class Light:
-    """A directional light. ``direction`` (3,) points from the light into the scene (world)."""
-
-    direction: np.ndarray
-    diffuse: float
-    specular: float = 0.3
-
-
-@dataclass(frozen=True)
-class Lighting:
-    """Lights of one view: directional lights plus an ambient term (0-1)."""
-
-    lights: tuple[Light, ...]
-    ambient: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,15 +127,3 @@ def instance_groups(
             groups.append([index])
             group_boxes.append([box])
     return groups
-
-
-def sample_lighting(
-    lights: tuple[int, int], intensity: tuple[float, float], ambient: tuple[float, float], *, rng: np.random.Generator
-) -> Lighting:
-    """Random directional lights from above (within 60 degrees of vertical) and an ambient term."""
-    out = []
-    for _ in range(int(rng.integers(lights[0], lights[1] + 1))):
-        tilt, azimuth = np.radians(rng.uniform(0.0, 60.0)), rng.uniform(0.0, 2 * np.pi)
-        direction = -np.array([np.sin(tilt) * np.cos(azimuth), np.sin(tilt) * np.sin(azimuth), np.cos(tilt)])
-        out.append(Light(direction=direction, diffuse=float(rng.uniform(*intensity))))
-    return Lighting(lights=tuple(out), ambient=float(rng.uniform(*ambient)))

@@ -86,7 +86,7 @@ class MujocoRenderer:
         ]
         model.cam_resolution[self._camera_id] = [self.width, self.height]
         if lighting is not None:
-            _apply_lighting(model, lighting)
+            _apply_lighting(self._mj, model, lighting)
         self._mj.mj_forward(model, self._data)
 
     def render(self, camera: Camera, lighting: Lighting) -> Frame:
@@ -136,21 +136,37 @@ class MujocoRenderer:
         return masks
 
 
-def _apply_lighting(model, lighting: Lighting) -> None:
+def _apply_lighting(mujoco, model, lighting: Lighting) -> None:
+    """Copy one view's lights into the model's light slots (colour, type, cone, shadows)."""
+    if len(lighting.lights) > model.nlight:
+        raise ValueError(f"a view has {len(lighting.lights)} lights; the MuJoCo backend supports at most {model.nlight}")
     model.light_active[:] = 0
-    for i, light in enumerate(lighting.lights[: model.nlight]):
+    for i, light in enumerate(lighting.lights):
+        colour = np.asarray(light.colour_rgb)
         model.light_active[i] = 1
-        model.light_dir[i] = light.direction / np.linalg.norm(light.direction)
-        model.light_diffuse[i] = [light.diffuse] * 3
-        model.light_specular[i] = [light.specular] * 3
+        model.light_type[i] = mujoco.mjtLightType.mjLIGHT_SPOT if light.is_spot else mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+        model.light_dir[i] = light.direction
+        # A directional light's shadow map is rendered from its position (MuJoCo): put it up-light of the scene.
+        model.light_pos[i] = light.position_m if light.is_spot else -DIRECTIONAL_SHADOW_DISTANCE_M * light.direction
+        model.light_cutoff[i] = light.cutoff_deg
+        model.light_exponent[i] = SPOT_EXPONENT
+        model.light_diffuse[i] = colour * light.diffuse
+        model.light_specular[i] = colour * light.specular
+        model.light_castshadow[i] = light.shadows
     model.vis.headlight.ambient[:] = [lighting.ambient] * 3
-    model.vis.headlight.diffuse[:] = [0.25] * 3
-    model.vis.headlight.specular[:] = [0.1] * 3
+    model.vis.headlight.diffuse[:] = [0.0] * 3
+    model.vis.headlight.specular[:] = [0.0] * 3
     model.vis.headlight.active = 1
 
 
 #: The most lights a view can have (MuJoCo lights are compiled into the model).
 MAX_LIGHTS = 8
+#: Side of the shadow map, pixels (only lights that cast shadows render one).
+SHADOW_PX = 2048
+#: Distance from the scene centre at which directional lights render their shadow maps, metres.
+DIRECTIONAL_SHADOW_DISTANCE_M = 2.0
+#: Spot-light falloff exponent inside the cone (MuJoCo's ``exponent``).
+SPOT_EXPONENT = 3.0
 
 
 def _build_model(mujoco, assets: Mapping[int, ObjectAsset], scene: SceneState, width: int, height: int):
@@ -159,7 +175,7 @@ def _build_model(mujoco, assets: Mapping[int, ObjectAsset], scene: SceneState, w
     spec.visual.global_.offheight = height
     spec.visual.map.znear = Z_NEAR_M
     spec.visual.map.zfar = Z_FAR_M
-    spec.visual.quality.shadowsize = 0
+    spec.visual.quality.shadowsize = SHADOW_PX
     spec.stat.extent = 1.0
     spec.compiler.degree = False
 

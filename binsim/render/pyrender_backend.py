@@ -23,6 +23,8 @@ from binsim.render.mujoco_backend import CONTAINER_RGBA, Z_FAR_M, Z_NEAR_M
 from binsim.scene import SceneState
 
 _GL_FROM_CV = np.diag([1.0, -1.0, -1.0, 1.0])
+#: pyrender light intensity per unit of MuJoCo-style diffuse intensity (directional: W/m^2).
+LIGHT_SCALE = 3.0
 #: Principal-point shift (pixels) from OpenCV's integer pixel centres to pyrender's colour pass ...
 _COLOUR_SHIFT_PX = (0.5, 0.5)
 #: ... and to its depth pass (MSAA sample 0 of the standard 4x pattern).
@@ -89,8 +91,9 @@ class PyrenderRenderer:
         primitive = pr.Primitive(
             positions=vertices.astype(np.float32),
             normals=normals.astype(np.float32),
-            # glTF-style sampling: v = 0 at the first image row; our UVs have v up.
-            texcoord_0=np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=1).astype(np.float32),
+            # pyrender flips the image rows when it uploads a texture (texture.py), so OpenGL's
+            # t = 0 is the last image row: our v-up UVs go in unchanged.
+            texcoord_0=uv.astype(np.float32),
             indices=faces.astype(np.uint32),
             material=material,
         )
@@ -136,20 +139,35 @@ class PyrenderRenderer:
             self._scene.remove_node(self._camera_node)
         self._camera_node = self._scene.add(cam, pose=camera.cam_to_world @ _GL_FROM_CV)
 
-    def _set_lights(self, lighting: Lighting) -> None:
+    def _set_lights(self, lighting: Lighting) -> int:
+        """Replace the scene's lights; returns the pyrender shadow flags the view needs."""
         pr = self._pr
         for node in self._light_nodes:
             self._scene.remove_node(node)
         self._light_nodes = []
+        flags = 0
         for light in lighting.lights:
-            z = -np.asarray(light.direction, float) / np.linalg.norm(light.direction)
+            z = -light.direction
             x = np.cross([0.0, 1.0, 0.0], z) if abs(z[1]) < 0.9 else np.cross([1.0, 0.0, 0.0], z)
             x /= np.linalg.norm(x)
             pose = np.eye(4)
             pose[:3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
-            node = self._scene.add(pr.DirectionalLight(color=np.ones(3), intensity=3.0 * light.diffuse), pose=pose)
-            self._light_nodes.append(node)
+            colour = np.asarray(light.colour_rgb)
+            if light.is_spot:
+                pose[:3, 3] = light.position_m
+                # pyrender's spot lights fall off with the squared distance; MuJoCo's do not:
+                # scale so that the scene centre gets the same irradiance as a directional light.
+                distance_sq = float(light.position_m @ light.position_m)
+                cutoff = np.radians(light.cutoff_deg)
+                source = pr.SpotLight(color=colour, intensity=LIGHT_SCALE * light.diffuse * distance_sq,
+                                      innerConeAngle=0.6 * cutoff, outerConeAngle=cutoff)
+                flags |= self._pr.RenderFlags.SHADOWS_SPOT if light.shadows else 0
+            else:
+                source = pr.DirectionalLight(color=colour, intensity=LIGHT_SCALE * light.diffuse)
+                flags |= self._pr.RenderFlags.SHADOWS_DIRECTIONAL if light.shadows else 0
+            self._light_nodes.append(self._scene.add(source, pose=pose))
         self._scene.ambient_light = np.full(3, lighting.ambient)
+        return flags
 
     def render(self, camera: Camera, lighting: Lighting) -> Frame:
         renderer = self._require_open()
@@ -158,11 +176,11 @@ class PyrenderRenderer:
                 f"camera resolution {camera.width}x{camera.height} differs from the renderer's "
                 f"{self.width}x{self.height}"
             )
-        self._set_lights(lighting)
+        shadow_flags = self._set_lights(lighting)
         self._place_camera(camera, _DEPTH_SHIFT_PX)
         depth = np.asarray(renderer.render(self._scene, flags=self._pr.RenderFlags.DEPTH_ONLY), dtype=np.float32)
         self._place_camera(camera, _COLOUR_SHIFT_PX)
-        colour, _ = renderer.render(self._scene)
+        colour, _ = renderer.render(self._scene, flags=self._pr.RenderFlags.NONE | shadow_flags)
         rgb = np.ascontiguousarray(colour[..., :3])
         everything = {node: _id_colour(0) for node in self._container_nodes}
         everything.update({node: _id_colour(k + 1) for k, node in enumerate(self._instance_nodes)})

@@ -107,3 +107,17 @@ def test_textures_are_mip_mapped(backend):
     assert top.sum() > 400
     gray = frame.rgb[top].astype(float).mean(axis=1)
     assert gray.std() < 12.0, gray.std()  # aliasing would give a spread of tens of levels
+
+
+def test_both_backends_put_the_label_the_same_way_round(request):
+    """The same textured carton in both renderers: the printed label must coincide pixel for pixel."""
+    import assets_procedural as ap
+    from binsim.realism import render_pair
+
+    carton = ap.recipe("juice_carton").build({"label_richness": 1.0}, np.random.default_rng(0), cache_dir=None)
+    views = [render_pair(carton, 0.0, LIGHTING, width=320, height=240, focal_px=550.0, distance_m=0.35, renderer=b) for b in ("mujoco", "pyrender")]
+    both = views[0].masks[0] & views[1].masks[0]
+    assert both.sum() > 3000
+    gray = [v.images[0][both].astype(float).mean(axis=1) for v in views]
+    correlation = np.corrcoef(gray[0], gray[1])[0, 1]
+    assert correlation > 0.8, correlation  # a label flipped in one backend correlates near 0
