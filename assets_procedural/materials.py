@@ -6,8 +6,16 @@ import numpy as np
 
 from assets_procedural.asset import Material
 
-#: Printed paper, card or plastic label under a texture: white base, matte, weak highlight.
-LABEL = Material(albedo_rgb=(1.0, 1.0, 1.0), metallic=0.0, roughness=0.6, specular=0.3)
+#: What a printed label is printed on (white base under the texture): from matte paper board to
+#: varnished metal. Roughness and specular set the highlight the renderers draw and the
+#: sensors' dropout on shiny packaging.
+LABEL_STOCKS = {
+    "matte_board": Material(albedo_rgb=(1.0, 1.0, 1.0), metallic=0.0, roughness=0.8, specular=0.15),  # cereal box
+    "coated_board": Material(albedo_rgb=(1.0, 1.0, 1.0), metallic=0.0, roughness=0.5, specular=0.35),  # drink cartons
+    "glossy_plastic": Material(albedo_rgb=(1.0, 1.0, 1.0), metallic=0.0, roughness=0.3, specular=0.55),  # bottles
+    "glazed_ceramic": Material(albedo_rgb=(1.0, 1.0, 1.0), metallic=0.0, roughness=0.15, specular=0.7),  # cups
+    "printed_aluminium": Material(albedo_rgb=(1.0, 1.0, 1.0), metallic=0.4, roughness=0.25, specular=0.75),  # cans
+}
 
 #: Metal finishes of industrial parts: (albedo_rgb, metallic, roughness range, specular).
 METAL_FINISHES = {

@@ -146,12 +146,12 @@ PRESETS = {
     ),
     "window": Preset(
         lamps=(
-            Lamp("directional", "world", elevation_deg=(15.0, 45.0), intensity=(0.7, 1.0),
+            Lamp("directional", "world", elevation_deg=(20.0, 45.0), intensity=(1.0, 1.4),
                  colour_temperature_k=(5000.0, 7500.0), specular=0.6, shadows=True),
             Lamp("directional", "world", elevation_deg=(70.0, 90.0), intensity=(0.1, 0.25),
                  colour_temperature_k=(8000.0, 11000.0), specular=0.05),
         ),
-        ambient=(0.12, 0.25),
+        ambient=(0.15, 0.3),
         doc="low daylight from one side through a window (long shadows) plus blue sky light from above",
     ),
     "ring_light": Preset(

@@ -20,7 +20,7 @@ import numpy as np
 
 from assets_procedural.asset import Symmetries
 from assets_procedural.geometry import box, extent_m, finish_visual, rigid, rotation_matrix
-from assets_procedural.materials import LABEL
+from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
 from assets_procedural.texture import box_label
@@ -55,7 +55,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     texture = box_label(rng, richness=richness, extent_m=extent_m(solid))
     half_turns = tuple(rigid(rotation_matrix(axis, np.pi)) for axis in np.eye(3))
     symmetries = Symmetries(discrete=half_turns) if richness == 0.0 else Symmetries()
-    return finish_visual(solid, uv="box", material=LABEL, texture_rgb=texture, symmetries=symmetries)
+    return finish_visual(solid, uv="box", material=LABEL_STOCKS["matte_board"], texture_rgb=texture, symmetries=symmetries)
 
 
 RECIPE = Recipe(

@@ -27,7 +27,7 @@ from assets_procedural.geometry import (
     sweep_tube,
     tube_hulls,
 )
-from assets_procedural.materials import LABEL
+from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
 from assets_procedural.texture import wrap_label
@@ -122,7 +122,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     return finish_visual(
         solid,
         uv="cylindrical",
-        material=LABEL,
+        material=LABEL_STOCKS["glazed_ceramic"],
         texture_rgb=texture,
         symmetries=Symmetries(),
         convex_parts=convex_parts,

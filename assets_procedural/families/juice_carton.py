@@ -18,7 +18,7 @@ import numpy as np
 
 from assets_procedural.asset import Symmetries
 from assets_procedural.geometry import extent_m, extrude, finish_visual, revolve, rigid, rotation_matrix, transformed
-from assets_procedural.materials import LABEL
+from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
 from assets_procedural.texture import box_label
@@ -76,7 +76,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
 
     texture = box_label(rng, richness=params["label_richness"], extent_m=extent_m(solid))
     return finish_visual(
-        solid, uv="box", material=LABEL, texture_rgb=texture, symmetries=Symmetries(), convex_parts=parts
+        solid, uv="box", material=LABEL_STOCKS["coated_board"], texture_rgb=texture, symmetries=Symmetries(), convex_parts=parts
     )
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from assets_procedural.asset import Symmetries
 from assets_procedural.geometry import extent_m, extrude, finish_visual, rigid, rotational_symmetries, transformed
-from assets_procedural.materials import LABEL
+from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
 from assets_procedural.texture import box_label
@@ -65,7 +65,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
         Symmetries(discrete=rotational_symmetries((0.0, 0.0, 1.0), 2)) if richness == 0.0 else Symmetries()
     )
     return finish_visual(
-        solid, uv="box", material=LABEL, texture_rgb=texture, symmetries=symmetries, convex_parts=parts
+        solid, uv="box", material=LABEL_STOCKS["coated_board"], texture_rgb=texture, symmetries=symmetries, convex_parts=parts
     )
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from assets_procedural.asset import Symmetries
 from assets_procedural.geometry import box, ellipse_perimeter, finish_visual, hulls_in_cells, revolve, rigid, transformed
-from assets_procedural.materials import LABEL
+from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
 from assets_procedural.texture import wrap_label
@@ -85,7 +85,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
 
     texture = wrap_label(rng, richness=params["label_richness"], aspect=ellipse_perimeter(r, aspect * r) / params["height"])
     return finish_visual(
-        solid, uv="cylindrical", material=LABEL, texture_rgb=texture, symmetries=Symmetries(), convex_parts=parts
+        solid, uv="cylindrical", material=LABEL_STOCKS["glossy_plastic"], texture_rgb=texture, symmetries=Symmetries(), convex_parts=parts
     )
 
 

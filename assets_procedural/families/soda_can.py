@@ -13,7 +13,7 @@ import numpy as np
 
 from assets_procedural.asset import ContinuousSymmetry, Symmetries
 from assets_procedural.geometry import finish_visual, revolve
-from assets_procedural.materials import LABEL
+from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
 from assets_procedural.texture import wrap_label
@@ -47,7 +47,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     symmetries = Symmetries(
         continuous=(ContinuousSymmetry(axis=np.array([0.0, 0.0, 1.0]), offset_m=np.zeros(3)),)
     ) if richness == 0.0 else Symmetries()
-    return finish_visual(solid, uv="cylindrical", material=LABEL, texture_rgb=texture, symmetries=symmetries)
+    return finish_visual(solid, uv="cylindrical", material=LABEL_STOCKS["printed_aluminium"], texture_rgb=texture, symmetries=symmetries)
 
 
 RECIPE = Recipe(

@@ -80,11 +80,11 @@ def test_unknown_renderer_is_named(pile):
 def _checker_cube(size_m: float, texture_px: int):
     import assets_procedural as ap
     from assets_procedural.geometry import box, finish_visual
-    from assets_procedural.materials import LABEL
+    from assets_procedural.materials import LABEL_STOCKS
 
     checker = ((np.indices((texture_px, texture_px)).sum(axis=0) % 2) * 255).astype(np.uint8)
     visual, symmetries = finish_visual(
-        box((size_m, size_m, size_m)), uv="box", material=LABEL, texture_rgb=np.repeat(checker[..., None], 3, axis=2),
+        box((size_m, size_m, size_m)), uv="box", material=LABEL_STOCKS["matte_board"], texture_rgb=np.repeat(checker[..., None], 3, axis=2),
         symmetries=ap.Symmetries(),
     )
     return ap.ObjectAsset("checker", {}, visual, symmetries, (visual.vertices_m,), True)
