@@ -1,7 +1,14 @@
-"""A contact sheet of procedural assets, shaded with their texture or material colour."""
+"""A contact sheet of procedural assets, rendered as a scene camera sees them.
+
+Each asset is rendered alone by the scene renderer (label texture, material and light as in a
+generated scene) with a camera of the scene's resolution and focal length at a working
+distance, from two sides, and the views are cropped around the object *without resampling*:
+one sheet pixel is one camera pixel, so what the sheet shows is what a method gets.
+"""
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 from typing import Sequence
 
@@ -9,53 +16,84 @@ import numpy as np
 
 from assets_procedural import ObjectAsset
 from binsim.atomic import write_bytes_atomic
+from binsim.lighting import Light, Lighting
+from binsim.realism import object_centre, render_object, viewing_camera
+
+#: The sheet's light: a lamp up and to one side, a camera-side fill, ambient.
+PREVIEW_LIGHTING = Lighting(
+    lights=(
+        Light(direction=np.array([0.4, 0.5, -1.0]), diffuse=0.7, specular=0.5),
+        Light(direction=np.array([0.0, 1.0, -0.6]), diffuse=0.2, specular=0.1),
+    ),
+    ambient=0.2,
+)
+#: Azimuths (degrees) of the two views of each asset.
+VIEW_AZIMUTHS_DEG = (25.0, 205.0)
 
 
-def face_colours(asset: ObjectAsset) -> np.ndarray:
-    """(F, 3) float in [0, 1]: texture sampled at each face's mean UV (or the albedo), times albedo."""
-    visual = asset.visual
-    albedo = np.asarray(visual.material.albedo_rgb, dtype=np.float64)
-    if visual.texture_rgb is None:
-        return np.tile(albedo, (len(visual.faces), 1))
-    tex = visual.texture_rgb
-    uv = visual.uv_corners.mean(axis=1)
-    cols = np.clip((uv[:, 0] % 1.0) * (tex.shape[1] - 1), 0, tex.shape[1] - 1).astype(int)
-    rows = np.clip((1.0 - uv[:, 1]) * (tex.shape[0] - 1), 0, tex.shape[0] - 1).astype(int)
-    return tex[rows, cols].astype(np.float64) / 255.0 * albedo
+def contact_sheet(
+    assets: Sequence[ObjectAsset],
+    out_png: Path,
+    *,
+    resolution: tuple[int, int] = (640, 480),
+    focal_px: float = 550.0,
+    distance_m: float = 0.7,
+    renderer: str = "mujoco",
+    columns: int = 3,
+) -> None:
+    """Write a PNG with two 1:1 renders of each asset, titled with family, size and symmetry.
 
+    Parameters
+    ----------
+    assets : sequence of ObjectAsset
+    out_png : Path
+    resolution : (width, height) pixels
+        The scene camera's image size; the renders are cropped from images of this size.
+    focal_px : float
+        The scene camera's focal length, pixels.
+    distance_m : float
+        Camera distance to the object centre, metres (IC-BIN's cameras: 0.45-1.08 m).
+    renderer : {"mujoco", "pyrender"}
+    columns : int
+        Assets per row.
+    """
+    from PIL import Image, ImageDraw
 
-def contact_sheet(assets: Sequence[ObjectAsset], out_png: Path, *, columns: int = 4) -> None:
-    """Write a PNG with one Lambert-shaded 3D view per asset, titled with family and size."""
-    import matplotlib
+    from assets_procedural.print_sources import font
 
-    matplotlib.use("Agg")
-    import io
-
-    import matplotlib.pyplot as plt
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
-    rows = int(np.ceil(len(assets) / columns))
-    fig = plt.figure(figsize=(3.2 * columns, 3.2 * rows), dpi=100)
-    light = np.array([0.4, -0.5, 0.8]) / np.linalg.norm([0.4, -0.5, 0.8])
-    for index, asset in enumerate(assets):
-        ax = fig.add_subplot(rows, columns, index + 1, projection="3d")
-        v = asset.visual.vertices_m * 1000.0
-        tris = v[asset.visual.faces]
-        normals = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
-        shade = 0.35 + 0.65 * np.clip(normals @ light, 0.0, 1.0)
-        colours = np.clip(face_colours(asset) * shade[:, None], 0.0, 1.0)
-        ax.add_collection3d(Poly3DCollection(tris, facecolors=colours, edgecolors="none"))
-        half = 0.5 * np.ptp(v, axis=0).max()
-        for setter in (ax.set_xlim, ax.set_ylim, ax.set_zlim):
-            setter(-half, half)
-        ax.set_box_aspect((1, 1, 1))
-        ax.view_init(elev=25, azim=-60)
-        ax.set_axis_off()
-        size = " x ".join(f"{s:.0f}" for s in np.ptp(v, axis=0))
-        ax.set_title(f"{asset.family}\n{size} mm, {asset.symmetries.symmetry_class}", fontsize=9)
-    fig.tight_layout()
+    width, height = resolution
+    tiles = []
+    for asset in assets:
+        camera = viewing_camera(
+            width=width, height=height, focal_px=focal_px, distance_m=distance_m, elevation_deg=35.0,
+            centre_m=object_centre(asset),
+        )
+        views = [render_object(asset, a, camera, PREVIEW_LIGHTING, renderer=renderer)[0] for a in VIEW_AZIMUTHS_DEG]
+        tiles.append((asset, [_crop(f.rgb, f.instance_ids == 1) for f in views]))
+    cell_w = max(sum(v.shape[1] for v in views) + 8 for _, views in tiles)
+    cell_h = max(max(v.shape[0] for v in views) for _, views in tiles) + 34
+    rows = int(np.ceil(len(tiles) / columns))
+    sheet = Image.new("RGB", (columns * cell_w, rows * cell_h), (255, 255, 255))
+    draw = ImageDraw.Draw(sheet)
+    caption = font(0, 12)
+    for index, (asset, views) in enumerate(tiles):
+        x, y = (index % columns) * cell_w, (index // columns) * cell_h
+        size = " x ".join(f"{s * 1000:.0f}" for s in asset.bbox_size_m)
+        draw.text((x + 4, y + 3), f"{asset.family}  {size} mm, {asset.symmetries.symmetry_class}", font=caption, fill=(0, 0, 0))
+        draw.text((x + 4, y + 17), f"{width}x{height} px, f {focal_px:g} px, {distance_m:g} m", font=caption, fill=(90, 90, 90))
+        left = x + 4
+        for view in views:
+            sheet.paste(Image.fromarray(view), (left, y + 32))
+            left += view.shape[1] + 4
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
-    plt.close(fig)
+    sheet.save(buffer, format="PNG")
     write_bytes_atomic(Path(out_png), buffer.getvalue())
+
+
+def _crop(rgb: np.ndarray, mask: np.ndarray, *, margin: int = 6) -> np.ndarray:
+    """The part of ``rgb`` around ``mask`` (plus ``margin`` pixels), unscaled."""
+    if not mask.any():
+        raise ValueError("the object is outside the preview camera's view; use a larger distance")
+    rows, cols = np.nonzero(mask)
+    h, w = mask.shape
+    return rgb[max(rows.min() - margin, 0) : min(rows.max() + margin + 1, h), max(cols.min() - margin, 0) : min(cols.max() + margin + 1, w)]

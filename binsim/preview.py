@@ -1,4 +1,4 @@
-"""Contact sheet of one BOP image: the image, colour-mapped depth, visible masks with ids, GT axes."""
+"""Contact sheet of one BOP image at its own resolution: the image, colour-mapped depth, visible masks with ids, GT axes."""
 
 from __future__ import annotations
 
@@ -33,9 +33,13 @@ def scene_contact_sheet(dataset: Path, split: str, scene_id: int, im_id: int, ou
 
     obs = BopScene(Path(dataset), split, scene_id).observation(im_id)
     info = load_json(Path(dataset) / "models" / "models_info.json")
-    fig, axes = plt.subplots(2, 2, figsize=(12, 9), dpi=100)
+    h, w = obs.depth_m.shape
+    # Each panel at the image's own resolution (one image pixel per sheet pixel), plus room for titles.
+    dpi = 100
+    fig, axes = plt.subplots(2, 2, figsize=(2 * w / dpi + 1.6, 2 * h / dpi + 0.8), dpi=dpi)
+    fig.subplots_adjust(left=0.005, right=0.93, bottom=0.005, top=0.97, wspace=0.01, hspace=0.06)
     gray = obs.image.ndim == 2
-    axes[0, 0].imshow(obs.image, cmap="gray" if gray else None)
+    axes[0, 0].imshow(obs.image, cmap="gray" if gray else None, interpolation="nearest")
     axes[0, 0].set_title(f"scene {scene_id} image {im_id} ({'gray' if gray else 'rgb'})")
     depth = np.where(obs.depth_m > 0, obs.depth_m, np.nan)
     shown = axes[0, 1].imshow(depth, cmap="turbo")
@@ -47,7 +51,7 @@ def scene_contact_sheet(dataset: Path, split: str, scene_id: int, im_id: int, ou
         if mask.any():
             v, u = np.argwhere(mask).mean(axis=0)
             axes[1, 0].text(u, v, str(k), color="white", fontsize=8, ha="center", va="center", weight="bold")
-    axes[1, 1].imshow(obs.image, cmap="gray" if gray else None)
+    axes[1, 1].imshow(obs.image, cmap="gray" if gray else None, interpolation="nearest")
     axes[1, 1].set_title("GT poses: x red, y green, z blue")
     for obj_id, pose in zip(obs.obj_ids, obs.poses):
         length = AXIS_FRACTION * info[str(int(obj_id))]["diameter"] / 1000.0
@@ -55,12 +59,10 @@ def scene_contact_sheet(dataset: Path, split: str, scene_id: int, im_id: int, ou
         uv = (pts @ obs.K.T)[:, :2] / (pts @ obs.K.T)[:, 2:3]
         for end, colour in zip(uv[1:], ("r", "g", "b")):
             axes[1, 1].plot([uv[0, 0], end[0]], [uv[0, 1], end[1]], colour, linewidth=1.5)
-    h, w = obs.depth_m.shape
     for ax in axes.flat:
         ax.set_xlim(0, w)
         ax.set_ylim(h, 0)
         ax.set_axis_off()
-    fig.tight_layout()
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")
     plt.close(fig)

@@ -67,6 +67,26 @@ def viewing_camera(
     return Camera(K=K, width=width, height=height, world_to_cam=look_at(eye, np.asarray(centre_m, float)))
 
 
+def object_centre(asset: ObjectAsset) -> np.ndarray:
+    """(3,) world position (metres) of an object shown alone: its centre, clear above the table."""
+    return np.array([0.0, 0.0, 0.6 * asset.diameter_m + 0.02])
+
+
+def render_object(asset: ObjectAsset, azimuth_deg: float, camera: Camera, lighting: Lighting, *, renderer: str = "mujoco"):
+    """Render ``asset`` alone, upright at :func:`object_centre`, turned by ``azimuth_deg`` about z.
+
+    Returns
+    -------
+    (Frame, (4, 4) float64 model-to-world pose)
+    """
+    pose = np.eye(4)
+    pose[:3, :3] = rotation_matrix((0.0, 0.0, 1.0), np.radians(azimuth_deg))
+    pose[:3, 3] = object_centre(asset)
+    scene = SceneState(instances=(InstanceState(obj_id=1, pose_world=pose),), container=TABLE, settle_time_s=0.0, attempts=1)
+    with open_renderer(renderer, {1: asset}, scene, width=camera.width, height=camera.height) as backend:
+        return backend.render(camera, lighting), pose
+
+
 def render_pair(
     asset: ObjectAsset,
     rotation_deg: float,
@@ -101,18 +121,13 @@ def render_pair(
     -------
     ViewPair
     """
-    centre = np.array([0.0, 0.0, 0.6 * asset.diameter_m + 0.02])
+    centre = object_centre(asset)
     camera = viewing_camera(
         width=width, height=height, focal_px=focal_px, distance_m=distance_m, elevation_deg=elevation_deg, centre_m=centre
     )
     images, masks, points = [], [], []
     for angle in (start_deg, start_deg + rotation_deg):
-        pose = np.eye(4)
-        pose[:3, :3] = rotation_matrix((0.0, 0.0, 1.0), np.radians(angle))
-        pose[:3, 3] = centre
-        scene = SceneState(instances=(InstanceState(obj_id=1, pose_world=pose),), container=TABLE, settle_time_s=0.0, attempts=1)
-        with open_renderer(renderer, {1: asset}, scene, width=width, height=height) as backend:
-            frame = backend.render(camera, lighting)
+        frame, pose = render_object(asset, angle, camera, lighting, renderer=renderer)
         mask = (frame.instance_ids == 1) & (frame.depth_m > 0)
         images.append(frame.rgb)
         masks.append(mask)

@@ -25,8 +25,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     _add_selection(export)
     export.set_defaults(run=run_export)
 
-    preview = verbs.add_parser("preview", help="contact sheet PNG of the families")
+    preview = verbs.add_parser("preview", help="contact sheet PNG of the families, rendered 1:1 as a scene camera sees them")
     preview.add_argument("--out", type=Path, required=True, help="PNG file to write")
+    preview.add_argument("--resolution", type=int, nargs=2, default=(640, 480), metavar=("W", "H"), help="camera image size")
+    preview.add_argument("--fx", type=float, default=550.0, help="focal length, pixels (default: IC-BIN's camera)")
+    preview.add_argument("--distance", type=float, default=0.7, help="camera distance, metres")
+    preview.add_argument("--renderer", choices=("mujoco", "pyrender"), default="mujoco")
     _add_selection(preview)
     preview.set_defaults(run=run_preview)
 
@@ -87,6 +91,9 @@ def run_preview(args: argparse.Namespace) -> int:
 
     check_writable_folder(args.out.parent)
     assets = selected_assets(args.families, args.seed)
-    contact_sheet(list(assets.values()), args.out)
+    contact_sheet(
+        list(assets.values()), args.out, resolution=tuple(args.resolution), focal_px=args.fx,
+        distance_m=args.distance, renderer=args.renderer,
+    )
     print(f"wrote {args.out}")
     return 0
