@@ -12,8 +12,13 @@ surface point lies within 5 % of the object diameter of the query's (queries who
 not visible in view 1 are not scored). Printed: median precision over seeds x rotations, and
 the chance level of a random match.
 
+With ``--sweep FILE`` it measures instead the objects a sweep's points generate (each point's
+scenario: its seed's objects and label draws, its camera's resolution, focal length and mean
+distance), which shows the achieved effect of a texture axis on the figure.
+
 Usage: .venv/bin/python benchmarks/bench_appearance.py [--richness 0 0.25 0.5 1] [--rotations 20 45]
        [--seeds 2] [--families ...] [--renderer mujoco] [--sheet PNG] [--json FILE]
+       .venv/bin/python benchmarks/bench_appearance.py --sweep scenarios/sweep_texture.yaml
 """
 
 from __future__ import annotations
@@ -44,13 +49,38 @@ LIGHTING = Lighting(lights=(Light(direction=np.array([0.3, 0.5, -1.0]), diffuse=
 THRESHOLD_FRACTION = 0.05
 
 
-def measure(extractor: ViTExtractor, asset, rotation_deg: float, renderer: str):
-    pair = render_pair(asset, rotation_deg, LIGHTING, renderer=renderer)
+def measure(extractor: ViTExtractor, asset, rotation_deg: float, renderer: str, **camera):
+    pair = render_pair(asset, rotation_deg, LIGHTING, renderer=renderer, **camera)
     samples = [sample_pixels(pair.masks[0], stride=4, inset=3), sample_pixels(pair.masks[1], stride=2, inset=3)]
     features = [extractor(pair.images[k], [pair.masks[k]], [samples[k]])[0] for k in (0, 1)]
     points = [pair.model_points_m[k][samples[k][:, 1].astype(int), samples[k][:, 0].astype(int)] for k in (0, 1)]
     stats = match_precision(*features, *points, threshold_m=THRESHOLD_FRACTION * pair.diameter_m)
     return stats, pair
+
+
+def measure_sweep(extractor: ViTExtractor, path: Path, rotations: list[float], renderer: str) -> None:
+    """Print the figure for the target objects of every point of a sweep, as generated."""
+    from binsim.generate import dataset_assets
+    from binsim.sweep import load_sweep
+
+    sweep = load_sweep(path)
+    print(f"sweep {sweep.name} ({path}): median precision over rotations {rotations} deg (chance)")
+    for point in sweep.points:
+        scenario = point.scenario
+        assets = dataset_assets(scenario)
+        camera = {
+            "width": scenario.camera.resolution[0], "height": scenario.camera.resolution[1],
+            "focal_px": scenario.camera.fx, "distance_m": float(np.mean(scenario.camera.distance_m)),
+        }
+        cells = []
+        for obj_id in range(1, len(scenario.objects) + 1):
+            asset = assets[obj_id]
+            if not asset.textured:
+                continue
+            stats = [measure(extractor, asset, r, renderer, **camera)[0] for r in rotations]
+            cells.append(f"{asset.family} (richness {asset.params['label_richness']:.2f}): "
+                         f"{np.median([s.precision for s in stats]):.3f} ({np.median([s.chance for s in stats]):.3f})")
+        print(f"  {point.point_id} {point.label}: " + "; ".join(cells), flush=True)
 
 
 def write_sheet(pairs: list, path: Path) -> None:
@@ -84,6 +114,7 @@ def main() -> None:
     parser.add_argument("--renderer", default="mujoco")
     parser.add_argument("--sheet", type=Path, help="write a contact sheet of the first seed's view pairs (PNG)")
     parser.add_argument("--json", type=Path, help="write every measurement as JSON")
+    parser.add_argument("--sweep", type=Path, help="measure the objects of this sweep's points instead")
     args = parser.parse_args()
     print(describe_machine(("numpy", "mujoco", "onnxruntime")))
     config = ProseConfig()
@@ -92,6 +123,9 @@ def main() -> None:
         f"ViT block {config.vit_block}, crop {config.crop_size} px, padding {config.crop_padding}; renderer {args.renderer}; "
         f"rotations {args.rotations} deg; {args.seeds} label draws; correct within {THRESHOLD_FRACTION:.0%} of the diameter"
     )
+    if args.sweep:
+        measure_sweep(extractor, args.sweep, args.rotations, args.renderer)
+        return
     header = "family".ljust(16) + "".join(f"r={r:<5g} (chance)".rjust(18) for r in args.richness)
     print(header)
     records, sheet, start = [], [], time.perf_counter()

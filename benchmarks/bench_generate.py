@@ -67,7 +67,7 @@ def main() -> None:
             for renderer_name in args.renderers:
                 for res_name, (width, height, focal) in RESOLUTIONS.items():
                     config = CameraConfig(resolution=(width, height), fx=focal, fy=focal, distance_m=(0.9, 1.0), elevation_deg=(80, 90))
-                    render, view, write = [], [], []
+                    render, more_view, write = [], [], []
                     for seed, scene in enumerate(scenes):
                         rng = np.random.default_rng(seed)
                         cameras = [sample_camera(config, BIN, rng=rng) for _ in range(2)]
@@ -78,14 +78,14 @@ def main() -> None:
                             render.append(time.perf_counter() - start)
                             start = time.perf_counter()
                             renderer.render(cameras[1], lights[1])
-                            view.append(time.perf_counter() - start)
+                            more_view.append(time.perf_counter() - start)
                         camera = cameras[0]
                         view = ViewRecord(camera, frame.rgb, frame.depth_m, frame.depth_m, frame.instance_ids, frame.amodal_masks)
                         with tempfile.TemporaryDirectory() as tmp:
                             start = time.perf_counter()
                             write_scene(Path(tmp), "test", SceneRecord(0, scene, [view]), modality="rgb")
                             write.append(time.perf_counter() - start)
-                    p, r, v, w = np.median(physics), np.median(render), np.median(view), np.median(write)
+                    p, r, v, w = np.median(physics), np.median(render), np.median(more_view), np.median(write)
                     print(
                         f"{family:10s} {count:3d} {count * len(asset.collision_pieces):6d} {p:10.2f} {renderer_name:>9s} "
                         f"{res_name:>10s} {r:9.2f} {v:7.2f} {w:8.2f} {p + r + w:8.2f}", flush=True,
