@@ -49,10 +49,17 @@ LIGHTING = Lighting(lights=(Light(direction=np.array([0.3, 0.5, -1.0]), diffuse=
 THRESHOLD_FRACTION = 0.05
 
 
+def features_at(extractor: ViTExtractor, image: np.ndarray, mask: np.ndarray, pixels: np.ndarray) -> np.ndarray:
+    """(n, C) features of the upright crop at ``pixels`` (prose versions with a crop-rotation
+    search return (R, n, C), rotation 0 first)."""
+    out = np.asarray(extractor(image, [mask], [pixels])[0])
+    return out[0] if out.ndim == 3 else out
+
+
 def measure(extractor: ViTExtractor, asset, rotation_deg: float, renderer: str, **camera):
     pair = render_pair(asset, rotation_deg, LIGHTING, renderer=renderer, **camera)
     samples = [sample_pixels(pair.masks[0], stride=4, inset=3), sample_pixels(pair.masks[1], stride=2, inset=3)]
-    features = [extractor(pair.images[k], [pair.masks[k]], [samples[k]])[0] for k in (0, 1)]
+    features = [features_at(extractor, pair.images[k], pair.masks[k], samples[k]) for k in (0, 1)]
     points = [pair.model_points_m[k][samples[k][:, 1].astype(int), samples[k][:, 0].astype(int)] for k in (0, 1)]
     stats = match_precision(*features, *points, threshold_m=THRESHOLD_FRACTION * pair.diameter_m)
     return stats, pair
