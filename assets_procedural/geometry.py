@@ -321,8 +321,19 @@ def to_arrays(solid: Manifold) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(tm.vertices, dtype=np.float64), np.asarray(tm.faces, dtype=np.int64)
 
 
-def cylindrical_uv(vertices_m: np.ndarray, faces: np.ndarray) -> np.ndarray:
+#: Faces whose unit normal has a z component beyond this are caps (tops, bottoms), not side wall.
+CAP_NORMAL_Z = 0.8
+
+
+def cylindrical_uv(
+    vertices_m: np.ndarray, faces: np.ndarray, *, label_v: tuple[float, float] = (0.0, 1.0), plain_v: float | None = None
+) -> np.ndarray:
     """(F, 3, 2) float32 per-corner UVs: u = azimuth about z / 2 pi, v = height fraction.
+
+    ``label_v`` = (v at the lowest point, v at the highest) maps the height onto that band of
+    the texture. With ``plain_v``, faces the label does not cover on a real object (caps,
+    whose normal is within ``acos(CAP_NORMAL_Z)`` of the axis, and inward-facing walls such as
+    a cup's inside) take v = ``plain_v`` (a row of plain base colour) instead.
 
     Triangles that straddle the seam at azimuth pi get their small u values lifted by 1 so that
     the texture is not smeared across the whole image, then clipped to [0, 1].
@@ -330,7 +341,7 @@ def cylindrical_uv(vertices_m: np.ndarray, faces: np.ndarray) -> np.ndarray:
     x, y, z = vertices_m[:, 0], vertices_m[:, 1], vertices_m[:, 2]
     u = (np.arctan2(y, x) + np.pi) / (2.0 * np.pi)
     zmin, zmax = z.min(), z.max()
-    v = (z - zmin) / max(zmax - zmin, 1e-12)
+    v = label_v[0] + (label_v[1] - label_v[0]) * (z - zmin) / max(zmax - zmin, 1e-12)
     corners = np.stack([u[faces], v[faces]], axis=-1)
     span = corners[:, :, 0].max(axis=1) - corners[:, :, 0].min(axis=1)
     seam = span > 0.5
@@ -338,6 +349,14 @@ def cylindrical_uv(vertices_m: np.ndarray, faces: np.ndarray) -> np.ndarray:
     corners[:, :, 0] = np.where(seam[:, None] & low, corners[:, :, 0] + 1.0, corners[:, :, 0])
     # (No shift by -0.5 here: it made seam triangles sample the middle of the label. The lifted
     # corners just beyond u = 1 are clipped to 1, a sliver of stretch along the seam.)
+    if plain_v is not None:
+        tri = vertices_m[faces]
+        normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-30)
+        centre = tri.mean(axis=1)
+        outward = np.einsum("fi,fi->f", normal[:, :2], centre[:, :2]) > 0.0
+        unlabelled = (np.abs(normal[:, 2]) > CAP_NORMAL_Z) | ~outward
+        corners[unlabelled, :, 1] = plain_v
     return np.clip(corners, 0.0, 1.0).astype(np.float32)
 
 
@@ -394,6 +413,8 @@ def finish_visual(
     texture_rgb: np.ndarray | None,
     symmetries: Symmetries,
     convex_parts: Sequence[Manifold] = (),
+    label_v: tuple[float, float] = (0.0, 1.0),
+    plain_v: float | None = None,
 ) -> tuple[VisualModel, Symmetries]:
     """Turn a recipe's solid into a VisualModel centred at its bounding-box centre.
 
@@ -411,10 +432,14 @@ def finish_visual(
     convex_parts : sequence of Manifold, optional
         Convex solids (construction frame) whose union is the collision shape, when the recipe
         knows them from its construction; they replace the CoACD decomposition.
+    label_v, plain_v : optional
+        For ``uv="cylindrical"``: the texture band of the label and the row of plain colour
+        for caps and insides (:func:`cylindrical_uv`; a wrap label gives them,
+        :func:`assets_procedural.texture.wrap_uv`).
     """
     vertices, faces = to_arrays(solid)
     if uv == "cylindrical":
-        uv_corners = cylindrical_uv(vertices, faces)
+        uv_corners = cylindrical_uv(vertices, faces, label_v=label_v, plain_v=plain_v)
     elif uv == "box":
         uv_corners = box_uv(vertices, faces)
     else:

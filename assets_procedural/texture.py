@@ -37,6 +37,8 @@ from assets_procedural import print_marks, print_sources
 PANEL_PX = 1024
 #: Upper bound of a wrap label's width (GL textures of this size are supported everywhere).
 MAX_TEXTURE_PX = 4096
+#: Rows of plain base colour under a wrap label (enough to survive 4 mip-map levels).
+PLAIN_ROWS = 32
 
 #: Richness from which each kind of artwork appears (the counts of repeated kinds grow with it).
 BRAND_FROM, PHOTO_FROM, BARCODE_FROM, SMALL_PRINT_FROM, CODE_FROM, PATTERN_FROM = 0.15, 0.4, 0.5, 0.6, 0.8, 0.9
@@ -108,14 +110,29 @@ def wrap_label(
 
     Returns
     -------
-    (height_px, width_px, 3) uint8, row 0 = top of the label (v = 1)
+    (height_px + PLAIN_ROWS, width_px, 3) uint8
+        Row 0 = top of the label (v = 1); the last :data:`PLAIN_ROWS` rows are the plain base
+        colour, for the faces a real label leaves bare (caps, a cup's inside): see :func:`wrap_uv`.
     """
     _check_richness(richness)
     if not aspect > 0.0:
         raise ValueError(f"aspect must be > 0 (label width / height); got {aspect!r}")
     width = int(np.clip(round(aspect * height_px), height_px, MAX_TEXTURE_PX))
     colours = palette(rng, base_rgb=base_rgb)
-    return _panel(rng, (height_px, width), richness, colours, role="wrap")
+    label = _panel(rng, (height_px, width), richness, colours, role="wrap")
+    plain = np.empty((PLAIN_ROWS, width, 3), dtype=np.uint8)
+    plain[:] = colours.background
+    return np.concatenate([label, plain], axis=0)
+
+
+def wrap_uv(texture: np.ndarray) -> tuple[tuple[float, float], float]:
+    """``(label_v, plain_v)`` of a :func:`wrap_label` texture, for ``finish_visual``.
+
+    The label occupies v in [PLAIN_ROWS / H, 1] (v up: row 0 is v = 1); the plain strip below it
+    is sampled at its middle row by caps and inside walls.
+    """
+    height = texture.shape[0]
+    return (PLAIN_ROWS / height, 1.0), 0.5 * PLAIN_ROWS / height
 
 
 def box_label(

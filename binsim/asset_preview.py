@@ -70,17 +70,21 @@ def contact_sheet(
         )
         views = [render_object(asset, a, camera, PREVIEW_LIGHTING, renderer=renderer)[0] for a in VIEW_AZIMUTHS_DEG]
         tiles.append((asset, [_crop(f.rgb, f.instance_ids == 1) for f in views]))
-    cell_w = max(sum(v.shape[1] for v in views) + 8 for _, views in tiles)
+    caption = font(0, 12)
+    titles = [
+        (f"{a.family}  {' x '.join(f'{s * 1000:.0f}' for s in a.bbox_size_m)} mm, {a.symmetries.symmetry_class}",
+         f"{width}x{height} px, f {focal_px:g} px, {distance_m:g} m")
+        for a, _ in tiles
+    ]
+    cell_w = int(max(max(sum(v.shape[1] for v in views) + 8, caption.getlength(t[0]) + 12) for (_, views), t in zip(tiles, titles)))
     cell_h = max(max(v.shape[0] for v in views) for _, views in tiles) + 34
     rows = int(np.ceil(len(tiles) / columns))
     sheet = Image.new("RGB", (columns * cell_w, rows * cell_h), (255, 255, 255))
     draw = ImageDraw.Draw(sheet)
-    caption = font(0, 12)
-    for index, (asset, views) in enumerate(tiles):
+    for index, ((_, views), (title, camera_line)) in enumerate(zip(tiles, titles)):
         x, y = (index % columns) * cell_w, (index // columns) * cell_h
-        size = " x ".join(f"{s * 1000:.0f}" for s in asset.bbox_size_m)
-        draw.text((x + 4, y + 3), f"{asset.family}  {size} mm, {asset.symmetries.symmetry_class}", font=caption, fill=(0, 0, 0))
-        draw.text((x + 4, y + 17), f"{width}x{height} px, f {focal_px:g} px, {distance_m:g} m", font=caption, fill=(90, 90, 90))
+        draw.text((x + 4, y + 3), title, font=caption, fill=(0, 0, 0))
+        draw.text((x + 4, y + 17), camera_line, font=caption, fill=(90, 90, 90))
         left = x + 4
         for view in views:
             sheet.paste(Image.fromarray(view), (left, y + 32))

@@ -30,7 +30,7 @@ from assets_procedural.geometry import (
 from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
-from assets_procedural.texture import wrap_label
+from assets_procedural.texture import wrap_label, wrap_uv
 
 PARAMS = (
     ParamSpec("rim_radius", 0.035, 0.05, 0.041, "m", "outer radius of the body at the rim"),
@@ -119,6 +119,7 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     convex_parts = _collision_parts(body, path, (0.5 * t, 0.5 * width), r_bot, slope, w, z_floor, grow)
 
     texture = wrap_label(rng, richness=params["label_richness"], aspect=np.pi * (r_top + r_bot) / h)
+    label_v, plain_v = wrap_uv(texture)
     return finish_visual(
         solid,
         uv="cylindrical",
@@ -126,6 +127,8 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
         texture_rgb=texture,
         symmetries=Symmetries(),
         convex_parts=convex_parts,
+        label_v=label_v,
+        plain_v=plain_v,
     )
 
 

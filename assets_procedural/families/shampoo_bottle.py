@@ -23,7 +23,7 @@ from assets_procedural.geometry import box, ellipse_perimeter, finish_visual, hu
 from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
-from assets_procedural.texture import wrap_label
+from assets_procedural.texture import wrap_label, wrap_uv
 
 PARAMS = (
     ParamSpec("height", 0.15, 0.25, 0.2, "m", "overall height, base to cap top"),
@@ -84,8 +84,10 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     parts = hulls_in_cells(body, slabs) + [neck, cap, lip]
 
     texture = wrap_label(rng, richness=params["label_richness"], aspect=ellipse_perimeter(r, aspect * r) / params["height"])
+    label_v, plain_v = wrap_uv(texture)
     return finish_visual(
-        solid, uv="cylindrical", material=LABEL_STOCKS["glossy_plastic"], texture_rgb=texture, symmetries=Symmetries(), convex_parts=parts
+        solid, uv="cylindrical", material=LABEL_STOCKS["glossy_plastic"], texture_rgb=texture, symmetries=Symmetries(),
+        convex_parts=parts, label_v=label_v, plain_v=plain_v,
     )
 
 

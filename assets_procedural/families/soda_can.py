@@ -16,7 +16,7 @@ from assets_procedural.geometry import finish_visual, revolve
 from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
-from assets_procedural.texture import wrap_label
+from assets_procedural.texture import wrap_label, wrap_uv
 
 PARAMS = (
     ParamSpec("radius", 0.026, 0.04, 0.033, "m", "outer radius of the body"),
@@ -47,7 +47,11 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     symmetries = Symmetries(
         continuous=(ContinuousSymmetry(axis=np.array([0.0, 0.0, 1.0]), offset_m=np.zeros(3)),)
     ) if richness == 0.0 else Symmetries()
-    return finish_visual(solid, uv="cylindrical", material=LABEL_STOCKS["printed_aluminium"], texture_rgb=texture, symmetries=symmetries)
+    label_v, plain_v = wrap_uv(texture)
+    return finish_visual(
+        solid, uv="cylindrical", material=LABEL_STOCKS["printed_aluminium"], texture_rgb=texture, symmetries=symmetries,
+        label_v=label_v, plain_v=plain_v,
+    )
 
 
 RECIPE = Recipe(

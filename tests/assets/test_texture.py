@@ -7,7 +7,7 @@ import pytest
 
 import assets_procedural as ap
 from assets_procedural import print_marks, print_sources
-from assets_procedural.texture import PANEL_PX, box_label, wrap_label
+from assets_procedural.texture import PANEL_PX, PLAIN_ROWS, box_label, wrap_label, wrap_uv
 
 CARTON = (0.08, 0.058, 0.14)
 
@@ -43,8 +43,8 @@ def test_structure_rises_with_richness():
 
 
 def test_sizes_follow_the_label_geometry():
-    assert wrap_label(np.random.default_rng(0), richness=0.5, aspect=2.5).shape == (PANEL_PX, int(2.5 * PANEL_PX), 3)
-    assert wrap_label(np.random.default_rng(0), richness=0.5, aspect=0.3).shape == (PANEL_PX, PANEL_PX, 3)
+    assert wrap_label(np.random.default_rng(0), richness=0.5, aspect=2.5).shape == (PANEL_PX + PLAIN_ROWS, int(2.5 * PANEL_PX), 3)
+    assert wrap_label(np.random.default_rng(0), richness=0.5, aspect=0.3).shape == (PANEL_PX + PLAIN_ROWS, PANEL_PX, 3)
     assert wrap_label(np.random.default_rng(0), richness=0.5, aspect=9.0).shape[1] == 4096
     assert box_label(np.random.default_rng(0), richness=0.5, extent_m=CARTON).shape == (2 * PANEL_PX, 3 * PANEL_PX, 3)
 
@@ -116,3 +116,20 @@ def test_textured_families_carry_a_full_resolution_label(family):
     _, visual, _ = ap.recipe(family).visual({"label_richness": 0.8}, np.random.default_rng(0))
     assert min(visual.texture_rgb.shape[:2]) >= PANEL_PX
     assert edge_density(visual.texture_rgb) > 0.01
+
+
+def test_caps_and_insides_of_wrapped_objects_stay_plain():
+    """A cup's inside, its floor and a can's lid sample the plain strip under the label."""
+    _, cup, _ = ap.recipe("coffee_cup").visual({"label_richness": 1.0}, np.random.default_rng(0))
+    texture = cup.texture_rgb
+    (v_label, _), plain_v = wrap_uv(texture)
+    strip = texture[-PLAIN_ROWS:]
+    assert (strip == strip[0, 0]).all()
+    tri = cup.vertices_m[cup.faces]
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    centre = tri.mean(axis=1)
+    inward = np.einsum("fi,fi->f", normal[:, :2], centre[:, :2]) < 0.0
+    assert inward.sum() > 50
+    np.testing.assert_allclose(cup.uv_corners[inward][:, :, 1], plain_v, atol=1e-6)
+    outward_side = ~inward & (np.abs(normal[:, 2]) < 0.1 * np.linalg.norm(normal, axis=1))
+    assert (cup.uv_corners[outward_side][:, :, 1] >= v_label - 1e-6).all()
