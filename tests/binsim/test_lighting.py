@@ -88,3 +88,20 @@ def test_lamps_cast_shadows_on_the_floor(backend, request):
     assert darker.sum() > 50, darker.sum()  # the shadow falls on the floor
     cols = np.nonzero(darker)[1]
     assert np.median(cols) > 79.5  # down-light of the part: the light shines towards +x
+
+
+def test_textured_scene_with_spot_lights_and_shadows_is_byte_identical_per_seed(tmp_path, tiny_scenario, cache_env):
+    """Labels, spot lights and shadow maps keep generation deterministic."""
+    from binsim.generate import generate_dataset
+
+    scenario = tiny_scenario(
+        objects=[{"family": "soda_can", "params": {"height": 0.09}}], label_richness=1.0, images_per_scene=4, instances=[2, 2],
+        placement={"mode": "bin", "inner_size_m": [0.3, 0.24], "wall_height_m": 0.1},
+        lighting={"presets": ["overhead_lamp", "window", "ring_light"]},
+        camera={"resolution": [160, 120], "fx": 160, "fy": 160, "distance_m": [0.6, 0.65], "elevation_deg": [75, 90]},
+    )
+    runs = []
+    for name in ("a", "b"):
+        generate_dataset(scenario, tmp_path / name, scenes=1)
+        runs.append({p.relative_to(tmp_path / name): p.read_bytes() for p in sorted((tmp_path / name).rglob("*.png"))})
+    assert runs[0] == runs[1] and len(runs[0]) > 4
