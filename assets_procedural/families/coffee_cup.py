@@ -27,10 +27,10 @@ from assets_procedural.geometry import (
     sweep_tube,
     tube_hulls,
 )
-from assets_procedural.materials import LABEL
+from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
 from assets_procedural.recipe import Recipe
-from assets_procedural.texture import label_texture
+from assets_procedural.texture import wrap_label, wrap_uv
 
 PARAMS = (
     ParamSpec("rim_radius", 0.035, 0.05, 0.041, "m", "outer radius of the body at the rim"),
@@ -118,14 +118,17 @@ def make_visual(params: Mapping[str, float], rng: np.random.Generator):
     solid = body + (handle - cavity)
     convex_parts = _collision_parts(body, path, (0.5 * t, 0.5 * width), r_bot, slope, w, z_floor, grow)
 
-    texture = label_texture(rng, richness=params["label_richness"])
+    texture = wrap_label(rng, richness=params["label_richness"], aspect=np.pi * (r_top + r_bot) / h)
+    label_v, plain_v = wrap_uv(texture)
     return finish_visual(
         solid,
         uv="cylindrical",
-        material=LABEL,
+        material=LABEL_STOCKS["glazed_ceramic"],
         texture_rgb=texture,
         symmetries=Symmetries(),
         convex_parts=convex_parts,
+        label_v=label_v,
+        plain_v=plain_v,
     )
 
 
