@@ -68,6 +68,7 @@ VARIANTS = {
                                           "consistency_tolerance": 0.005},
     "default-top3-coarse": {"sync": False, "match_candidates": 3},
     "default-union-coarse": {"sync": False, "match_union": True},
+    "default-rot4-coarse": {"sync": False, "appearance_rotations": 4},
     "default-union-consistent5mm-coarse": {"sync": False, "match_union": True, "registration": "consistent",
                                            "consistency_tolerance": 0.005},
     "default-geometry-consistent5mm-coarse": {"sync": False, "features": "geometry", "registration": "consistent",

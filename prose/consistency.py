@@ -15,7 +15,6 @@ wins (then a least-squares refit on its inliers, as in :func:`prose.registration
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from .registration import RansacResult, kabsch, refit_on_inliers
 
@@ -58,9 +57,8 @@ def triangle_scores(graph: np.ndarray) -> np.ndarray:
     -------
     (m,) float64
     """
-    adjacency = sp.csr_matrix(graph, dtype=np.float32)
-    common = (adjacency @ adjacency).multiply(adjacency)
-    return np.asarray(common.sum(axis=1), dtype=np.float64).ravel()
+    adjacency = graph.astype(np.float32)  # dense: the graphs of compact parts are dense, m is a few thousand
+    return np.einsum("ij,ij->i", adjacency @ adjacency, adjacency, dtype=np.float64)
 
 
 def grow_clique(graph: np.ndarray, seed: int, max_size: int) -> np.ndarray:
