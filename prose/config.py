@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from ._checks import check_choice, check_int, check_positive
 from .features.fuse import MODES
 from .features.vit_model import DEFAULT_BLOCK
+from .sync import SOLVERS as SYNC_SOLVERS
 
 GEOMETRY_DESCRIPTORS = ("fpfh", "onnx")
 RANSAC_BACKENDS = ("numpy", "open3d")
@@ -75,7 +76,11 @@ class ProseConfig:
     sync_mu : float
         Initial ADMM penalty (MatchALS: 64).
     sync_rank : int or None
-        Factor rank; None = MatchALS's default, 4 x the largest instance, capped at V.
+        Factor rank; None = the solver's default (:data:`prose.sync.RANK_PER_POINT`: dense
+        4 x, MatchALS's; sparse 3 x the largest instance), capped at V.
+    sync_solver : {"sparse", "dense"}
+        Synchroniser (:mod:`prose.sync`): MatchALS on a candidate set (default, scalable) or
+        exact dense MatchALS (V x V state; the fidelity reference).
 
     Registration
     ------------
@@ -127,6 +132,7 @@ class ProseConfig:
     sync_tol: float = 5e-4
     sync_mu: float = 64.0
     sync_rank: int | None = None
+    sync_solver: str = "sparse"
     ransac_backend: str = "numpy"
     ransac_threshold: float = 0.005
     ransac_iterations: int = 100_000
@@ -179,6 +185,7 @@ class ProseConfig:
         check_positive(p + "sync_mu", self.sync_mu)
         if self.sync_rank is not None:
             check_int(p + "sync_rank", self.sync_rank, minimum=1)
+        check_choice(p + "sync_solver", self.sync_solver, SYNC_SOLVERS)
         check_choice(p + "ransac_backend", self.ransac_backend, RANSAC_BACKENDS)
         check_positive(p + "ransac_threshold", self.ransac_threshold)
         check_int(p + "ransac_iterations", self.ransac_iterations, minimum=1)

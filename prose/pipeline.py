@@ -190,6 +190,7 @@ def relative_poses(
         sync_result = synchronise(
             S,
             block_offsets([len(samples[i]) for i in instances]),
+            solver=config.sync_solver,
             alpha=config.alpha,
             lambda_=config.lambda_,
             max_iterations=config.sync_iterations,

@@ -68,3 +68,9 @@ def synth():
 def tiny_models():
     """:mod:`prose_onnx_models`: tiny ONNX models built with onnx.helper."""
     return _load_helper("prose_onnx_models")
+
+
+@pytest.fixture(scope="session")
+def planted_problems():
+    """:mod:`prose_planted`: planted partial-matching problems, dense MatchALS transcription, metrics."""
+    return _load_helper("prose_planted")

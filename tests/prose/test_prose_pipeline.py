@@ -49,7 +49,7 @@ def _featured_instances(n_inst=4, *, seed=0, W=300, point_noise=0.0002, feature_
 @pytest.mark.parametrize("sync", [True, False])
 def test_relative_poses_recovered_within_1deg_1mm(sync, synth):
     poses, samples, features = _featured_instances()
-    config = prose.ProseConfig(sync=sync, n_samples=300, sync_rank=240)
+    config = prose.ProseConfig(sync=sync, n_samples=300, sync_rank=600)
     est = prose.relative_poses(samples, features, 0, config)
     assert est.anchor == 0 and [p.instance for p in est.poses] == [1, 2, 3] and not est.failed
     for p in est.poses:

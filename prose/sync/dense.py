@@ -1,4 +1,4 @@
-"""Cycle-consistency synchronisation of correspondences (MatchALS-style ADMM).
+"""The dense synchroniser: MatchALS exactly, the fidelity reference of :mod:`prose.sync`.
 
 Solves the PROSE problem (paper Eq. 4)
 
@@ -42,11 +42,12 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .matching import Correspondences, row_argmax
+from ..matching import Correspondences, row_argmax
+from ._common import ridge_inverse, symmetrised
 
 
 @dataclass(frozen=True)
-class SyncResult:
+class DenseSyncResult:
     """Synchronised correspondences C* = (A B^T + B A^T) / 2 in factored form.
 
     Attributes
@@ -91,15 +92,6 @@ class SyncResult:
         return row_argmax(self.block(i, j))
 
 
-def default_rank(sizes: np.ndarray) -> int:
-    """MatchALS's default rank: 4 x the largest instance, capped at V.
-
-    Partial views share only part of the object, so the latent universe is larger than one
-    instance's W samples; a rank of W alone cannot represent it.
-    """
-    return int(min(int(np.sum(sizes)), 4 * int(np.max(sizes))))
-
-
 def _row_chunks(offsets: np.ndarray, max_rows: int) -> list[tuple[int, int, list[int]]]:
     """Split rows into runs of whole instance blocks of at most ``max_rows`` rows (at least one block)."""
     chunks, start, blocks = [], 0, []
@@ -123,52 +115,27 @@ def _project(u: np.ndarray, r0: int, blocks: list[int], offsets: np.ndarray) -> 
     return z
 
 
-def _gram32(F: np.ndarray) -> np.ndarray:
-    """F^T F (float32 product) as float64, for the small k x k solves."""
-    return (F.T @ F).astype(np.float64)
-
-
-def _ridge_inverse(gram64: np.ndarray, ridge: float) -> np.ndarray:
-    """(G + ridge I)^-1 as float32 for a Gram matrix G = F^T F (symmetric positive definite)."""
-    g = gram64.copy()
-    g[np.diag_indices_from(g)] += ridge
-    return np.linalg.inv(g).astype(np.float32)
-
-
-def synchronise(
+def synchronise_dense(
     S: sp.spmatrix,
     offsets: np.ndarray,
     *,
-    alpha: float = 0.2,
-    lambda_: float = 50.0,
-    max_iterations: int = 40,
-    tol: float = 5e-4,
-    mu: float = 64.0,
-    rank: int | None = None,
+    alpha: float,
+    lambda_: float,
+    max_iterations: int,
+    tol: float,
+    mu: float,
+    rank: int,
     chunk_bytes: int = 64 * 2**20,
     rng: np.random.Generator,
-) -> SyncResult:
+) -> DenseSyncResult:
     """Run the MatchALS-style ADMM on the sparse similarity matrix S.
 
     Parameters
     ----------
-    S : scipy.sparse matrix, (V, V)
-        Pairwise similarities in [0, 1] with empty diagonal blocks
-        (:func:`prose.matching.sparse_similarity`).
-    offsets : (N + 1,) int64
-        Block offsets of the N instances.
-    alpha : float, optional
-        l1 (sparsity) weight, the paper's alpha (MatchALS's ``beta``).
-    lambda_ : float, optional
-        Nuclear-norm (low-rank) weight, the paper's lambda (MatchALS's ``alpha``).
-    max_iterations : int, optional
-        Iteration cap.
-    tol : float, optional
-        Tolerance on both residuals r_p and r_d.
-    mu : float, optional
-        Initial ADMM penalty.
-    rank : int, optional
-        Factor rank k; default :func:`default_rank` (4 x the largest block, at most V).
+    S, offsets, alpha, lambda_, max_iterations, tol, mu
+        As :func:`prose.sync.synchronise`.
+    rank : int
+        Factor rank k (capped at V).
     chunk_bytes : int, optional
         Size of the row blocks of temporaries (whole instance blocks, at least one).
     rng : numpy.random.Generator
@@ -176,16 +143,12 @@ def synchronise(
 
     Returns
     -------
-    SyncResult
+    DenseSyncResult
     """
     offsets = np.asarray(offsets, dtype=np.int64)
     n = int(offsets[-1])
-    sizes = np.diff(offsets)
-    k = min(n, rank) if rank is not None else default_rank(sizes)
-    W = sp.csr_matrix(S, dtype=np.float32, copy=True)
-    W.setdiag(0.0)
-    W.eliminate_zeros()
-    W = ((W + W.T) * 0.5).tocsr().astype(np.float32)
+    k = int(min(n, rank))
+    W = symmetrised(S)
 
     chunks = _row_chunks(offsets, max(1, chunk_bytes // (4 * max(n, 1))))
     state = W.toarray()  # U = X + Y_prev / mu_prev; initially X = Z = W, Y = 0
@@ -206,19 +169,19 @@ def synchronise(
         ratio = np.float32(mu_y / mu)
         return z * (1 + ratio) - ratio * u + w_minus_alpha / np.float32(mu)
 
-    gram_A = _gram32(A)
+    gram_A = A.T @ A
     for iteration in range(1, max_iterations + 1):
         ridge = lambda_ / mu
         xta = np.zeros((n, k), dtype=np.float32)
         for r0, r1, blocks in chunks:
             xta += xt_rows(r0, r1, blocks).T @ A[r0:r1]
-        B_new = xta @ _ridge_inverse(gram_A, ridge)
+        B_new = xta @ ridge_inverse(gram_A, ridge)
         del xta
-        h_inv = _ridge_inverse(_gram32(B_new), ridge)
+        h_inv = ridge_inverse(B_new.T @ B_new, ridge)
         A_new = np.empty_like(A)
         for r0, r1, blocks in chunks:
             A_new[r0:r1] = (xt_rows(r0, r1, blocks) @ B_new) @ h_inv
-        gram_A = _gram32(A_new)
+        gram_A = A_new.T @ A_new
 
         # Z = proj(X + Y / mu), Y = Y + mu (X - Z): store U = X + Y / mu. The residuals
         # ||X - Z|| and ||X - X0|| are summed from the same row blocks of X = A B^T.
@@ -245,7 +208,7 @@ def synchronise(
         elif r_d > 10 * r_p:
             mu /= 2.0
 
-    return SyncResult(
+    return DenseSyncResult(
         A=A,
         B=B,
         offsets=offsets,

@@ -1,0 +1,130 @@
+"""Cycle-consistency synchronisation of correspondences: the PROSE problem (paper Eq. 4),
+
+    min_C  -<S, C> + alpha ||C||_1 + lambda ||C||_*   s.t.  0 <= C <= 1,  C = C^T,  C_ii = I,
+
+solved with MatchALS's alternating-least-squares ADMM by one of two solvers:
+
+- ``"dense"`` (:mod:`prose.sync.dense`): MatchALS exactly, V x V state, O(V^2 k) per
+  iteration — the fidelity reference;
+- ``"sparse"`` (:mod:`prose.sync.sparse`): the same iteration with Z, Y, W restricted to a
+  candidate set of C (:mod:`prose.sync.candidates`), O(nnz k + V k^2) per iteration and no
+  V x V state. The default.
+
+Both return an object with the :class:`SyncResult` interface.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..matching import Correspondences
+from .dense import DenseSyncResult, synchronise_dense
+from .sparse import SparseSyncResult, synchronise_sparse
+
+#: Solver name -> default rank as a multiple of the largest instance. MatchALS's default is
+#: 4 x. The sparse solver matched dense MatchALS's row-argmax precision and recall within 0.02
+#: on every planted problem tried at 3 x; at 2 x it lost up to 0.04 recall on the hardest
+#: ones (few instances, 60-80 % wrong coarse matches) at half the cost per iteration
+#: (README, "Synchronisation"; ``sync_rank`` overrides).
+RANK_PER_POINT = {"dense": 4, "sparse": 3}
+SOLVERS = tuple(RANK_PER_POINT)
+
+
+@runtime_checkable
+class SyncResult(Protocol):
+    """What a synchroniser returns: C* by blocks, its row-argmax maps and the solve's state."""
+
+    iterations: int
+    converged: bool
+    primal_residual: float
+    dual_residual: float
+
+    def block(self, i: int, j: int) -> np.ndarray:
+        """C*_ij = symmetrised output clipped to [0, 1], (V_i, V_j) float32 (identity for i == j)."""
+
+    def correspondences(self, i: int, j: int) -> Correspondences:
+        """Row-wise maximum of :meth:`block` over its non-empty rows."""
+
+
+def default_rank(sizes: np.ndarray, solver: str = "dense") -> int:
+    """The solver's default rank: :data:`RANK_PER_POINT` x the largest instance, capped at V.
+
+    Partial views share only part of the object, so the latent universe is larger than one
+    instance's W samples; a rank of W alone cannot represent it.
+    """
+    _check_solver(solver)
+    return int(min(int(np.sum(sizes)), RANK_PER_POINT[solver] * int(np.max(sizes))))
+
+
+def _check_solver(solver: str) -> None:
+    if solver not in RANK_PER_POINT:
+        raise ValueError(f"solver must be one of {sorted(RANK_PER_POINT)}; got {solver!r}")
+
+
+def synchronise(
+    S: sp.spmatrix,
+    offsets: np.ndarray,
+    *,
+    solver: str = "sparse",
+    alpha: float = 0.2,
+    lambda_: float = 50.0,
+    max_iterations: int = 40,
+    tol: float = 5e-4,
+    mu: float = 64.0,
+    rank: int | None = None,
+    rng: np.random.Generator,
+) -> SyncResult:
+    """Synchronise the coarse similarities S with the chosen solver.
+
+    Parameters
+    ----------
+    S : scipy.sparse matrix, (V, V)
+        Pairwise similarities in [0, 1] with empty diagonal blocks
+        (:func:`prose.matching.sparse_similarity`).
+    offsets : (N + 1,) int64
+        Block offsets of the N instances.
+    solver : {"dense", "sparse"}, optional
+        See the module docstring.
+    alpha : float, optional
+        l1 (sparsity) weight, the paper's alpha (MatchALS's ``beta``).
+    lambda_ : float, optional
+        Nuclear-norm (low-rank) weight, the paper's lambda (MatchALS's ``alpha``).
+    max_iterations : int, optional
+        Iteration cap.
+    tol : float, optional
+        Tolerance on both residuals.
+    mu : float, optional
+        Initial ADMM penalty.
+    rank : int, optional
+        Factor rank k; default :func:`default_rank` for the solver (capped at V).
+    rng : numpy.random.Generator
+        Draws the initial factor.
+
+    Returns
+    -------
+    DenseSyncResult or SparseSyncResult
+        Both follow the :class:`SyncResult` protocol.
+    """
+    _check_solver(solver)
+    offsets = np.asarray(offsets, dtype=np.int64)
+    k = rank if rank is not None else default_rank(np.diff(offsets), solver)
+    options = dict(alpha=alpha, lambda_=lambda_, max_iterations=max_iterations, tol=tol, mu=mu, rank=k, rng=rng)
+    if solver == "dense":
+        return synchronise_dense(S, offsets, **options)
+    return synchronise_sparse(S, offsets, **options)
+
+
+__all__ = [
+    "DenseSyncResult",
+    "RANK_PER_POINT",
+    "SOLVERS",
+    "SparseSyncResult",
+    "SyncResult",
+    "default_rank",
+    "synchronise",
+    "synchronise_dense",
+    "synchronise_sparse",
+]

@@ -1,0 +1,32 @@
+"""Steps shared by the dense and the sparse synchroniser."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.linalg import lapack
+
+
+def symmetrised(S: sp.spmatrix) -> sp.csr_matrix:
+    """MatchALS's data term W = (S + S^T) / 2 with a zero diagonal, (V, V) float32 CSR."""
+    W = sp.csr_matrix(S, dtype=np.float32, copy=True)
+    W.setdiag(0.0)
+    W.eliminate_zeros()
+    return ((W + W.T) * 0.5).tocsr().astype(np.float32)
+
+
+def ridge_inverse(gram: np.ndarray, ridge: float) -> np.ndarray:
+    """(G + ridge I)^-1 as float32 for a Gram matrix G = F^T F, (k, k), by Cholesky in float64.
+
+    G + ridge I is symmetric positive definite (ridge > 0); LAPACK's potrf + potri take a
+    third of the flops of an LU inverse.
+    """
+    g = gram.astype(np.float64)
+    g[np.diag_indices_from(g)] += ridge
+    factor, info = lapack.dpotrf(g, lower=False)
+    if info == 0:
+        inverse, info = lapack.dpotri(factor, lower=False)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"ridge Gram matrix is not positive definite (LAPACK info {info})")
+    upper = np.triu(inverse)
+    return (upper + np.triu(upper, 1).T).astype(np.float32)

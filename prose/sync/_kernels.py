@@ -1,0 +1,187 @@
+"""Compiled (numba) kernels of the sparse synchroniser: products restricted to a sparsity pattern.
+
+All kernels take a CSR pattern ``(indptr, indices)`` of a V x V matrix and run on one
+thread: on the shared 2-core machines this project targets, a second thread competes
+with the other processes and OpenBLAS measured 1.5-2.4x slower with two threads than with
+one (FACTS.md section 8), so the solver pins BLAS to one thread as well.
+
+- :func:`block_pointers`: where each row's entries of each column block start;
+- :func:`spmm`: ``out = M D`` for a sparse M on the pattern and a dense D (V x k);
+- :func:`sddmm`: ``out[p] = A[r] . B[c]`` for every pattern entry p = (r, c)
+  (sampled dense-dense product: X = A B^T evaluated on the pattern only);
+- :func:`two_hop_votes`: the strongest two-hop entries of W W per row and column block.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True)
+def block_pointers(indptr, indices, offsets):
+    """Start of every row's entries in every column block of a CSR pattern with sorted columns.
+
+    Parameters
+    ----------
+    indptr : (V + 1,) int64
+    indices : (nnz,) int32, sorted within each row
+    offsets : (N + 1,) int64
+        Block offsets.
+
+    Returns
+    -------
+    (V, N + 1) int64
+        Row r's entries in column block j are ``bp[r, j]:bp[r, j + 1]``.
+    """
+    n = indptr.shape[0] - 1
+    n_blocks = offsets.shape[0] - 1
+    bp = np.empty((n, n_blocks + 1), dtype=np.int64)
+    for r in range(n):
+        lo, hi = indptr[r], indptr[r + 1]
+        for j in range(n_blocks + 1):
+            bp[r, j] = lo + np.searchsorted(indices[lo:hi], offsets[j])
+    return bp
+
+
+# Both products walk the pattern block pair by block pair (row block i, column block j), so
+# that the rows of the dense operand in block j (W_j x k: 1.3 MB at W = 400, k = 800) stay in
+# cache while block i's rows are processed; row by row over all blocks, every entry fetched a
+# row from anywhere in the V x k operand and ran 1.3-1.5x slower at 30 instances.
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def spmm(bp, offsets, indices, values, dense, out):
+    """out = M @ dense for M = the pattern with ``values``.
+
+    Parameters
+    ----------
+    bp : (V, N + 1) int64
+        :func:`block_pointers` of the pattern.
+    offsets : (N + 1,) int64
+    indices : (nnz,) int32
+    values : (nnz,) float32
+    dense : (V, k) float32, C-contiguous
+    out : (V, k) float32
+        Overwritten.
+    """
+    k = out.shape[1]
+    n_blocks = offsets.shape[0] - 1
+    out[:] = 0.0
+    for i in range(n_blocks):
+        for j in range(n_blocks):
+            for r in range(offsets[i], offsets[i + 1]):
+                o = out[r]
+                for p in range(bp[r, j], bp[r, j + 1]):
+                    v = values[p]
+                    row = dense[indices[p]]
+                    for t in range(k):
+                        o[t] += v * row[t]
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def sddmm(bp, offsets, indices, A, B, out):
+    """out[p] = A[r] . B[c] for every pattern entry p = (r, c).
+
+    Parameters
+    ----------
+    bp : (V, N + 1) int64
+        :func:`block_pointers` of the pattern.
+    offsets : (N + 1,) int64
+    indices : (nnz,) int32
+    A, B : (V, k) float32, C-contiguous
+    out : (nnz,) float32
+        Overwritten.
+    """
+    k = A.shape[1]
+    n_blocks = offsets.shape[0] - 1
+    for i in range(n_blocks):
+        for j in range(n_blocks):
+            for r in range(offsets[i], offsets[i + 1]):
+                a = A[r]
+                for p in range(bp[r, j], bp[r, j + 1]):
+                    b = B[indices[p]]
+                    s = np.float32(0.0)
+                    for t in range(k):
+                        s += a[t] * b[t]
+                    out[p] = s
+
+
+@numba.njit(cache=True, nogil=True)
+def two_hop_votes(indptr, indices, values, offsets, rows_lo, rows_hi, votes, out_rows, out_cols):
+    """The ``votes`` largest positive entries of (W W)[r, block j] for rows r in [rows_lo, rows_hi).
+
+    (W W)[r, c] = sum_l W[r, l] W[l, c] sums the paths r -> l -> c through a third point:
+    a cycle vote that r and c correspond. Ties go to the lowest column.
+
+    Parameters
+    ----------
+    indptr, indices, values : CSR of W, (V, V) float32
+    offsets : (N + 1,) int64
+        Column block offsets.
+    rows_lo, rows_hi : int
+        The rows to scan (one instance block).
+    votes : int
+        Entries kept per row and block, at most.
+    out_rows, out_cols : (capacity,) int64
+        Filled with the kept entries; capacity >= (rows_hi - rows_lo) * N * votes.
+
+    Returns
+    -------
+    int
+        Number of entries written.
+    """
+    n = indptr.shape[0] - 1
+    n_blocks = offsets.shape[0] - 1
+    acc = np.zeros(n, dtype=np.float64)
+    seen = np.zeros(n, dtype=np.bool_)
+    touched = np.empty(n, dtype=np.int64)
+    best_val = np.empty(votes, dtype=np.float64)
+    best_col = np.empty(votes, dtype=np.int64)
+    block_of = np.empty(n, dtype=np.int64)
+    for b in range(n_blocks):
+        block_of[offsets[b] : offsets[b + 1]] = b
+    written = 0
+    for r in range(rows_lo, rows_hi):
+        n_touched = 0
+        for p in range(indptr[r], indptr[r + 1]):
+            l, w_rl = indices[p], values[p]
+            for q in range(indptr[l], indptr[l + 1]):
+                c = indices[q]
+                if not seen[c]:
+                    seen[c] = True
+                    touched[n_touched] = c
+                    n_touched += 1
+                acc[c] += w_rl * values[q]
+        cols = np.sort(touched[:n_touched])
+        start = 0
+        while start < n_touched:
+            blk = block_of[cols[start]]
+            stop = start
+            filled = 0
+            while stop < n_touched and block_of[cols[stop]] == blk:
+                c, v = cols[stop], acc[cols[stop]]
+                stop += 1
+                if v <= 0.0 or c == r:
+                    continue
+                # insertion into the descending top-`votes` list (earlier columns win ties)
+                pos = filled
+                while pos > 0 and best_val[pos - 1] < v:
+                    pos -= 1
+                if pos < votes:
+                    last = min(filled, votes - 1)
+                    for s in range(last, pos, -1):
+                        best_val[s] = best_val[s - 1]
+                        best_col[s] = best_col[s - 1]
+                    best_val[pos] = v
+                    best_col[pos] = c
+                    filled = min(filled + 1, votes)
+            for s in range(filled):
+                out_rows[written] = r
+                out_cols[written] = best_col[s]
+                written += 1
+            start = stop
+        for t in range(n_touched):
+            acc[touched[t]] = 0.0
+            seen[touched[t]] = False
+    return written

@@ -1,0 +1,165 @@
+"""The sparse synchroniser: kernels, candidate set, fidelity to dense MatchALS, determinism, config.
+
+Cycle consistency of both solvers: tests/prose/test_prose_sync.py.
+"""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import prose
+from prose.matching import block_offsets
+from prose.sync import (
+    RANK_PER_POINT,
+    DenseSyncResult,
+    SparseSyncResult,
+    SyncResult,
+    _kernels,
+    default_rank,
+    synchronise,
+)
+from prose.sync.candidates import DIAGONAL, OTHER_BLOCK, OWN_BLOCK, candidate_pattern
+
+
+@pytest.fixture(scope="module")
+def pp(planted_problems):
+    return planted_problems
+
+
+def _symmetric_w(pp, **kw):
+    S, off, latent = pp.planted(**kw)
+    W = ((S + S.T) * 0.5).tocsr().astype(np.float32)
+    return W, off, latent
+
+
+def test_kernels_match_dense_products():
+    rng = np.random.default_rng(0)
+    off = block_offsets([5, 7, 6])
+    n, k = int(off[-1]), 9
+    M = sp.random(n, n, density=0.3, format="csr", dtype=np.float32, random_state=1)
+    M = (M + M.T).tocsr()
+    M.sort_indices()
+    bp = _kernels.block_pointers(M.indptr.astype(np.int64), M.indices, off)
+    rows = np.repeat(np.arange(n), np.diff(M.indptr))
+    for r in range(n):  # row r's entries in block j lie in bp[r, j]:bp[r, j + 1]
+        for j in range(3):
+            cols = M.indices[bp[r, j] : bp[r, j + 1]]
+            assert np.all((cols >= off[j]) & (cols < off[j + 1]))
+    assert np.array_equal(bp[:, 0], M.indptr[:-1]) and np.array_equal(bp[:, -1], M.indptr[1:])
+    D = rng.random((n, k), dtype=np.float32)
+    out = np.full((n, k), np.nan, np.float32)
+    _kernels.spmm(bp, off, M.indices, M.data, D, out)
+    np.testing.assert_allclose(out, M @ D, rtol=1e-5)
+    A, B = rng.random((n, k), dtype=np.float32), rng.random((n, k), dtype=np.float32)
+    x = np.empty(M.nnz, np.float32)
+    _kernels.sddmm(bp, off, M.indices, A, B, x)
+    np.testing.assert_allclose(x, (A @ B.T)[rows, M.indices], rtol=1e-5)
+
+
+def test_candidate_pattern_is_symmetric_and_holds_diagonal_matches_and_votes(pp):
+    W, off, _ = _symmetric_w(pp, instances=4, universe=30, visible=20, wrong=0.4, seed=1)
+    pattern = candidate_pattern(W, off, votes=2)
+    n = W.shape[0]
+    P = sp.csr_matrix((np.ones(pattern.nnz), pattern.indices, pattern.indptr), shape=(n, n))
+    assert (P != P.T).nnz == 0
+    assert np.all(P.diagonal() == 1)
+    assert (W.astype(bool) > P.astype(bool)).nnz == 0  # every coarse match is a candidate
+    # the transpose map sends (r, c) to (c, r)
+    assert np.array_equal(pattern.rows[pattern.transpose], pattern.indices)
+    assert np.array_equal(pattern.indices[pattern.transpose], pattern.rows)
+    block = np.searchsorted(off, np.arange(n), side="right") - 1
+    same = block[pattern.rows] == block[pattern.indices]
+    assert np.array_equal(pattern.kind == DIAGONAL, pattern.rows == pattern.indices)
+    assert np.array_equal(pattern.kind == OWN_BLOCK, same & (pattern.rows != pattern.indices))
+    assert np.array_equal(pattern.kind == OTHER_BLOCK, ~same)
+    # every extra candidate is a two-hop entry of W W, at most `votes` per row and block (before symmetrising)
+    WW = (W @ W).tocsr()
+    extra = (P - W.astype(bool) - sp.eye(n)).tocoo()
+    extra = extra.multiply(extra > 0).tocoo()
+    both = np.asarray(WW[extra.row, extra.col]).ravel()
+    assert extra.nnz > 0 and np.all(both > 0)
+    none = candidate_pattern(W, off, votes=0)
+    assert none.nnz == W.nnz + n
+
+
+def test_gather_reads_values_and_refuses_entries_outside_the_pattern(pp):
+    W, off, _ = _symmetric_w(pp, instances=3, universe=20, visible=10, seed=2)
+    pattern = candidate_pattern(W, off, votes=0)
+    values = pattern.gather(W)
+    np.testing.assert_array_equal(values[pattern.kind == DIAGONAL], 0)
+    np.testing.assert_array_equal(values, np.asarray(W[pattern.rows, pattern.indices]).ravel())
+    P = sp.csr_matrix((np.ones(pattern.nnz), pattern.indices, pattern.indptr), shape=W.shape).toarray()
+    r, c = np.argwhere(P == 0)[0]
+    with pytest.raises(ValueError, match="outside the candidate pattern"):
+        pattern.gather(sp.csr_matrix(([1.0], ([r], [c])), shape=W.shape))
+
+
+def _metrics(pp, res, latent):
+    n = len(latent)
+    maps = {(i, j): res.correspondences(i, j) for i, j in pp.all_pairs(n)}
+    strong = {key: pp.strong(c) for key, c in maps.items()}
+    return dict(
+        precision=pp.precision(maps, latent),
+        recall=pp.recall(maps, latent),
+        precision_05=pp.precision(strong, latent),
+        recall_05=pp.recall(strong, latent),
+    )
+
+
+# (instances, visible points W, universe, wrong-match rate, seed)
+FIDELITY_CASES = [
+    (4, 40, 60, 0.3, 0),
+    (8, 40, 60, 0.3, 1),
+    (10, 30, 50, 0.5, 3),
+    (12, 40, 80, 0.5, 5),
+    (6, 80, 100, 0.5, 6),
+    (6, 50, 100, 0.6, 2),
+    (5, 60, 120, 0.7, 4),
+    (3, 40, 60, 0.5, 7),
+]
+
+
+@pytest.mark.parametrize("instances, visible, universe, wrong, seed", FIDELITY_CASES)
+def test_row_argmax_matches_dense_matchals_within_002(pp, instances, visible, universe, wrong, seed):
+    S, off, latent = pp.planted(instances=instances, universe=universe, visible=visible, wrong=wrong, seed=seed)
+    dense = _metrics(pp, synchronise(S, off, solver="dense", rng=np.random.default_rng(0)), latent)
+    sparse = _metrics(pp, synchronise(S, off, solver="sparse", rng=np.random.default_rng(0)), latent)
+    assert sparse["precision"] >= dense["precision"] - 0.02, (sparse, dense)
+    assert sparse["recall"] >= dense["recall"] - 0.02, (sparse, dense)
+    # C* > 0.5 is a different readout: reported in the benchmark, only sanity-checked here
+    assert sparse["precision_05"] > 0.25 and sparse["recall_05"] > 0.25
+
+
+def test_sparse_sync_is_deterministic_symmetric_and_follows_the_protocol(pp):
+    S, off, _ = pp.planted(instances=5, seed=3)
+    a = synchronise(S, off, solver="sparse", rng=np.random.default_rng(5), max_iterations=10)
+    b = synchronise(S, off, solver="sparse", rng=np.random.default_rng(5), max_iterations=10)
+    assert isinstance(a, SparseSyncResult) and isinstance(a, SyncResult)
+    assert isinstance(synchronise(S, off, solver="dense", rng=np.random.default_rng(5), max_iterations=2), DenseSyncResult)
+    assert (a.C != b.C).nnz == 0 and a.iterations == b.iterations == 10 and not a.converged
+    assert a.rank == default_rank(np.diff(off), "sparse") == RANK_PER_POINT["sparse"] * 40
+    for i, j in [(0, 1), (3, 2)]:
+        block = a.block(i, j)
+        assert block.dtype == np.float32 and block.shape == (40, 40)
+        assert block.min() >= 0 and block.max() <= 1
+        np.testing.assert_array_equal(block, a.block(j, i).T)
+        c = a.correspondences(i, j)
+        np.testing.assert_array_equal(c.target, np.argmax(block[c.source], axis=1))
+    np.testing.assert_array_equal(a.block(2, 2), np.eye(40, dtype=np.float32))
+    assert np.isfinite(a.primal_residual) and np.isfinite(a.dual_residual)
+
+
+def test_rank_overrides_the_solver_default(pp):
+    S, off, _ = pp.planted(instances=3, seed=4)
+    assert synchronise(S, off, solver="sparse", rank=17, max_iterations=2, rng=np.random.default_rng(0)).rank == 17
+    assert default_rank(np.array([30, 50]), "dense") == 80 and default_rank(np.array([30, 50]), "sparse") == 80
+    assert default_rank(np.array([300, 500, 400]), "sparse") == 1200
+
+
+def test_solver_name_is_validated(pp):
+    S, off, _ = pp.planted(instances=3, seed=4)
+    with pytest.raises(ValueError, match=r"solver must be one of \['dense', 'sparse'\]; got 'fast'"):
+        synchronise(S, off, solver="fast", rng=np.random.default_rng(0))
+    with pytest.raises(ValueError, match=r"ProseConfig.sync_solver must be one of \['dense', 'sparse'\]; got 'admm'"):
+        prose.ProseConfig(sync_solver="admm")
+    assert prose.ProseConfig().sync_solver == "sparse"
