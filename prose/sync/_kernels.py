@@ -112,11 +112,12 @@ def two_hop_votes(indptr, indices, values, offsets, rows_lo, rows_hi, votes, out
     """The ``votes`` largest positive entries of (W W)[r, block j] for rows r in [rows_lo, rows_hi).
 
     (W W)[r, c] = sum_l W[r, l] W[l, c] sums the paths r -> l -> c through a third point:
-    a cycle vote that r and c correspond. Ties go to the lowest column.
+    a cycle vote that r and c correspond. The diagonal (c = r) is skipped; ties go to the
+    lowest column, so the result does not depend on the order of the sums.
 
     Parameters
     ----------
-    indptr, indices, values : CSR of W, (V, V) float32
+    indptr, indices, values : CSR of W, (V, V) float32, non-negative
     offsets : (N + 1,) int64
         Column block offsets.
     rows_lo, rows_hi : int
@@ -136,8 +137,8 @@ def two_hop_votes(indptr, indices, values, offsets, rows_lo, rows_hi, votes, out
     acc = np.zeros(n, dtype=np.float64)
     seen = np.zeros(n, dtype=np.bool_)
     touched = np.empty(n, dtype=np.int64)
-    best_val = np.empty(votes, dtype=np.float64)
-    best_col = np.empty(votes, dtype=np.int64)
+    best_val = np.zeros((n_blocks, votes), dtype=np.float64)
+    best_col = np.full((n_blocks, votes), -1, dtype=np.int64)
     block_of = np.empty(n, dtype=np.int64)
     for b in range(n_blocks):
         block_of[offsets[b] : offsets[b + 1]] = b
@@ -153,35 +154,26 @@ def two_hop_votes(indptr, indices, values, offsets, rows_lo, rows_hi, votes, out
                     touched[n_touched] = c
                     n_touched += 1
                 acc[c] += w_rl * values[q]
-        cols = np.sort(touched[:n_touched])
-        start = 0
-        while start < n_touched:
-            blk = block_of[cols[start]]
-            stop = start
-            filled = 0
-            while stop < n_touched and block_of[cols[stop]] == blk:
-                c, v = cols[stop], acc[cols[stop]]
-                stop += 1
-                if v <= 0.0 or c == r:
-                    continue
-                # insertion into the descending top-`votes` list (earlier columns win ties)
-                pos = filled
-                while pos > 0 and best_val[pos - 1] < v:
-                    pos -= 1
-                if pos < votes:
-                    last = min(filled, votes - 1)
-                    for s in range(last, pos, -1):
-                        best_val[s] = best_val[s - 1]
-                        best_col[s] = best_col[s - 1]
-                    best_val[pos] = v
-                    best_col[pos] = c
-                    filled = min(filled + 1, votes)
-            for s in range(filled):
-                out_rows[written] = r
-                out_cols[written] = best_col[s]
-                written += 1
-            start = stop
         for t in range(n_touched):
-            acc[touched[t]] = 0.0
-            seen[touched[t]] = False
+            c = touched[t]
+            v = acc[c]
+            acc[c] = 0.0
+            seen[c] = False
+            if v <= 0.0 or c == r:
+                continue
+            vals, cols = best_val[block_of[c]], best_col[block_of[c]]
+            pos = votes
+            while pos > 0 and (cols[pos - 1] < 0 or v > vals[pos - 1] or (v == vals[pos - 1] and c < cols[pos - 1])):
+                pos -= 1
+            if pos < votes:
+                for s in range(votes - 1, pos, -1):
+                    vals[s], cols[s] = vals[s - 1], cols[s - 1]
+                vals[pos], cols[pos] = v, c
+        for b in range(n_blocks):
+            for s in range(votes):
+                if best_col[b, s] >= 0:
+                    out_rows[written] = r
+                    out_cols[written] = best_col[b, s]
+                    written += 1
+                    best_col[b, s] = -1
     return written
