@@ -1,15 +1,17 @@
 """The issue-7 study: sync gain vs instance count, and the synth-prench table, at a size this machine allows.
 
     .venv/bin/python benchmarks/study_sweeps.py --out out/study [--counts 2 3 5 8 12] [--scenes 3]
-        [--prench-scenes 2 4 4] [--samples 100] [--sync-iterations 20] [--resolution 320 240] [--workers 1]
+        [--prench-scenes 2 4 4] [--samples 100] [--sync-iterations 20] [--sync-solver sparse]
+        [--resolution 320 240] [--workers 1]
 
 Two runs of ``binsim stress`` (binsim.stress) built from the shipped sweep files with their
 sizes reduced for a 2-core machine (the files themselves are the full studies):
 
 1. ``scenarios/sweep_instances.yaml`` restricted to ``--counts`` instances, ``--scenes`` scenes
    per count, images at ``--resolution`` (K scaled), PROSE with ``--samples`` farthest-point
-   samples per instance and ``--sync-iterations`` ADMM iterations (the paper: 400 and 40; the
-   synchroniser is O((W N)^2) in memory and O((W N)^2 W) per iteration). Prints AR before
+   samples per instance, ``--sync-iterations`` ADMM iterations (the paper: 400 and 40) and the
+   ``--sync-solver`` (sparse: O(nnz W + W^3 N) per iteration, memory O(nnz + W^2 N); dense:
+   O((W N)^2) memory and O((W N)^2 W) per iteration; see docs/sync.md). Prints AR before
    (prose-coarse) and after (prose) sync per instance count, the gain with its bootstrap
    interval and its Spearman correlation with the instance count.
 2. ``scenarios/synth_prench.yaml`` (image counts / 20) with ``--prench-scenes`` scenes for
@@ -43,7 +45,7 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 def _reduced(name: str, args: argparse.Namespace) -> dict:
     """A shipped sweep file as a mapping, with the reductions of this script applied."""
     data = yaml.safe_load((SCENARIOS / name).read_text())
-    options = {"n_samples": args.samples, "sync_iterations": args.sync_iterations}
+    options = {"n_samples": args.samples, "sync_iterations": args.sync_iterations, "sync_solver": args.sync_solver}
     data["methods"] = [{"name": m if isinstance(m, str) else m["name"], "options": options} for m in data["methods"]]
     data.setdefault("overrides", {})["camera.resolution"] = list(args.resolution)
     return data
@@ -102,6 +104,8 @@ def main() -> int:
     parser.add_argument("--max-instances", type=int, default=12, help="instance cap of the synth-prench scenes")
     parser.add_argument("--samples", type=int, default=100, help="PROSE samples per instance (paper: 400)")
     parser.add_argument("--sync-iterations", type=int, default=20, help="ADMM iterations (paper: 40)")
+    parser.add_argument("--sync-solver", choices=("sparse", "dense"), default="sparse",
+                        help="synchroniser (prose.sync; dense = exact MatchALS, V x V state)")
     parser.add_argument("--resolution", type=int, nargs=2, default=[320, 240], metavar=("W", "H"))
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--skip", choices=("instances", "prench"), default=None, help="leave one study out")

@@ -1,7 +1,7 @@
 # Sync gain vs instance count (the paper's Fig. 5): 2-59 hex nuts (one object) in the
 # XYZ-IBD-like tote, gray AL-M sensor at 720 x 540 (K scaled from the preset), PROSE at the
-# paper's settings. The synchroniser is O((400 N)^2) in memory: 59 instances need several GB
-# and hours per image on 2 cores; benchmarks/study_sweeps.py runs a reduced setting.
+# paper's settings. The default (sparse) synchroniser needs about 1.4 GB and minutes per image
+# at 59 instances on 2 cores (docs/sync.md); benchmarks/study_sweeps.py runs a reduced setting.
 name: instances
 base: xyzibd_like.yaml
 seed: 0

@@ -110,6 +110,13 @@ def synchronise(
     """
     _check_solver(solver)
     offsets = np.asarray(offsets, dtype=np.int64)
+    if offsets.ndim != 1 or offsets.size < 2 or offsets[0] != 0 or np.any(np.diff(offsets) < 0):
+        raise ValueError(f"offsets must be non-decreasing block offsets starting at 0, shape (N + 1,); got {offsets.tolist()}")
+    n = int(offsets[-1])
+    if S.ndim != 2 or S.shape != (n, n):
+        raise ValueError(f"S must have shape (V, V) = ({n}, {n}) to match offsets; got {S.shape}")
+    if rank is not None and (not isinstance(rank, (int, np.integer)) or rank < 1):
+        raise ValueError(f"rank must be an integer >= 1 or None; got {rank!r}")
     k = rank if rank is not None else default_rank(np.diff(offsets), solver)
     options = dict(alpha=alpha, lambda_=lambda_, max_iterations=max_iterations, tol=tol, mu=mu, rank=k, rng=rng)
     if solver == "dense":

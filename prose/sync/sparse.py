@@ -4,7 +4,7 @@ The dense solver (:mod:`prose.sync.dense`) follows MatchALS exactly and keeps a 
 state, so one iteration costs O(V^2 k). Here the ADMM variables Z and Y, and the data W,
 live on a candidate set Omega (:func:`prose.sync.candidates.candidate_pattern`: the
 diagonal, the coarse matches, their two-hop cycle votes, symmetric); outside Omega,
-Z = Y = W = 0, their value at the optimum of a sparse C*. The MatchALS iteration then
+Z = Y = W = 0 (C* is taken to vanish there, and no multiplier is kept). The MatchALS iteration then
 reads, with Q = Z - (Y - W) / mu on Omega (0 outside) and 1 the all-ones vector,
 
     Xt     = Q - (alpha / mu) 1 1^T                      (sparse + rank one)

@@ -156,10 +156,16 @@ def test_rank_overrides_the_solver_default(pp):
     assert default_rank(np.array([300, 500, 400]), "sparse") == 1200
 
 
-def test_solver_name_is_validated(pp):
+def test_solver_inputs_are_validated(pp):
     S, off, _ = pp.planted(instances=3, seed=4)
     with pytest.raises(ValueError, match=r"solver must be one of \['dense', 'sparse'\]; got 'fast'"):
         synchronise(S, off, solver="fast", rng=np.random.default_rng(0))
+    with pytest.raises(ValueError, match=r"S must have shape \(V, V\) = \(120, 120\) to match offsets; got \(119, 119\)"):
+        synchronise(S[:119, :119], off, rng=np.random.default_rng(0))
+    with pytest.raises(ValueError, match="offsets must be non-decreasing block offsets starting at 0"):
+        synchronise(S, off[::-1], rng=np.random.default_rng(0))
+    with pytest.raises(ValueError, match="rank must be an integer >= 1 or None; got 0"):
+        synchronise(S, off, rank=0, rng=np.random.default_rng(0))
     with pytest.raises(ValueError, match=r"ProseConfig.sync_solver must be one of \['dense', 'sparse'\]; got 'admm'"):
         prose.ProseConfig(sync_solver="admm")
     assert prose.ProseConfig().sync_solver == "sparse"
