@@ -12,9 +12,11 @@ in a fresh process (so that its peak resident memory is this run's alone) after 
 2-instance warm-up (models loaded, compiled kernels cached); ``--repeats`` runs for
 N <= ``--repeat-upto``, one above, medians reported.
 
-Above ``--full-upto`` for a solver, only ``--project-iterations`` ADMM iterations are run
-and sync (and total) are projected to 40 iterations from the seconds per iteration; those
-rows are marked ``*`` (RANSAC then runs on the correspondences of the short solve).
+Above ``--full-upto`` for a solver, only ``--project-iterations`` p ADMM iterations are run,
+then the matching + sync + RANSAC stages again with 2p: the difference gives the seconds per
+iteration, the rest the set-up (candidate set, state), and sync (and total) are projected to
+40 iterations; those rows are marked ``*`` (RANSAC runs on the correspondences of the short
+solve, and the CPU column covers the p-iteration estimate only).
 
 Columns: seconds per stage (features = appearance + geometry + fusion; matching builds the
 coarse maps and S; sync; RANSAC), seconds per ADMM iteration, total seconds per image, CPU
@@ -34,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures as cf
+import dataclasses
 import importlib.util
 import multiprocessing
 import resource
@@ -112,15 +115,21 @@ def measure(n: int, solver: str, iterations: int, repeats: int, rank: int | None
         iterations=sync.iterations,
         rank=getattr(sync, "rank", None) or int(sync.A.shape[1]),
         per_iteration=result["sync"] / sync.iterations,
-        peak_gb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / 1e9,
         gt5mm=_gt_share(est, scene),
         maps={j: (c.source, c.target) for j, c in est.diagnostics.refined.items()},
         projected=iterations != ITERATIONS,
     )
     if result["projected"]:
-        full = result["per_iteration"] * ITERATIONS
+        # a second solve of twice the iterations separates the set-up (candidate set, state) from an iteration
+        d = est.diagnostics
+        longer = dataclasses.replace(config, sync_iterations=2 * iterations)
+        twice = prose.relative_poses(d.samples, d.features, est.anchor, longer).timings["sync"]
+        result["per_iteration"] = max(twice - result["sync"], 0.0) / iterations
+        setup = max(result["sync"] - iterations * result["per_iteration"], 0.0)
+        full = setup + ITERATIONS * result["per_iteration"]
         result["total"] += full - result["sync"]
         result["sync"] = full
+    result["peak_gb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / 1e9
     return result
 
 

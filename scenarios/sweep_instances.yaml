@@ -1,7 +1,7 @@
 # Sync gain vs instance count (the paper's Fig. 5): 2-59 hex nuts (one object) in the
 # XYZ-IBD-like tote, gray AL-M sensor at 720 x 540 (K scaled from the preset), PROSE at the
-# paper's settings. The default (sparse) synchroniser needs about 1.4 GB and minutes per image
-# at 59 instances on 2 cores (docs/sync.md); benchmarks/study_sweeps.py runs a reduced setting.
+# paper's settings. At 59 instances the default (sparse) synchroniser needs about 1.7 GB and
+# 4-7 minutes per image on 2 cores (docs/sync.md); benchmarks/study_sweeps.py runs a reduced setting.
 name: instances
 base: xyzibd_like.yaml
 seed: 0

@@ -1,6 +1,6 @@
 # synth-prench at full size: PRENCH's image counts (116 / 300 / 750) and native sensor
-# resolutions. For a machine with many cores and tens of GB of memory (XYZ-IBD-like piles of
-# up to 59 instances: the synchroniser holds (400 N)^2 matrices).
+# resolutions. For a machine with many cores (XYZ-IBD-like piles of up to 59 instances: minutes
+# per image for the default sparse synchroniser, about 1.7 GB; the dense one holds (400 N)^2 matrices).
 name: synth-prench-full
 base: icbin_like.yaml
 seed: 0
