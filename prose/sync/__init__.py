@@ -49,7 +49,7 @@ class SyncResult(Protocol):
         """Row-wise maximum of :meth:`block` over its non-empty rows."""
 
 
-def default_rank(sizes: np.ndarray, solver: str = "dense") -> int:
+def default_rank(sizes: np.ndarray, solver: str) -> int:
     """The solver's default rank: :data:`RANK_PER_POINT` x the largest instance, capped at V.
 
     Partial views share only part of the object, so the latent universe is larger than one

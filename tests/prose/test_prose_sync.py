@@ -22,7 +22,7 @@ def test_matches_the_dense_matchals_transcription(pp):
     for i, j in pp.all_pairs(4):
         for a in range(sizes[i]):
             S[off[i] + a, off[j] + rng.integers(sizes[j])] = rng.random()
-    k = default_rank(np.array(sizes))
+    k = default_rank(np.array(sizes), "dense")
     assert k == 105  # min(V, 4 x 30)
     A0 = np.random.default_rng(1).random((n, k), dtype=np.float32)
     ref = pp.matchals_dense(S, sizes, l1=0.2, nuc=50.0, iters=40, tol=5e-4, A=A0.astype(np.float64))
