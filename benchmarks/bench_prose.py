@@ -37,29 +37,18 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import dataclasses
-import importlib.util
 import multiprocessing
 import resource
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from machine import describe_machine
+from test_helpers import load
 
 ITERATIONS = 40
-HERE = Path(__file__).resolve().parent
-
-
-def _synthetic():
-    path = HERE.parent / "tests" / "prose" / "prose_synthetic.py"
-    spec = importlib.util.spec_from_file_location("prose_synthetic", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 def frame(synth, n: int, seed: int = 0):
@@ -87,7 +76,7 @@ def measure(n: int, solver: str, iterations: int, repeats: int, rank: int | None
     """One (N, solver) cell, run in its own process."""
     import prose
 
-    synth = _synthetic()
+    synth = load("prose_synthetic")
     config = prose.ProseConfig(
         sync_solver=solver,
         sync_iterations=iterations,

@@ -17,28 +17,17 @@ the worst and mean differences per sparse rank.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from machine import describe_machine
+from test_helpers import load
 
 from prose.sync import synchronise
 
-HERE = Path(__file__).resolve().parent
-
-
-def _planted():
-    path = HERE.parent / "tests" / "prose" / "prose_planted.py"
-    spec = importlib.util.spec_from_file_location("prose_planted", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 def scores(pp, result, latent) -> np.ndarray:
@@ -62,7 +51,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--sparse-ranks", type=float, nargs="+", default=[3.0, 2.0], help="sparse ranks as multiples of W")
     args = parser.parse_args(argv)
-    pp = _planted()
+    pp = load("prose_planted")
     print(describe_machine(("numpy", "scipy", "numba")), flush=True)
     print(f"{'case N,W,univ,wrong':>22} {'seed':>4} {'solver':>10} {'P':>6} {'R':>6} {'P>.5':>6} {'R>.5':>6} "
           f"{'dP':>7} {'dR':>7} {'dP>.5':>7} {'dR>.5':>7} {'seconds':>8} {'nnz':>9}", flush=True)

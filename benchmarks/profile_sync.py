@@ -18,28 +18,17 @@ from __future__ import annotations
 
 import argparse
 import cProfile
-import importlib.util
 import pstats
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from machine import describe_machine
+from test_helpers import load
 
 from prose.sync import synchronise
 
-HERE = Path(__file__).resolve().parent
-
-
-def _planted():
-    path = HERE.parent / "tests" / "prose" / "prose_planted.py"
-    spec = importlib.util.spec_from_file_location("prose_planted", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 def _seconds(stats: pstats.Stats, name: str, own: bool = False) -> float:
@@ -53,7 +42,7 @@ def main(argv=None) -> int:
     parser.add_argument("--iterations", type=int, default=3)
     parser.add_argument("--ranks", type=float, nargs="+", default=[3.0, 2.0], help="ranks as multiples of W")
     args = parser.parse_args(argv)
-    pp = _planted()
+    pp = load("prose_planted")
     print(describe_machine(("numpy", "scipy", "numba")), flush=True)
     S, off, _ = pp.planted(instances=3, universe=100, visible=40, seed=0)
     synchronise(S, off, max_iterations=1, rng=np.random.default_rng(0))  # compile / load the kernels
