@@ -7,8 +7,9 @@ from dataclasses import dataclass
 
 from ._checks import check_choice, check_int, check_positive
 from .features.fuse import FUSIONS, MODES
-from .matching import READOUTS
 from .features.vit_model import DEFAULT_BLOCK
+from .matching import READOUTS
+from .sync import SOLVERS as SYNC_SOLVERS
 
 GEOMETRY_DESCRIPTORS = ("fpfh", "onnx")
 RANSAC_BACKENDS = ("numpy", "open3d")
@@ -110,7 +111,11 @@ class ProseConfig:
     sync_mu : float
         Initial ADMM penalty (MatchALS: 64).
     sync_rank : int or None
-        Factor rank; None = MatchALS's default, 4 x the largest instance, capped at V.
+        Factor rank; None = the solver's default (:data:`prose.sync.RANK_PER_POINT`: dense
+        4 x, MatchALS's; sparse 3 x the largest instance), capped at V.
+    sync_solver : {"sparse", "dense"}
+        Synchroniser (:mod:`prose.sync`): MatchALS on a candidate set (default, scalable) or
+        exact dense MatchALS (V x V state; the fidelity reference).
     sync_readout : {"argmax", "threshold", "top"}
         How correspondences are read from C*_aj (:func:`prose.matching.read_out`): the
         paper's row argmax, rows with C* > ``sync_readout_threshold``, or the top
@@ -190,6 +195,7 @@ class ProseConfig:
     sync_tol: float = 5e-4
     sync_mu: float = 64.0
     sync_rank: int | None = None
+    sync_solver: str = "sparse"
     sync_readout: str = "argmax"
     sync_readout_threshold: float = 0.5
     sync_readout_fraction: float = 0.25
@@ -252,6 +258,7 @@ class ProseConfig:
         check_positive(p + "sync_mu", self.sync_mu)
         if self.sync_rank is not None:
             check_int(p + "sync_rank", self.sync_rank, minimum=1)
+        check_choice(p + "sync_solver", self.sync_solver, SYNC_SOLVERS)
         check_choice(p + "sync_readout", self.sync_readout, READOUTS)
         check_positive(p + "sync_readout_threshold", self.sync_readout_threshold)
         check_positive(p + "sync_readout_fraction", self.sync_readout_fraction)
