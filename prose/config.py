@@ -32,6 +32,7 @@ PAPER_SETTINGS = {
     "appearance_rotations": 1,
     "match_candidates": 1,
     "match_union": False,
+    "vit_block": 4,
     "sync_readout": "argmax",
     "registration": "ransac",
 }
@@ -182,7 +183,7 @@ class ProseConfig:
     fusion: str = "centred"
     appearance_rotations: int = 8
     match_candidates: int = 1
-    match_union: bool = False
+    match_union: bool = True
     providers: tuple[str, ...] | None = None
     cache_dir: str | None = None
     min_points: int = 30
