@@ -7,19 +7,20 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from binsim.bop.results_csv import Estimate, format_results_csv
 from binsim.eval.scoring import instance_count_bin, summarize, summarize_by
-from binsim.evaluation import record_to_target
+from binsim.records import PairRecord
 
 #: Lower edges of the instance-count bins used in every table (2-2, 3-4, 5-7, ..., 45+).
 INSTANCE_COUNT_EDGES = (2, 3, 5, 8, 12, 20, 30, 45)
 DIFFICULTIES = ("easy", "medium", "hard")
 
 
-def method_summaries(records: Sequence[dict]) -> dict[str, dict[str, Any]]:
+def method_summaries(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
     """Per method: every figure overall and per difficulty, instance-count bin, object and scene."""
     by_method: dict[str, list] = defaultdict(list)
     for record in records:
-        by_method[record["method"]].append(record_to_target(record))
+        by_method[record.method].append(record.target())
     out = {}
     for method, targets in by_method.items():
         out[method] = {
@@ -35,25 +36,19 @@ def method_summaries(records: Sequence[dict]) -> dict[str, dict[str, Any]]:
     return out
 
 
-def results_csv(records: Sequence[dict], method: str) -> str:
-    """BOP19 results CSV (absolute poses, mm) of one method; one time per image (summed over objects)."""
+def results_csv(records: Sequence[PairRecord], method: str) -> str:
+    """BOP19 results CSV of one method's estimates; one time per image (summed over objects)."""
     image_time: dict[tuple[int, int], float] = defaultdict(float)
     seen = set()
     for r in records:
-        key = (r["scene_id"], r["im_id"], r["obj_id"])
-        if r["method"] == method and key not in seen:
-            seen.add(key)
-            image_time[(r["scene_id"], r["im_id"])] += r["time_s"]
-    lines = ["scene_id,im_id,obj_id,score,R,t,time"]
-    for r in records:
-        if r["method"] != method or r["pose_abs"] is None:
-            continue
-        pose = np.asarray(r["pose_abs"]).reshape(4, 4)
-        rot = " ".join(f"{x:.8f}" for x in pose[:3, :3].reshape(-1))
-        t = " ".join(f"{x:.4f}" for x in pose[:3, 3] * 1000.0)
-        score = 1.0 if r["confidence"] is None else r["confidence"]
-        lines.append(f"{r['scene_id']},{r['im_id']},{r['obj_id']},{score:.6f},{rot},{t},{image_time[(r['scene_id'], r['im_id'])]:.4f}")
-    return "\n".join(lines) + "\n"
+        if r.method == method and r.call not in seen:
+            seen.add(r.call)
+            image_time[r.image] += r.time_s
+    return format_results_csv(
+        Estimate(r.scene_id, r.im_id, r.obj_id, 1.0 if r.confidence is None else r.confidence, r.pose_abs,
+                 image_time[r.image])
+        for r in records if r.method == method and r.pose_abs is not None
+    )
 
 
 def _pct(value: float | None) -> str:

@@ -9,7 +9,6 @@ file one scene at a time, so an interrupted run resumes where it stopped.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,17 +17,15 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from binsim.bop.models import DatasetModels
-from binsim.bop.reader import BopFormatError, BopScene, load_json, scene_ids
+from binsim.bop.reader import BopScene, load_json, scene_ids
 from binsim.eval.evaluate import pose_errors
-from binsim.eval.records import PoseErrors, TargetErrors
+from binsim.eval.target_errors import PoseErrors
 from binsim.eval.params import VSD_TAUS
 from binsim.executors import make_executor
 from binsim.methods.base import MethodInput, MethodOutput, as_output
 from binsim.methods.registry import get_method
 from binsim.prench import annotate_image
-
-RECORDS_FILE = "records.jsonl"
-
+from binsim.records import RECORDS_FILE, PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
 
 @dataclass(frozen=True)
 class EvalOptions:
@@ -67,9 +64,7 @@ def image_problems(
     if prench_path.exists() and not recompute:
         entries = load_json(prench_path).get(str(im_id), [])
     else:
-        visib = [info.get("visib_fract", 0.0) for info in obs.gt_info] if obs.gt_info else [
-            float(m.sum()) for m in obs.masks_visib
-        ]
+        visib = obs.visib_fract
         sampled = {int(o): models[int(o)].samples for o in set(obs.obj_ids.tolist())}
         entries = annotate_image(obs.obj_ids, obs.poses, obs.K, obs.masks_visib, obs.depth_m, visib, sampled)
     return obs, entries
@@ -96,14 +91,15 @@ def run_method(method, problem: MethodInput, *, name: str, n_instances: int, anc
     return as_output(result, method=name, n_instances=n_instances, anchor=anchor)
 
 
-def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], options: EvalOptions) -> list[dict]:
-    """Run the methods on every image of one scene; return one JSON-ready record per pair."""
+def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], options: EvalOptions) -> list[PairRecord]:
+    """Run the methods on every image of one scene; return one record per pair."""
     models = DatasetModels(Path(dataset))
     scene = BopScene(Path(dataset), options.split, scene_id, sensor=options.sensor)
     methods = {name: get_method(name, **options.method_options.get(name, {})) for name in method_names}
     records = []
     for im_id in scene.image_ids():
         obs, entries = image_problems(scene, im_id, models=models)
+        visib = obs.visib_fract
         for entry in entries:
             gt_ids = list(entry["gt_ids"])
             anchor_index = gt_ids.index(entry["anchor"])
@@ -119,88 +115,18 @@ def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], opt
                 for pair in entry["pairs"]:
                     j = gt_ids.index(pair["gt_id"])
                     pose = output.poses.get(j)
-                    errors = score_pair(pose, obs, entry["anchor"], pair["gt_id"], model, vsd=options.vsd)
-                    records.append({
-                        "method": name, "scene_id": scene_id, "im_id": im_id, "obj_id": entry["obj_id"],
-                        "anchor": entry["anchor"], "gt_id": pair["gt_id"], "difficulty": pair["difficulty"],
-                        "overlap": pair["overlap"], "inst_count": len(gt_ids),
-                        "im_width_px": int(obs.depth_m.shape[1]), "diameter_m": model.diameter_m,
-                        "symmetric": bool(model.eval_model.symmetric),
-                        "errors": _errors_json(errors),
-                        "confidence": output.confidence.get(j), "failed": output.failed.get(j),
-                        "pose_abs": None if pose is None else (pose @ obs.poses[entry["anchor"]]).reshape(-1).tolist(),
-                        "time_s": elapsed, "timings_s": dict(output.timings_s),
-                    })
+                    records.append(PairRecord(
+                        method=name, scene_id=scene_id, im_id=im_id, obj_id=entry["obj_id"],
+                        anchor=entry["anchor"], gt_id=pair["gt_id"], difficulty=pair["difficulty"],
+                        overlap=pair["overlap"], inst_count=len(gt_ids), im_width_px=int(obs.depth_m.shape[1]),
+                        diameter_m=model.diameter_m, symmetric=bool(model.eval_model.symmetric),
+                        visib_fract=float(visib[pair["gt_id"]]),
+                        errors=score_pair(pose, obs, entry["anchor"], pair["gt_id"], model, vsd=options.vsd),
+                        pose_abs=None if pose is None else pose @ obs.poses[entry["anchor"]],
+                        confidence=output.confidence.get(j), failed=output.failed.get(j),
+                        time_s=elapsed, timings_s=dict(output.timings_s),
+                    ))
     return records
-
-
-def _errors_json(errors: PoseErrors) -> dict[str, Any]:
-    out = {k: (None if not np.isfinite(v) else v) for k, v in (
-        ("mssd_m", errors.mssd_m), ("mspd_px", errors.mspd_px), ("add_m", errors.add_m),
-        ("adi_m", errors.adi_m), ("re_deg", errors.re_deg), ("te_m", errors.te_m),
-    )}
-    out["vsd"] = None if errors.vsd is None else [float(v) if np.isfinite(v) else None for v in errors.vsd]
-    out["estimated"] = errors.estimated
-    return out
-
-
-def record_to_target(record: dict) -> TargetErrors:
-    """A JSONL record back as ``TargetErrors`` (None -> inf)."""
-    e = record["errors"]
-    num = lambda v: np.inf if v is None else float(v)
-    errors = PoseErrors(
-        mssd_m=num(e["mssd_m"]), mspd_px=num(e["mspd_px"]), add_m=num(e["add_m"]), adi_m=num(e["adi_m"]),
-        re_deg=num(e["re_deg"]), te_m=num(e["te_m"]),
-        vsd=None if e["vsd"] is None else np.array([num(v) for v in e["vsd"]]),
-        estimated=e["estimated"],
-    )
-    return TargetErrors(
-        scene_id=record["scene_id"], im_id=record["im_id"], obj_id=record["obj_id"], gt_id=record["gt_id"],
-        errors=errors, diameter_m=record["diameter_m"], im_width_px=record["im_width_px"],
-        symmetric=record["symmetric"], difficulty=record["difficulty"], inst_count=record["inst_count"],
-    )
-
-
-def read_records(path: Path) -> list[dict]:
-    """Pair records of the (scene, method) batches that were written completely.
-
-    Each batch ends with a ``{"done": true}`` line; records of a batch cut short by a kill (and a
-    torn last line) are ignored, so that batch is evaluated again.
-    """
-    path = Path(path)
-    if not path.exists():
-        return []
-    lines = path.read_text().splitlines()
-    parsed = []
-    for number, line in enumerate(lines, start=1):
-        try:
-            parsed.append(json.loads(line))
-        except ValueError:
-            if number == len(lines):
-                break
-            raise BopFormatError(f"{path} line {number}: not a JSON record") from None
-    complete = {(r["scene_id"], r["method"]) for r in parsed if r.get("done")}
-    return [r for r in parsed if not r.get("done") and (r["scene_id"], r["method"]) in complete]
-
-
-def _drop_torn_tail(path: Path) -> None:
-    """Cut a last line left incomplete by a kill, so that appended records start on a fresh line."""
-    if not path.exists():
-        return
-    data = path.read_bytes()
-    if data and not data.endswith(b"\n"):
-        path.write_bytes(data[: data.rfind(b"\n") + 1])
-
-
-def _complete_batches(path: Path) -> set[tuple[int, str]]:
-    if not Path(path).exists():
-        return set()
-    out = set()
-    for line in Path(path).read_text().splitlines():
-        if '"done": true' in line:
-            record = json.loads(line)
-            out.add((record["scene_id"], record["method"]))
-    return out
 
 
 def evaluate_dataset(
@@ -212,15 +138,15 @@ def evaluate_dataset(
     scenes: Iterable[int] | None = None,
     workers: int = 1,
     progress: Callable[[int], Any] | None = None,
-) -> list[dict]:
+) -> list[PairRecord]:
     """Evaluate methods on (a subset of) the scenes of a dataset; resumable. Returns all records."""
     for name in method_names:
         get_method(name, **options.method_options.get(name, {}))  # fail before any work on a bad name or option
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     records_path = out_dir / RECORDS_FILE
-    _drop_torn_tail(records_path)
-    done = _complete_batches(records_path)
+    drop_torn_tail(records_path)
+    done = complete_batches(records_path)
     wanted = sorted(scenes) if scenes is not None else scene_ids(Path(dataset), options.split)
     pool = make_executor(workers)
     try:
@@ -232,12 +158,9 @@ def evaluate_dataset(
             elif progress:
                 progress(1)
         for future, scene_id, todo in futures:
-            ends = [{"done": True, "scene_id": scene_id, "method": m} for m in todo]
-            lines = "".join(json.dumps(r) + "\n" for r in [*future.result(), *ends])
-            with open(records_path, "a") as handle:
-                handle.write(lines)
+            append_batch(records_path, future.result(), scene_id=scene_id, methods=todo)
             if progress:
                 progress(1)
     finally:
         pool.shutdown(cancel_futures=True)
-    return [r for r in read_records(records_path) if r["method"] in method_names and r["scene_id"] in wanted]
+    return [r for r in read_records(records_path) if r.method in method_names and r.scene_id in wanted]

@@ -23,7 +23,7 @@ import numpy as np
 from binsim.atomic import write_bytes_atomic
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene
-from binsim.evaluation import image_problems, record_to_target
+from binsim.evaluation import image_problems
 from binsim.generate import SPLIT
 from binsim.methods.base import MethodInput, as_output
 from binsim.methods.registry import get_method
@@ -92,18 +92,18 @@ def pose_contour_figure(dataset: Path, record: dict, out_png: Path) -> Path:
     """
     import cv2
 
-    obs = BopScene(Path(dataset), SPLIT, record["scene_id"]).observation(record["im_id"])
-    renderer = DatasetModels(Path(dataset))[record["obj_id"]].renderer
+    obs = BopScene(Path(dataset), SPLIT, record.scene_id).observation(record.im_id)
+    renderer = DatasetModels(Path(dataset))[record.obj_id].renderer
     h, w = obs.depth_m.shape
     silhouette = lambda pose: renderer.depth(pose, obs.K, w, h) > 0  # noqa: E731
-    masks = [(silhouette(obs.poses[record["anchor"]]), BLUE), (silhouette(obs.poses[record["gt_id"]]), GREEN)]
-    if record["pose_abs"] is not None:
-        masks.append((silhouette(np.asarray(record["pose_abs"]).reshape(4, 4)), RED))
+    masks = [(silhouette(obs.poses[record.anchor]), BLUE), (silhouette(obs.poses[record.gt_id]), GREEN)]
+    if record.pose_abs is not None:
+        masks.append((silhouette(record.pose_abs), RED))
     scale = max(1, DISPLAY_WIDTH_PX // w)
     out = contour_overlay(obs.image, masks, scale=scale)
-    e = record["errors"]
-    text = (f"{record['method']}  RE {e['re_deg']:.1f} deg  TE {1000 * e['te_m']:.1f} mm"
-            if record["pose_abs"] is not None else f"{record['method']}: no estimate")
+    e = record.errors
+    text = (f"{record.method}  RE {e.re_deg:.1f} deg  TE {1000 * e.te_m:.1f} mm"
+            if record.pose_abs is not None else f"{record.method}: no estimate")
     cv2.putText(out, text, (6, out.shape[0] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
     return _write_png(out_png, out)
 
@@ -112,7 +112,7 @@ def select_pairs(records: Sequence[dict], n: int) -> list[dict]:
     """``n`` records spread over the AR score range (best, ..., worst), deterministic."""
     if n <= 0 or not records:
         return []
-    scores = pair_scores([record_to_target(r) for r in records])
+    scores = pair_scores([r.target() for r in records])
     order = np.argsort(-scores, kind="stable")
     picks = np.unique(np.linspace(0, len(order) - 1, min(n, len(order))).round().astype(int))
     return [records[int(order[i])] for i in picks]

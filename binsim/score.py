@@ -8,9 +8,7 @@ error type and threshold, and recall pools all valid GT instances of the dataset
 
 from __future__ import annotations
 
-import csv
 from collections import defaultdict
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +16,7 @@ import numpy as np
 
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopFormatError, BopScene, load_json
+from binsim.bop.results_csv import Estimate
 from binsim.eval.evaluate import pose_errors
 from binsim.eval.matching import match_correct, valid_gt_mask
 from binsim.eval.params import (
@@ -25,57 +24,11 @@ from binsim.eval.params import (
     MSPD_THRESHOLDS_PX,
     MSSD_THRESHOLDS,
     DATASETS_WITHOUT_VSD,
-    ROTATION_ATOL,
     VSD_DELTA_M,
     VSD_DELTA_M_BY_DATASET,
     VSD_TAUS,
     VSD_THRESHOLDS,
 )
-
-CSV_COLUMNS = ("scene_id", "im_id", "obj_id", "score", "R", "t", "time")
-
-
-@dataclass(frozen=True)
-class Estimate:
-    """One row of a results CSV: absolute pose (metres) with its score and image time."""
-
-    scene_id: int
-    im_id: int
-    obj_id: int
-    score: float
-    pose: np.ndarray
-    time_s: float
-
-
-def read_results_csv(path: Path) -> list[Estimate]:
-    """Parse a BOP19 results CSV; errors name the file, the line and the field."""
-    path = Path(path)
-    try:
-        handle = open(path, newline="")
-    except OSError as err:
-        raise BopFormatError(f"cannot read results file {path}: {err.strerror or err}") from None
-    with handle:
-        reader = csv.DictReader(handle)
-        missing = [c for c in CSV_COLUMNS if c not in (reader.fieldnames or [])]
-        if missing:
-            raise BopFormatError(f"{path}: header lacks column(s) {missing}; expected {','.join(CSV_COLUMNS)}")
-        out = []
-        for line, row in enumerate(reader, start=2):
-            where = f"{path} line {line}"
-            try:
-                rot = np.array([float(v) for v in row["R"].split()]).reshape(3, 3)
-                t_mm = np.array([float(v) for v in row["t"].split()]).reshape(3)
-                ids = [int(row[k]) for k in ("scene_id", "im_id", "obj_id")]
-                score, time_s = float(row["score"]), float(row["time"])
-            except (ValueError, TypeError, AttributeError) as err:
-                raise BopFormatError(f"{where}: malformed field ({err}); R needs 9 and t 3 numbers") from None
-            if not np.allclose(rot @ rot.T, np.eye(3), atol=ROTATION_ATOL) or np.linalg.det(rot) < 0:
-                raise BopFormatError(f"{where}: field R is not a rotation matrix (R R^T != I or det < 0)")
-            pose = np.eye(4)
-            pose[:3, :3], pose[:3, 3] = rot, t_mm / 1000.0
-            out.append(Estimate(*ids, score, pose, time_s))
-    return out
-
 
 def _error_matrices(estimates, obs, gt_ids, model, *, vsd: bool, delta_m: float) -> dict[str, np.ndarray]:
     width = obs.depth_m.shape[1]

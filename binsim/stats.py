@@ -18,7 +18,7 @@ from typing import Sequence
 
 import numpy as np
 
-from binsim.eval.records import TargetErrors
+from binsim.eval.target_errors import TargetErrors
 from binsim.eval.scoring import correct_mspd, correct_mssd, correct_vsd
 
 #: Resamples drawn per vectorised batch (bounds memory at batch x n indices).
@@ -136,13 +136,8 @@ def bootstrap_mean(
 
 
 def image_of(key: tuple) -> tuple[int, int]:
-    """The (scene, image) cluster of a pair key from :func:`pair_key`."""
+    """The (scene, image) cluster of a pair key (:attr:`binsim.records.PairRecord.key`)."""
     return key[0], key[1]
-
-
-def pair_key(record: dict) -> tuple[int, int, int, int, int]:
-    """Identity of an anchor -> instance pair in evaluation records: (scene, image, object, anchor, gt)."""
-    return (record["scene_id"], record["im_id"], record["obj_id"], record["anchor"], record["gt_id"])
 
 
 def paired_differences(after: dict, before: dict) -> tuple[list, np.ndarray]:
@@ -151,7 +146,7 @@ def paired_differences(after: dict, before: dict) -> tuple[list, np.ndarray]:
     Parameters
     ----------
     after, before : mapping pair key -> float
-        Per-pair scores of the two methods (keys from :func:`pair_key`).
+        Per-pair scores of the two methods (keys: :attr:`binsim.records.PairRecord.key`).
 
     Returns
     -------

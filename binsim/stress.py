@@ -34,12 +34,10 @@ import numpy as np
 
 from assets_procedural.export import json_bytes
 from binsim.atomic import write_bytes_atomic
-from binsim.bop.layout import scene_dir
-from binsim.bop.reader import load_json
 from binsim.eval_report import DIFFICULTIES, method_summaries
-from binsim.evaluation import EvalOptions, evaluate_dataset, record_to_target
-from binsim.generate import SPLIT, generate_dataset
-from binsim.stats import bootstrap_mean, image_of, pair_key, pair_scores, paired_differences, spearman, trend_line
+from binsim.evaluation import EvalOptions, evaluate_dataset
+from binsim.generate import generate_dataset
+from binsim.stats import bootstrap_mean, image_of, pair_scores, paired_differences, spearman, trend_line
 from binsim.sweep import Sweep, SweepPoint, value_label
 
 #: The gain is AR(GAIN_AFTER) - AR(GAIN_BEFORE): with and without synchronisation.
@@ -58,9 +56,8 @@ class PointRun:
     ----------
     point : SweepPoint
     dataset : Path
-    records : list of dict
-        Evaluation records of every method, each with an added ``visib_fract`` (the target
-        instance's visible fraction from ``scene_gt_info.json``).
+    records : list of PairRecord
+        Evaluation records of every method.
     """
 
     point: SweepPoint
@@ -107,26 +104,13 @@ def run_points(
             )
             if log:
                 log(f"[{point.point_id}] evaluated {spec.name}")
-        runs.append(PointRun(point, dataset, _with_visibility(records, dataset)))
+        runs.append(PointRun(point, dataset, records))
     return runs
-
-
-def _with_visibility(records: list, dataset: Path) -> list:
-    """Copies of the records with the target's ``visib_fract`` added."""
-    infos: dict[int, dict] = {}
-    out = []
-    for record in records:
-        scene = record["scene_id"]
-        if scene not in infos:
-            infos[scene] = load_json(scene_dir(dataset, SPLIT, scene) / "scene_gt_info.json")
-        info = infos[scene][str(record["im_id"])][record["gt_id"]]
-        out.append({**record, "visib_fract": float(info["visib_fract"])})
-    return out
 
 
 def _scores(records: Sequence[dict]) -> dict:
     """pair key -> AR score of each record (one method)."""
-    return dict(zip([pair_key(r) for r in records], pair_scores([record_to_target(r) for r in records])))
+    return dict(zip([r.key for r in records], pair_scores([r.target() for r in records])))
 
 
 def _ar_interval(records, sweep: Sweep, rng) -> dict:
@@ -147,7 +131,7 @@ def _gain(records_by_method: dict, sweep: Sweep, rng) -> tuple[dict | None, list
 
 def _stage_means(records: Sequence[dict]) -> dict[str, float]:
     """Mean seconds per stage over the method calls (one call per image and object)."""
-    calls = {(r["scene_id"], r["im_id"], r["obj_id"]): r["timings_s"] for r in records}
+    calls = {(r.scene_id, r.im_id, r.obj_id): r.timings_s for r in records}
     stages = sorted({s for t in calls.values() for s in t if s != _NOT_A_STAGE})
     return {s: float(np.mean([t.get(s, 0.0) for t in calls.values()])) for s in stages}
 
@@ -164,7 +148,7 @@ def _distribution(values) -> dict[str, float]:
 def _by_method(records: Sequence[dict]) -> dict[str, list]:
     out: dict[str, list] = defaultdict(list)
     for r in records:
-        out[r["method"]].append(r)
+        out[r.method].append(r)
     return out
 
 
@@ -188,8 +172,8 @@ def _point_result(run: PointRun, sweep: Sweep, rng) -> dict:
     by_method = _by_method(run.records)
     summaries = method_summaries(run.records)
     gain, _, _ = _gain(by_method, sweep, rng)
-    targets = {(r["scene_id"], r["im_id"], r["gt_id"]): r["visib_fract"] for r in run.records}
-    problems = {(r["scene_id"], r["im_id"], r["obj_id"]): r["inst_count"] for r in run.records}
+    targets = {(r.scene_id, r.im_id, r.gt_id): r.visib_fract for r in run.records}
+    problems = {(r.scene_id, r.im_id, r.obj_id): r.inst_count for r in run.records}
     return {
         "id": run.point.point_id,
         "label": run.point.label,
@@ -204,7 +188,7 @@ def _point_result(run: PointRun, sweep: Sweep, rng) -> dict:
             spec.name: {
                 "ar": _ar_interval(by_method[spec.name], sweep, rng),
                 "overall": summaries[spec.name]["overall"] if spec.name in summaries else None,
-                "by_difficulty": _grouped({spec.name: by_method[spec.name]}, lambda r: r["difficulty"], sweep, rng)[spec.name],
+                "by_difficulty": _grouped({spec.name: by_method[spec.name]}, lambda r: r.difficulty, sweep, rng)[spec.name],
                 "timings_s": _stage_means(by_method[spec.name]),
             }
             for spec in sweep.methods
@@ -218,12 +202,12 @@ def _pooled(runs: Sequence[PointRun], sweep: Sweep, rng) -> dict:
     records = [r for run in runs for r in run.records]
     by_method = _by_method(records)
     out: dict[str, Any] = {
-        "by_inst_count": _grouped(by_method, lambda r: r["inst_count"], sweep, rng),
-        "by_difficulty": _grouped(by_method, lambda r: r["difficulty"], sweep, rng),
-        "by_visib_bin": _grouped(by_method, lambda r: _visib_bin(r["visib_fract"]), sweep, rng),
+        "by_inst_count": _grouped(by_method, lambda r: r.inst_count, sweep, rng),
+        "by_difficulty": _grouped(by_method, lambda r: r.difficulty, sweep, rng),
+        "by_visib_bin": _grouped(by_method, lambda r: _visib_bin(r.visib_fract), sweep, rng),
         "timings_by_inst_count": {
-            method: {str(c): _stage_means([r for r in rs if r["inst_count"] == c])
-                     for c in sorted({r["inst_count"] for r in rs})}
+            method: {str(c): _stage_means([r for r in rs if r.inst_count == c])
+                     for c in sorted({r.inst_count for r in rs})}
             for method, rs in by_method.items()
         },
         "summaries": method_summaries(records),
@@ -231,7 +215,7 @@ def _pooled(runs: Sequence[PointRun], sweep: Sweep, rng) -> dict:
     # the instance count of each pair's image (not the axis value): works for every sweep
     if GAIN_AFTER in by_method and GAIN_BEFORE in by_method:
         _, keys, diff = _gain(by_method, sweep, rng)
-        counts = {pair_key(r): r["inst_count"] for r in by_method[GAIN_AFTER]}
+        counts = {r.key: r.inst_count for r in by_method[GAIN_AFTER]}
         x = np.array([counts[k] for k in keys], dtype=np.float64)
         groups = {}
         images = [image_of(k) for k in keys]
@@ -453,8 +437,8 @@ def _triplet_figure(runs: Sequence[PointRun], sweep: Sweep, run_dir: Path, out_p
     if GAIN_AFTER not in [m.name for m in sweep.methods]:
         return None
     spec = sweep.method(GAIN_AFTER)
-    candidates = [(r["inst_count"], run.point.index, r) for run in runs for r in run.records
-                  if r["method"] == GAIN_AFTER and r["inst_count"] >= 3]
+    candidates = [(r.inst_count, run.point.index, r) for run in runs for r in run.records
+                  if r.method == GAIN_AFTER and r.inst_count >= 3]
     if not candidates:
         if log:
             log("no image with >= 3 instances: no correspondence figure")
@@ -462,12 +446,12 @@ def _triplet_figure(runs: Sequence[PointRun], sweep: Sweep, run_dir: Path, out_p
     _, index, record = min(candidates, key=lambda c: (c[0], c[1]))
     run = runs[index]
     cache = eval_folder(run_dir, run.point, spec.tag, sweep.vsd) / (
-        f"triplet_s{record['scene_id']}_i{record['im_id']}_o{record['obj_id']}.npz")
+        f"triplet_s{record.scene_id}_i{record.im_id}_o{record.obj_id}.npz")
     if cache.exists():
         with np.load(cache, allow_pickle=False) as stored:
             data = dict(stored)
     else:
-        data = qualitative.correspondence_data(run.dataset, record["scene_id"], record["im_id"], record["obj_id"],
+        data = qualitative.correspondence_data(run.dataset, record.scene_id, record.im_id, record.obj_id,
                                                spec.name, dict(spec.options))
         buffer = io.BytesIO()
         np.savez_compressed(buffer, **data)
@@ -490,14 +474,14 @@ def write_outputs(
     markdown = results_markdown(results)
     write_bytes_atomic(run_dir / "results.md", markdown.encode())
     figures = plots.write_plots(results, run_dir / "plots")
-    pool = [r for run in runs for r in run.records if r["method"] == sweep.qualitative_method]
+    pool = [r for run in runs for r in run.records if r.method == sweep.qualitative_method]
     run_of = {id(r): run for run in runs for r in run.records}
     for k, record in enumerate(qualitative.select_pairs(pool, sweep.qualitative_pairs)):
         run = run_of[id(record)]
         png = run_dir / "qualitative" / f"pose_{k}.png"
         qualitative.pose_contour_figure(run.dataset, record, png)
-        figures.append((f"{run.point.label}: scene {record['scene_id']} image {record['im_id']} "
-                        f"pair {record['anchor']} -> {record['gt_id']} ({record['difficulty']}); "
+        figures.append((f"{run.point.label}: scene {record.scene_id} image {record.im_id} "
+                        f"pair {record.anchor} -> {record.gt_id} ({record.difficulty}); "
                         "GT green, estimate red, anchor blue", png))
     triplet = _triplet_figure(runs, sweep, run_dir, run_dir / "qualitative" / "correspondences.png", log)
     if triplet is not None:

@@ -61,6 +61,18 @@ class Observation:
     world_to_cam: np.ndarray | None
 
     @property
+    def visib_fract(self) -> np.ndarray:
+        """(N,) float64 visible fraction of each gt instance: ``scene_gt_info.json``'s
+        ``visib_fract``; without that file the ratio of visible to amodal mask pixels; without
+        amodal masks 1.0 (bop_toolkit's reading: every instance counts as visible)."""
+        if self.gt_info:
+            return np.array([float(info.get("visib_fract", 0.0)) for info in self.gt_info])
+        if self.masks is not None:
+            full = self.masks.sum(axis=(1, 2))
+            return np.where(full > 0, self.masks_visib.sum(axis=(1, 2)) / np.maximum(full, 1), 0.0)
+        return np.ones(len(self.obj_ids))
+
+    @property
     def instance_ids(self) -> np.ndarray:
         """(H, W) int32 id map from the visible masks: 0 = background, k = gt k-1 + 1."""
         ids = np.zeros(self.depth_m.shape, dtype=np.int32)

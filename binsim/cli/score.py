@@ -29,7 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run_score(args: argparse.Namespace) -> int:
     from assets_procedural.export import json_bytes
     from binsim.atomic import check_writable_folder, write_bytes_atomic
-    from binsim.score import read_results_csv, score_results
+    from binsim.bop.results_csv import read_results_csv
+    from binsim.score import score_results
 
     out = check_writable_folder(args.out)
     results = read_results_csv(args.results)

@@ -9,7 +9,7 @@ access. Modules:
 - :mod:`~binsim.eval.pose_error` - VSD, MSSD, MSPD, ADD, ADI, ADD(S), RE, TE
 - :mod:`~binsim.eval.raycast` - exact depth rendering for VSD (Open3D ray casting)
 - :mod:`~binsim.eval.evaluate` - all errors of one estimate, with bop_toolkit's shortcuts
-- :mod:`~binsim.eval.records` - per-target error records
+- :mod:`~binsim.eval.target_errors` - one target's errors (PoseErrors, TargetErrors)
 - :mod:`~binsim.eval.matching` - BOP19 greedy matching for unlabelled instances
 - :mod:`~binsim.eval.scoring` - recall, AR, ADD(S) accuracy, RE/TE statistics, groups
 - :mod:`~binsim.eval.prench` - PRENCH anchor, overlap and difficulty
@@ -21,7 +21,7 @@ from binsim.eval.matching import greedy_match, match_correct, valid_gt_mask
 from binsim.eval.pose_error import add, add_s, adi, mspd, mssd, re, re_sym, te, te_sym, vsd
 from binsim.eval.prench import PrenchAnnotation, annotate, sample_surface
 from binsim.eval.raycast import RaycastDepthRenderer
-from binsim.eval.records import PoseErrors, TargetErrors
+from binsim.eval.target_errors import PoseErrors, TargetErrors
 from binsim.eval.scoring import Summary, instance_count_bin, summarize, summarize_by
 from binsim.eval.symmetry import symmetry_transforms
 

@@ -50,7 +50,7 @@ def as_points(value, name):
     return pts
 
 
-def _rigid_violation(poses):
+def rigid_violation(poses):
     """Largest deviation from rigidity of each pose of a ``(k, 4, 4)`` stack."""
     rot = poses[:, :3, :3]
     ortho = np.abs(rot @ np.swapaxes(rot, 1, 2) - np.eye(3)).max(axis=(1, 2))
@@ -60,7 +60,7 @@ def _rigid_violation(poses):
 
 
 def _require_rigid(poses, names):
-    bad = np.flatnonzero(_rigid_violation(poses) > ROTATION_ATOL)
+    bad = np.flatnonzero(rigid_violation(poses) > ROTATION_ATOL)
     if len(bad):
         pose = poses[bad[0]]
         raise ValueError(

@@ -17,7 +17,7 @@ import numpy as np
 from binsim.eval import pose_error
 from binsim.eval._checks import as_array, as_points, as_positive, as_symmetries, read_only
 from binsim.eval.params import VSD_DELTA_M, VSD_TAUS
-from binsim.eval.records import PoseErrors
+from binsim.eval.target_errors import PoseErrors
 
 
 @dataclass(frozen=True)

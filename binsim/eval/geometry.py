@@ -10,7 +10,8 @@ column ``u``, row ``v``: a camera point ``X`` projects to
 
 import numpy as np
 
-from binsim.eval._checks import as_pose
+from binsim.eval._checks import as_pose, rigid_violation
+from binsim.eval.params import ROTATION_ATOL
 
 
 def transform_points(points_m, pose):
@@ -120,3 +121,23 @@ def relative_to_absolute(pose_rel_est, pose_anchor_gt):
     anchor = as_pose(pose_anchor_gt, "pose_anchor_gt")
     return rel @ anchor
 
+
+
+def is_rigid(pose, *, atol=ROTATION_ATOL):
+    """Whether a (4, 4) matrix is a rigid transform: rotation block orthonormal with det 1 and
+    last row [0, 0, 0, 1], each within ``atol`` (default :data:`binsim.eval.params.ROTATION_ATOL`).
+
+    Parameters
+    ----------
+    pose : (4, 4) float64
+    atol : float, optional
+
+    Returns
+    -------
+    bool
+        False also for a matrix of another shape or with a non-finite entry.
+    """
+    pose = np.asarray(pose, dtype=np.float64)
+    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+        return False
+    return bool(rigid_violation(pose[None])[0] <= atol)

@@ -29,7 +29,7 @@ from binsim.eval.params import (
     MSSD_THRESHOLDS,
     VSD_THRESHOLDS,
 )
-from binsim.eval.records import TargetErrors
+from binsim.eval.target_errors import TargetErrors
 
 
 def normalized_mspd(mspd_px, im_width_px):
@@ -161,7 +161,7 @@ def summarize(
 
     Parameters
     ----------
-    records : sequence of binsim.eval.records.TargetErrors
+    records : sequence of binsim.eval.target_errors.TargetErrors
         Targets to pool. Either all or none carry VSD errors.
     vsd_thresholds, mssd_thresholds, mspd_thresholds_px : sequence of float, optional
         Correctness thresholds (BOP19 defaults).
@@ -238,7 +238,7 @@ def summarize_by(records, key, **options):
 
     Parameters
     ----------
-    records : sequence of binsim.eval.records.TargetErrors
+    records : sequence of binsim.eval.target_errors.TargetErrors
         Targets to group.
     key : str or callable
         A record attribute name ("difficulty", "inst_count", "obj_id",

@@ -14,6 +14,9 @@ from typing import Any, Mapping, Protocol
 
 import numpy as np
 
+from binsim.eval.geometry import is_rigid
+from binsim.eval.params import ROTATION_ATOL
+
 
 @dataclass(frozen=True, eq=False)
 class MethodInput:
@@ -86,9 +89,9 @@ def as_output(result: MethodOutput | Mapping[str, Any], *, method: str, n_instan
         pose = np.asarray(pose, dtype=np.float64)
         if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
             raise ValueError(f"method {method!r}: pose of instance {index} must be a finite 4x4 matrix; got shape {pose.shape}")
-        rot = pose[:3, :3]
-        if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-4) or np.linalg.det(rot) < 0:
-            raise ValueError(f"method {method!r}: pose of instance {index} has a rotation part that is not a rotation")
+        if not is_rigid(pose):
+            raise ValueError(f"method {method!r}: pose of instance {index} is not a rigid transform "
+                             f"(rotation block R R^T = I, det 1, last row [0, 0, 0, 1], tolerance {ROTATION_ATOL})")
         poses[index] = pose
     return MethodOutput(
         poses=poses,

@@ -11,10 +11,12 @@ import pytest
 from binsim.bop.reader import BopFormatError
 from binsim.cli import main as binsim_main
 from binsim.eval_report import method_summaries, results_csv
-from binsim.evaluation import RECORDS_FILE, EvalOptions, evaluate_dataset, read_records
+from binsim.evaluation import evaluate_dataset
+from binsim.records import RECORDS_FILE, read_records
 from binsim.generate import generate_dataset
 from binsim.methods.registry import UnknownMethodError, available_methods, get_method
-from binsim.score import read_results_csv, score_results
+from binsim.bop.results_csv import read_results_csv
+from binsim.score import score_results
 
 
 @pytest.fixture(scope="module")
@@ -41,14 +43,14 @@ def test_oracle_is_perfect_and_identity_is_not(records):
 
 
 def test_every_pair_is_recorded_with_its_prench_labels(records, dataset):
-    oracle = [r for r in records if r["method"] == "oracle"]
+    oracle = [r for r in records if r.method == "oracle"]
     expected = 0
     for scene in ("000000", "000001"):
         prench = json.loads((dataset / "test" / scene / "prench.json").read_text())
         expected += sum(len(e["pairs"]) for entries in prench.values() for e in entries)
     assert len(oracle) == expected
     for r in oracle:
-        assert r["difficulty"] in ("easy", "medium", "hard") and r["inst_count"] >= 4
+        assert r.difficulty in ("easy", "medium", "hard") and r.inst_count >= 4
 
 
 def test_results_csv_scores_like_bop(records, dataset, tmp_path):
@@ -56,7 +58,7 @@ def test_results_csv_scores_like_bop(records, dataset, tmp_path):
     path.write_text(results_csv(records, "oracle"))
     scores = score_results(dataset, "test", read_results_csv(path))
     # the anchors carry no estimate in a relative-pose run: recall = pairs / all instances
-    pairs = sum(1 for r in records if r["method"] == "oracle")
+    pairs = sum(1 for r in records if r.method == "oracle")
     assert scores["n_targets"] > pairs
     assert scores["AR"] == pytest.approx(pairs / scores["n_targets"])
     for key in ("AR_MSSD", "AR_MSPD", "AR_VSD"):
@@ -93,8 +95,8 @@ def test_an_interrupted_evaluation_resumes(dataset, tmp_path):
     # simulate a kill in the middle of writing scene 1: a partial batch and a torn line
     (tmp_path / RECORDS_FILE).write_text("\n".join(lines + [lines[0].replace('"scene_id": 0', '"scene_id": 1'), '{"meth']) )
     records = evaluate_dataset(dataset, ["identity"], tmp_path)
-    assert {r["scene_id"] for r in records} == {0, 1}
-    assert len([r for r in read_records(tmp_path / RECORDS_FILE) if r["scene_id"] == 0]) == len(lines) - 1
+    assert {r.scene_id for r in records} == {0, 1}
+    assert len([r for r in read_records(tmp_path / RECORDS_FILE) if r.scene_id == 0]) == len(lines) - 1
 
 
 def test_registry_lists_methods_and_names_unknown_ones():

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from binsim.eval.params import MSSD_THRESHOLDS
-from binsim.eval.records import PoseErrors, TargetErrors
+from binsim.eval.target_errors import PoseErrors, TargetErrors
 from binsim.eval.scoring import instance_count_bin, normalized_mspd, summarize, summarize_by
 
 

@@ -12,7 +12,7 @@ import pytest
 import binsim.generate
 from binsim.cli import main as binsim_main
 from binsim.eval.scoring import summarize
-from binsim.evaluation import read_records, record_to_target
+from binsim.records import read_records
 from binsim.stats import pair_scores
 
 from .conftest import TINY_SWEEP
@@ -50,7 +50,7 @@ def test_plots_are_non_empty_images(tiny_run):
 
 def test_pair_scores_average_to_the_bop_ar(tiny_run):
     for path in sorted(tiny_run.glob("eval/*/*/records.jsonl")):
-        targets = [record_to_target(r) for r in read_records(path)]
+        targets = [r.target() for r in read_records(path)]
         assert np.mean(pair_scores(targets)) == pytest.approx(summarize(targets).ar, abs=1e-12)
 
 
