@@ -4,12 +4,11 @@
   pose in green and at the estimated pose (relative estimate composed with the anchor's GT) in
   red, both ray cast with :class:`binsim.eval.raycast.RaycastDepthRenderer`; the anchor in blue.
 - Correspondences on a triplet: the anchor and two other instances; each line joins an anchor
-  sample to its match (coarse nearest neighbour Pi^0 on the left, synchronised Pi on the right),
-  green when the match is right under the GT poses (within ``CORRECT_FRACTION`` of the
-  diameter, minimum over the object's symmetries), red otherwise. The matches come from the
-  method's diagnostics (``samples``, ``sample_pixels``, ``coarse``, ``refined``), obtained by
-  running the method once through the registry on that image; the result is cached next to
-  the evaluation records.
+  sample to its match (the method's first stage on the left, e.g. prose's coarse Pi^0; its last
+  on the right, e.g. synchronised Pi), green when the match is right under the GT poses
+  (:mod:`binsim.eval.correspondences`), red otherwise. The matches are the method's declared
+  ``samples`` and ``matches`` (:mod:`binsim.methods.base`), obtained by running the method once
+  through the registry on that image; the result is cached next to the evaluation records.
 """
 
 from __future__ import annotations
@@ -23,15 +22,15 @@ import numpy as np
 from binsim.atomic import write_bytes_atomic
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene
+from binsim.eval.correspondences import right_targets
+from binsim.eval.geometry import project_points
+from binsim.eval.params import CORRESPONDENCE_TOL_DIAMETER_FRACTION
 from binsim.evaluation import image_problems
 from binsim.generate import SPLIT
 from binsim.methods.base import MethodInput, as_output
 from binsim.methods.registry import get_method
 from binsim.stats import pair_scores
 
-#: A match is right when the anchor sample moved by the GT relative pose lands this close
-#: (fraction of the object diameter) to the matched sample.
-CORRECT_FRACTION = 0.1
 #: Display width of the contour figures (small images are upscaled, nearest neighbour).
 DISPLAY_WIDTH_PX = 480
 GREEN, RED, BLUE = (0, 200, 0), (230, 0, 0), (40, 120, 255)  # rgb
@@ -121,18 +120,21 @@ def select_pairs(records: Sequence[dict], n: int) -> list[dict]:
 def correspondence_data(dataset: Path, scene_id: int, im_id: int, obj_id: int, method: str, options: dict) -> dict:
     """Run ``method`` on one image and object; return the triplet's matches as plain arrays.
 
+    The matches are the method's declared ``samples`` and ``matches``
+    (:class:`binsim.methods.base.MethodOutput`): the first and the last stage of each instance.
+
     Returns
     -------
     dict with ``image`` (H, W[, 3]) uint8, ``instances`` (3,) int (anchor first; indices into
-    the problem's masks), ``pixels_<i>`` (W_i, 2) float64 sample pixels, ``correct_<stage>_<j>``
-    (m,) bool and ``pairs_<stage>_<j>`` (m, 2) int64 sample indices (anchor, instance j) for
-    stage in {coarse, refined}.
+    the problem's masks), ``stages`` (2,) str (first and last stage), ``pixels_<i>`` (W_i, 2)
+    float64 sample pixels, ``correct_<k>_<j>`` (m,) bool and ``pairs_<k>_<j>`` (m, 2) int64
+    sample indices (anchor, instance j) for k = 0 (first stage) and 1 (last stage).
 
     Raises
     ------
     ValueError
-        When the image has fewer than three instances of the object or the method gives no
-        synchronised matches.
+        When the image has fewer than three instances of the object or the method declares no
+        matches for two instances.
     """
     scene = BopScene(Path(dataset), SPLIT, scene_id)
     models = DatasetModels(Path(dataset))
@@ -144,26 +146,23 @@ def correspondence_data(dataset: Path, scene_id: int, im_id: int, obj_id: int, m
     anchor = gt_ids.index(entry["anchor"])
     problem = MethodInput(image=obs.image, depth_m=obs.depth_m, K=obs.K, masks=obs.masks_visib[gt_ids], anchor=anchor)
     output = as_output(get_method(method, **options).estimate(problem), method=method, n_instances=len(gt_ids), anchor=anchor)
-    diag = output.diagnostics
-    if diag is None or not getattr(diag, "refined", None):
-        raise ValueError(f"method {method!r} returned no synchronised correspondences (diagnostics.refined)")
-    others = sorted((j for j in diag.refined if j != anchor), key=lambda j: -len(diag.samples[j]))[:2]
+    others = sorted((j for j, stages in output.matches.items() if stages), key=lambda j: -len(output.samples[j]))[:2]
+    if len(others) < 2:
+        raise ValueError(f"method {method!r} declared matches for {len(others)} instance(s) of the triplet; 2 are needed")
     model = models[obj_id]
     poses = obs.poses[gt_ids]
-    out = {"image": obs.image, "instances": np.array([anchor, *others])}
+    stage_names = list(output.matches[others[0]])
+    out = {"image": obs.image, "instances": np.array([anchor, *others]),
+           "stages": np.array([stage_names[0], stage_names[-1]])}
     for i in out["instances"]:
-        out[f"pixels_{i}"] = np.asarray(diag.sample_pixels[int(i)], dtype=np.float64)
+        out[f"pixels_{i}"] = project_points(output.samples[int(i)], obs.K)
     for j in others:
-        # GT relative pose under each symmetry S: X_j = P_j S P_a^-1 X_a
-        rel = poses[j] @ model.symmetries @ np.linalg.inv(poses[anchor])
-        for stage in ("coarse", "refined"):
-            match = getattr(diag, stage)[j]
-            src = np.asarray(diag.samples[anchor])[match.source]
-            dst = np.asarray(diag.samples[j])[match.target]
-            moved = np.einsum("sab,nb->sna", rel[:, :3, :3], src) + rel[:, None, :3, 3]
-            error = np.linalg.norm(moved - dst[None], axis=2).min(axis=0)
-            out[f"correct_{stage}_{j}"] = error < CORRECT_FRACTION * model.diameter_m
-            out[f"pairs_{stage}_{j}"] = np.stack([match.source, match.target], axis=1).astype(np.int64)
+        right = right_targets(output.samples[anchor], output.samples[j], poses[anchor], poses[j],
+                              model.eval_model.symmetries, tol_m=CORRESPONDENCE_TOL_DIAMETER_FRACTION * model.diameter_m)
+        stages = list(output.matches[j].values())
+        for k, pairs in enumerate((stages[0], stages[-1])):
+            out[f"correct_{k}_{j}"] = right[pairs[:, 0], pairs[:, 1]]
+            out[f"pairs_{k}_{j}"] = np.asarray(pairs, dtype=np.int64)
     return out
 
 
@@ -180,7 +179,8 @@ def correspondence_figure(data: dict, out_png: Path, *, rng: np.random.Generator
     pixels = np.concatenate([data[f"pixels_{i}"] for i in data["instances"]])
     low, high = pixels.min(axis=0), pixels.max(axis=0)
     margin = 0.15 * (high - low).max() + 5.0
-    for ax, stage, title in zip(axes, ("coarse", "refined"), ("before sync (coarse Pi^0)", "after sync (Pi)")):
+    for ax, stage in zip(axes, (0, 1)):
+        title = f"{'first' if stage == 0 else 'last'} stage: {data['stages'][stage]}"
         ax.imshow(data["image"], cmap="gray" if gray else None)
         rates = []
         for j in others:

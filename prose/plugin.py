@@ -3,7 +3,11 @@
 binsim registers these under its ``binsim.methods`` group (see pyproject.toml). A method here
 is duck-typed: ``estimate(problem)`` reads ``problem.image``, ``.depth_m``, ``.K``, ``.masks``
 ((N, H, W) bool) and ``.anchor``, and returns a plain mapping (``poses``, ``confidence``,
-``failed``, ``timings_s``, ``diagnostics``) so that prose never imports the harness.
+``failed``, ``timings_s``, ``samples``, ``matches``) so that prose never imports the harness.
+``samples`` are the farthest-point samples per instance (metres, camera frame); ``matches``
+gives, per instance, the anchor -> instance correspondences of each stage in pipeline order
+(``coarse``: nearest neighbours Pi^0; ``sync``: after synchronisation, Pi) as (M, 2) rows
+(anchor sample, instance sample).
 
 Variants (the paper's ablations plus a classic baseline):
 
@@ -20,6 +24,8 @@ Variants (the paper's ablations plus a classic baseline):
 from __future__ import annotations
 
 from typing import Any
+
+import numpy as np
 
 from prose.config import PAPER_SETTINGS, ProseConfig
 from prose.observation import Observation
@@ -47,8 +53,18 @@ class ProseMethod:
             "confidence": {p.instance: p.confidence for p in est.poses},
             "failed": {f.instance: f.reason for f in est.failed},
             "timings_s": dict(est.timings),
-            "diagnostics": est.diagnostics,
+            "samples": dict(est.diagnostics.samples),
+            "matches": stage_matches(est.diagnostics),
         }
+
+
+def stage_matches(diagnostics: Any) -> dict[int, dict[str, np.ndarray]]:
+    """Instance -> stage -> (M, 2) int64 (anchor sample, instance sample) of a prose ``Diagnostics``."""
+    out: dict[int, dict[str, np.ndarray]] = {}
+    for stage, found in (("coarse", diagnostics.coarse), ("sync", diagnostics.refined)):
+        for j, corr in found.items():
+            out.setdefault(int(j), {})[stage] = np.stack([corr.source, corr.target], axis=1).astype(np.int64)
+    return out
 
 
 def _factory(name: str, **preset: Any):

@@ -49,3 +49,8 @@ PRENCH_HARD_BELOW = 0.3
 #: ``|depth - z| <= max(PRENCH_DEPTH_TOL_MIN_M, PRENCH_DEPTH_TOL_DIAMETER_FRACTION * diameter)``.
 PRENCH_DEPTH_TOL_MIN_M = 0.005
 PRENCH_DEPTH_TOL_DIAMETER_FRACTION = 0.01
+
+#: A correspondence (anchor sample, instance sample) is right when the instance sample lies
+#: within this fraction of the object diameter of the anchor sample's true counterpart
+#: (:mod:`binsim.eval.correspondences`).
+CORRESPONDENCE_TOL_DIAMETER_FRACTION = 0.05

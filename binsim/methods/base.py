@@ -5,6 +5,18 @@ index; it returns, for every other instance j, the relative pose T_aj (4x4, metr
 the anchor's points onto instance j's points in the camera frame (X_j = T_aj X_a). Methods
 may return a :class:`MethodOutput` or a mapping with the same keys (so that plug-ins such as
 ``prose`` need not import binsim).
+
+Besides the poses a method may declare what it matched, for the harness's correspondence
+figures and studies (the typed diagnostics part of the protocol):
+
+- ``samples``: instance index -> (W_i, 3) float64, metres, camera frame: the points the method
+  matched among;
+- ``matches``: instance index j -> ordered mapping stage name -> (M, 2) int64 index pairs (row
+  into ``samples[anchor]``, row into ``samples[j]``), stages in pipeline order; stage names are
+  the method's own (prose: ``coarse``, ``sync``, ...).
+
+:func:`as_output` checks both (shapes, index ranges) and names the method, the instance and the
+stage of anything malformed.
 """
 
 from __future__ import annotations
@@ -14,6 +26,7 @@ from typing import Any, Mapping, Protocol
 
 import numpy as np
 
+from binsim.eval._checks import read_only
 from binsim.eval.geometry import is_rigid
 from binsim.eval.params import ROTATION_ATOL
 
@@ -54,14 +67,21 @@ class MethodOutput:
     confidence : mapping instance index -> float in [0, 1]
     failed : mapping instance index -> reason
     timings_s : mapping stage -> seconds
-    diagnostics : Any
+    samples : mapping instance index -> (W_i, 3) float64
+        Points the method matched among, metres, camera frame (read-only; module docstring).
+    matches : mapping instance index j -> mapping stage -> (M, 2) int64
+        Per stage, in pipeline order, pairs (row of ``samples[anchor]``, row of ``samples[j]``).
     """
 
     poses: Mapping[int, np.ndarray]
     confidence: Mapping[int, float] = field(default_factory=dict)
     failed: Mapping[int, str] = field(default_factory=dict)
     timings_s: Mapping[str, float] = field(default_factory=dict)
-    diagnostics: Any = None
+    samples: Mapping[int, np.ndarray] = field(default_factory=dict)
+    matches: Mapping[int, Mapping[str, np.ndarray]] = field(default_factory=dict)
+
+
+_OUTPUT_KEYS = ("poses", "confidence", "failed", "timings_s", "samples", "matches")
 
 
 class Method(Protocol):
@@ -76,11 +96,12 @@ class Method(Protocol):
 def as_output(result: MethodOutput | Mapping[str, Any], *, method: str, n_instances: int, anchor: int) -> MethodOutput:
     """Validate a method's result; a malformed one raises naming the method and the field."""
     if isinstance(result, Mapping):
-        unknown = set(result) - {"poses", "confidence", "failed", "timings_s", "diagnostics"}
+        unknown = set(result) - set(_OUTPUT_KEYS)
         if unknown or "poses" not in result:
             raise ValueError(f"method {method!r} returned keys {sorted(result)}; expected 'poses' and optional "
-                             "'confidence', 'failed', 'timings_s', 'diagnostics'")
+                             f"{', '.join(repr(k) for k in _OUTPUT_KEYS[1:])}")
         result = MethodOutput(**result)
+    samples = _checked_samples(result.samples, method=method, n_instances=n_instances)
     poses = {}
     for key, pose in result.poses.items():
         index = int(key)
@@ -98,5 +119,47 @@ def as_output(result: MethodOutput | Mapping[str, Any], *, method: str, n_instan
         confidence={int(k): float(v) for k, v in result.confidence.items()},
         failed={int(k): str(v) for k, v in result.failed.items()},
         timings_s={str(k): float(v) for k, v in result.timings_s.items()},
-        diagnostics=result.diagnostics,
+        samples=samples,
+        matches=_checked_matches(result.matches, samples, method=method, n_instances=n_instances, anchor=anchor),
     )
+
+
+def _checked_samples(samples: Mapping, *, method: str, n_instances: int) -> dict[int, np.ndarray]:
+    out = {}
+    for key, points in samples.items():
+        index = int(key)
+        if not 0 <= index < n_instances:
+            raise ValueError(f"method {method!r} returned samples of instance {key!r}; expected 0..{n_instances - 1}")
+        points = np.asarray(points, dtype=np.float64)
+        if points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
+            raise ValueError(f"method {method!r}: samples of instance {index} must be finite (W, 3) points in metres; "
+                             f"got shape {points.shape}")
+        out[index] = read_only(points)
+    return out
+
+
+def _checked_matches(matches: Mapping, samples: Mapping[int, np.ndarray], *, method: str, n_instances: int,
+                     anchor: int) -> dict[int, dict[str, np.ndarray]]:
+    out: dict[int, dict[str, np.ndarray]] = {}
+    for key, stages in matches.items():
+        j = int(key)
+        if not 0 <= j < n_instances or j == anchor:
+            raise ValueError(f"method {method!r} returned matches for instance {key!r}; expected 0..{n_instances - 1} "
+                             f"except the anchor {anchor}")
+        missing = [i for i in (anchor, j) if i not in samples]
+        if missing:
+            raise ValueError(f"method {method!r}: matches of instance {j} need samples of instances {missing}")
+        sizes = (len(samples[anchor]), len(samples[j]))
+        out[j] = {}
+        for stage, pairs in stages.items():
+            where = f"method {method!r}: matches of instance {j}, stage {stage!r}"
+            pairs = np.asarray(pairs)
+            if pairs.size == 0:
+                pairs = pairs.reshape(0, 2)
+            if pairs.ndim != 2 or pairs.shape[1] != 2 or pairs.dtype.kind not in "iu":
+                raise ValueError(f"{where} must be (M, 2) integer index pairs; got shape {pairs.shape} dtype {pairs.dtype}")
+            for column, size, whose in ((0, sizes[0], f"anchor {anchor}"), (1, sizes[1], f"instance {j}")):
+                if len(pairs) and (pairs[:, column].min() < 0 or pairs[:, column].max() >= size):
+                    raise ValueError(f"{where}: column {column} indexes samples of {whose} outside 0..{size - 1}")
+            out[j][str(stage)] = read_only(pairs.astype(np.int64))
+    return out

@@ -1,0 +1,117 @@
+"""Correspondence precision of a relative-pose method's matches, against ground truth.
+
+A match (anchor sample x, instance sample y) is *right* when y lies within ``tol_m`` of where the
+GT relative pose maps x, for some symmetry S of the object:
+``min_S | T_j S inv(T_a) x - y | < tol_m`` (poses model->camera, points camera frame, metres).
+
+For one pair (anchor a, instance j) and one stage of matches:
+
+- precision: the fraction of the stage's matches that are right;
+- chance: the fraction a matcher choosing targets uniformly from ``samples[j]`` would get right
+  for the same source points;
+- ceiling: the fraction of the anchor's samples that have any right target among
+  ``samples[j]`` (co-visibility: no matcher can do better on all anchor samples).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from binsim.eval._checks import as_array, as_points, as_pose, as_positive, as_symmetries
+
+
+@dataclass(frozen=True)
+class StagePrecision:
+    """Precision figures of one stage of matches of one pair (fractions in [0, 1]).
+
+    Attributes
+    ----------
+    matches : int
+        Number of matches of the stage.
+    precision : float
+        Right matches / matches (NaN without matches).
+    chance : float
+        Expected precision of uniformly random targets for the same sources (NaN without matches).
+    """
+
+    matches: int
+    precision: float
+    chance: float
+
+
+def right_targets(samples_anchor_m, samples_j_m, pose_anchor, pose_j, symmetries, *, tol_m):
+    """Which samples of j are right targets for each anchor sample.
+
+    Parameters
+    ----------
+    samples_anchor_m : (W_a, 3) float64
+        Anchor samples, camera frame, metres.
+    samples_j_m : (W_j, 3) float64
+        Instance j samples, camera frame, metres.
+    pose_anchor, pose_j : (4, 4) float64
+        GT model->camera poses of the anchor and of j.
+    symmetries : (k, 4, 4) float64
+        Symmetry transforms of the object, model frame, identity first.
+    tol_m : float
+        Distance under which a target is right, metres.
+
+    Returns
+    -------
+    (W_a, W_j) bool
+    """
+    src = as_points(samples_anchor_m, "samples_anchor_m")
+    dst = as_points(samples_j_m, "samples_j_m")
+    pose_anchor, pose_j = as_pose(pose_anchor, "pose_anchor"), as_pose(pose_j, "pose_j")
+    syms = as_symmetries(symmetries)
+    tol_sq = as_positive(tol_m, "tol_m") ** 2
+    relative = pose_j @ syms @ np.linalg.inv(pose_anchor)  # (k, 4, 4): anchor camera points -> j's
+    near = np.zeros((len(src), len(dst)), dtype=bool)
+    for rel in relative:
+        moved = src @ rel[:3, :3].T + rel[:3, 3]
+        near |= ((moved[:, None, :] - dst[None, :, :]) ** 2).sum(axis=2) < tol_sq
+    return near
+
+
+def stage_precision(right, pairs) -> StagePrecision:
+    """Precision and chance level of one stage of matches.
+
+    Parameters
+    ----------
+    right : (W_a, W_j) bool
+        From :func:`right_targets`.
+    pairs : (M, 2) int
+        Matches (anchor sample row, instance sample row).
+    """
+    right = as_array(right, "right", (None, None), dtype=bool)
+    pairs = as_array(pairs, "pairs", (None, 2), dtype=np.int64)
+    if len(pairs) == 0:
+        return StagePrecision(0, float("nan"), float("nan"))
+    for column, size in ((0, right.shape[0]), (1, right.shape[1])):
+        if pairs[:, column].min() < 0 or pairs[:, column].max() >= size:
+            raise ValueError(f"`pairs` column {column} must index 0..{size - 1}; got "
+                             f"{pairs[:, column].min()}..{pairs[:, column].max()}")
+    return StagePrecision(
+        matches=int(len(pairs)),
+        precision=float(right[pairs[:, 0], pairs[:, 1]].mean()),
+        chance=float(right[pairs[:, 0]].mean()),
+    )
+
+
+def covisibility_ceiling(right) -> float:
+    """Fraction of anchor samples with at least one right target (from :func:`right_targets`)."""
+    right = as_array(right, "right", (None, None), dtype=bool)
+    return float(right.any(axis=1).mean()) if len(right) else float("nan")
+
+
+def pair_precision(samples_anchor_m, samples_j_m, stages: Mapping[str, np.ndarray], pose_anchor, pose_j,
+                   symmetries, *, tol_m) -> tuple[dict[str, StagePrecision], float]:
+    """Every stage's precision for one pair, and the pair's co-visibility ceiling.
+
+    Parameters are those of :func:`right_targets`, plus ``stages``: stage name -> (M, 2) int
+    matches, in pipeline order (kept in the returned mapping).
+    """
+    right = right_targets(samples_anchor_m, samples_j_m, pose_anchor, pose_j, symmetries, tol_m=tol_m)
+    return {stage: stage_precision(right, pairs) for stage, pairs in stages.items()}, covisibility_ceiling(right)
