@@ -68,7 +68,7 @@ def measure(extractor: ViTExtractor, asset, rotation_deg: float, renderer: str, 
 def measure_sweep(extractor: ViTExtractor, path: Path, rotations: list[float], renderer: str) -> None:
     """Print the figure for the target objects of every point of a sweep, as generated."""
     from binsim.generate import dataset_assets
-    from binsim.sweep import load_sweep
+    from binsim.study.spec import load_sweep
 
     sweep = load_sweep(path)
     print(f"sweep {sweep.name} ({path}): median precision over rotations {rotations} deg (chance)")

@@ -37,9 +37,10 @@ import numpy as np
 
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
-from binsim.eval.records import TargetErrors
+from binsim.eval.target_errors import TargetErrors
 from binsim.eval.scoring import summarize
-from binsim.evaluation import image_problems, score_pair
+from binsim.runner.pair_errors import pair_errors
+from binsim.runner.problems import image_problems
 from machine import describe_machine
 from prose.config import PAPER_SETTINGS, ProseConfig
 from prose.observation import Observation
@@ -173,7 +174,7 @@ def pair_results(est, entry, gt_ids, obs, model, config, vsd, scene_id, im_id, m
                                   obs.poses[pair["gt_id"]], model.eval_model.symmetries)
             row.update(pair_stages(est, j, dist, 0.05 * model.diameter_m, config.ransac_threshold))
         pose = est.pose(j) if any(p.instance == j for p in est.poses) else None
-        errors = score_pair(pose, obs, entry["anchor"], pair["gt_id"], model, vsd=vsd)
+        errors = pair_errors(pose, obs, entry["anchor"], pair["gt_id"], model, vsd=vsd)
         row["re_deg"] = errors.re_deg if errors.estimated else None
         rows.append(row)
         targets.append(TargetErrors(

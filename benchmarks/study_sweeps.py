@@ -36,8 +36,12 @@ import yaml
 
 from machine import describe_machine
 
-from binsim.stress import correlation_line, markdown_table, method_rows, point_rows, run_points, write_outputs
-from binsim.sweep import sweep_from_dict
+from binsim.report.gain_table import correlation_line
+from binsim.report.study_tables import method_table
+from binsim.report.table import Column, Table, to_markdown
+from binsim.study.outputs import write_outputs
+from binsim.study.run import run_points
+from binsim.study.spec import sweep_from_dict
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -67,10 +71,11 @@ def study_instances(args: argparse.Namespace) -> None:
     rows = []
     for point in results["points"]:
         before, after = point["methods"]["prose-coarse"]["ar"], point["methods"]["prose"]["ar"]
-        rows.append([point["label"], str(after["n"]), f"{100 * before['value']:.1f}", f"{100 * after['value']:.1f}",
-                     point_rows({**results, "points": [point]})[1][0][-1]])
+        rows.append([point["label"], after["n"], before["value"], after["value"], point["gain"]])
+    columns = [Column("point", "point"), Column("pairs", "pairs"), Column("before", "prose-coarse", "pct"),
+               Column("after", "prose", "pct"), Column("gain", "gain [CI]", "gain")]
     print(f"\n## AR before / after sync per instance count ({results['ar_kind']}, %)\n")
-    print(markdown_table(["point", "pairs", "prose-coarse", "prose", "gain [CI]"], rows))
+    print(to_markdown(Table.build(columns, rows)))
     print("\n" + correlation_line(results))
     print(f"({time.perf_counter() - start:.0f} s; report {out / 'report.html'})")
 
@@ -91,7 +96,7 @@ def study_prench(args: argparse.Namespace) -> None:
     results = write_outputs(sweep, run_points(sweep, out, data_dir=args.out / "datasets", workers=args.workers, log=_log),
                             out, log=_log)
     print(f"\n## synth-prench (reduced): per dataset and method ({results['ar_kind']} and figures in %)\n")
-    print(markdown_table(*method_rows(results)))
+    print(to_markdown(method_table(results)))
     print(f"({time.perf_counter() - start:.0f} s; report {out / 'report.html'})")
 
 

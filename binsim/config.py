@@ -30,12 +30,11 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 import assets_procedural as ap
 from assets_procedural.params import resolve_params
 from binsim.lighting import LIGHTING_KEYS, LightingConfig, read_lighting
 from binsim.sensors import SensorChoice, SensorParameterError, UnknownSensorError, get_sensor
+from binsim.yaml_io import read_yaml
 
 
 class ConfigError(ValueError):
@@ -414,13 +413,5 @@ def _sensor(top: KeyReader) -> SensorChoice:
 
 def load_scenario(path: Path) -> Scenario:
     """Read and validate a scenario YAML file; errors name the file and the key."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise ConfigError(f"cannot read scenario file {path}: {err.strerror or err}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML: {err}") from None
+    data = read_yaml(path, what="scenario file", error=ConfigError)
     return scenario_from_dict(data, source=str(path))

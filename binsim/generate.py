@@ -10,7 +10,6 @@ skips complete scenes; a different scenario in the same folder is refused.
 from __future__ import annotations
 
 import json
-import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import dataclass
@@ -32,7 +31,7 @@ from binsim.config import Scenario, scenario_from_dict
 from binsim.executors import make_executor
 from binsim.models import write_models_folder
 from binsim.physics import settle_pile
-from binsim.prench import annotate_image, model_samples
+from binsim.bop.prench_entries import annotate_image, model_samples
 from binsim.render import open_renderer
 from binsim.lighting import sample_lighting
 from binsim.scene import Container
@@ -331,10 +330,3 @@ def generate_dataset(
             pool.shutdown(cancel_futures=True)
     write_targets(root)
     return manifest
-
-
-def progress_bar(total: int, description: str):
-    """A tqdm bar on a terminal (silent when stderr is not a TTY: CI, pipes); close it when done."""
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=description, disable=not sys.stderr.isatty(), unit="scene")

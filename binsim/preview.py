@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
 
-from binsim.atomic import write_bytes_atomic
 from binsim.bop.reader import BopScene, load_json
+from binsim.report.figures import pyplot, save_figure
 
 #: Axis length drawn for each instance, as a fraction of the object diameter.
 AXIS_FRACTION = 0.3
@@ -26,11 +25,7 @@ def _mask_overlay(obs) -> np.ndarray:
 
 def scene_contact_sheet(dataset: Path, split: str, scene_id: int, im_id: int, out_png: Path) -> None:
     """Write a 2 x 2 PNG panel for one image of a BOP scene."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     obs = BopScene(Path(dataset), split, scene_id).observation(im_id)
     info = load_json(Path(dataset) / "models" / "models_info.json")
     h, w = obs.depth_m.shape
@@ -63,7 +58,4 @@ def scene_contact_sheet(dataset: Path, split: str, scene_id: int, im_id: int, ou
         ax.set_xlim(0, w)
         ax.set_ylim(h, 0)
         ax.set_axis_off()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
-    plt.close(fig)
-    write_bytes_atomic(Path(out_png), buffer.getvalue())
+    save_figure(fig, out_png, tight=False)  # the panels are laid out above

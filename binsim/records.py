@@ -10,6 +10,7 @@ last line) is ignored on reading and evaluated again.
 from __future__ import annotations
 
 import json
+from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Optional
@@ -17,6 +18,7 @@ from typing import Any, Iterable, Mapping, Optional
 import numpy as np
 
 from binsim.bop.reader import BopFormatError
+from binsim.bop.results_csv import Estimate
 from binsim.eval.target_errors import PoseErrors, TargetErrors
 
 RECORDS_FILE = "records.jsonl"
@@ -221,3 +223,20 @@ def append_batch(path: Path, records: Iterable[PairRecord], *, scene_id: int, me
     lines = "".join(json.dumps(item) + "\n" for item in [*(r.to_json() for r in records), *ends])
     with open(path, "a") as handle:
         handle.write(lines)
+
+
+def bop_estimates(records: Iterable[PairRecord], method: str) -> list[Estimate]:
+    """One method's estimates as BOP19 results rows (:mod:`binsim.bop.results_csv`).
+
+    A row's time is the image's: the method calls of the image (one per object) summed. The score
+    is the method's confidence (1 when it gave none).
+    """
+    chosen = [r for r in records if r.method == method]
+    image_time: dict[tuple[int, int], float] = defaultdict(float)
+    for record in {r.call: r for r in chosen}.values():
+        image_time[record.image] += record.time_s
+    return [
+        Estimate(r.scene_id, r.im_id, r.obj_id, 1.0 if r.confidence is None else r.confidence, r.pose_abs,
+                 image_time[r.image])
+        for r in chosen if r.pose_abs is not None
+    ]

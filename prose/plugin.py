@@ -23,6 +23,8 @@ Variants (the paper's ablations plus a classic baseline):
 
 from __future__ import annotations
 
+import inspect
+from dataclasses import MISSING, fields
 from typing import Any
 
 import numpy as np
@@ -72,6 +74,11 @@ def _factory(name: str, **preset: Any):
         return ProseMethod(name, ProseConfig(**{**preset, **options}))
 
     make.__doc__ = f"The ``{name}`` method; keyword options override ProseConfig fields ({preset or 'paper defaults'})."
+    # declare the options (the ProseConfig fields) so that harnesses can check them before use
+    make.__signature__ = inspect.Signature([
+        inspect.Parameter(f.name, inspect.Parameter.KEYWORD_ONLY, default=preset.get(f.name, inspect.Parameter.empty if f.default is MISSING else f.default))
+        for f in fields(ProseConfig)
+    ])
     return make
 
 

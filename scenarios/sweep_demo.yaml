@@ -13,3 +13,4 @@ methods:
   - name: prose-coarse
   - name: prose
 qualitative: {pairs: 3}
+gain: {before: prose-coarse, after: prose}   # sync gain: AR(prose) - AR(prose-coarse) per pair

@@ -13,3 +13,4 @@ axes:
   - key: instances
     values: [2, 3, 5, 8, 12, 20, 30, 45, 59]
 methods: [prose-coarse, prose]
+gain: {before: prose-coarse, after: prose}   # sync gain: AR(prose) - AR(prose-coarse) per pair

@@ -20,3 +20,4 @@ axes:
     values: [[80, 90], [40, 50]]
 mode: grid
 methods: [prose-coarse, prose]
+gain: {before: prose-coarse, after: prose}   # sync gain: AR(prose) - AR(prose-coarse) per pair

@@ -15,3 +15,4 @@ axes:
   - key: sensor
     values: [ideal, realsense_d415, phoxi_m, xyz_alm, primesense_carmine, ensenso_n20]
 methods: [prose-coarse, prose]
+gain: {before: prose-coarse, after: prose}   # sync gain: AR(prose) - AR(prose-coarse) per pair

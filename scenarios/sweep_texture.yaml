@@ -15,3 +15,4 @@ axes:
   - key: label_richness
     values: [0.0, 0.25, 0.5, 1.0]
 methods: [prose-coarse, prose]
+gain: {before: prose-coarse, after: prose}   # sync gain: AR(prose) - AR(prose-coarse) per pair

@@ -20,3 +20,4 @@ methods:
     options: {<<: *small, sync_iterations: 8}
 bootstrap: {samples: 200, confidence: 0.9}
 qualitative: {pairs: 2}
+gain: {before: prose-coarse, after: prose}   # sync gain: AR(prose) - AR(prose-coarse) per pair

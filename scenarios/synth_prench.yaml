@@ -14,3 +14,4 @@ axes:
   - key: camera.resolution
     values: [[640, 480], [640, 480], [720, 540]]
 methods: [prose, prose-coarse, prose-appearance, prose-geometry, fpfh-ransac]
+gain: {before: prose-coarse, after: prose}   # sync gain: AR(prose) - AR(prose-coarse) per pair

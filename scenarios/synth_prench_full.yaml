@@ -11,3 +11,4 @@ axes:
   - key: scenes
     values: [116, 300, 750]
 methods: [prose, prose-coarse, prose-appearance, prose-geometry, fpfh-ransac]
+gain: {before: prose-coarse, after: prose}   # sync gain: AR(prose) - AR(prose-coarse) per pair

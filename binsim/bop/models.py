@@ -11,10 +11,10 @@ import trimesh
 
 from binsim.bop.layout import M_TO_MM
 from binsim.bop.reader import BopFormatError, load_json
-from binsim.eval.evaluate import EvalModel
+from binsim.eval.estimate_errors import EvalModel
 from binsim.eval.raycast import RaycastDepthRenderer
 from binsim.eval.symmetry import symmetry_transforms
-from binsim.prench import ModelSamples, model_samples
+from binsim.bop.prench_entries import ModelSamples, model_samples
 
 
 def _symmetries_m(entry: dict, source: str) -> tuple[list[np.ndarray], list[dict]]:

@@ -27,9 +27,12 @@ def run_eval(args: argparse.Namespace) -> int:
     from assets_procedural.export import json_bytes
     from binsim.atomic import check_writable_folder, write_bytes_atomic
     from binsim.bop.reader import scene_ids
-    from binsim.eval_report import markdown_summary, method_summaries, results_csv
-    from binsim.evaluation import EvalOptions, evaluate_dataset
-    from binsim.generate import progress_bar
+    from binsim.bop.results_csv import format_results_csv
+    from binsim.cli.progress import progress_bar
+    from binsim.records import bop_estimates
+    from binsim.report.summary_table import markdown_summary
+    from binsim.runner.evaluate import EvalOptions, evaluate_dataset
+    from binsim.runner.summaries import method_summaries
 
     out = check_writable_folder(args.out)
     options = EvalOptions(split=args.split, sensor=args.sensor, vsd=not args.no_vsd)
@@ -41,7 +44,7 @@ def run_eval(args: argparse.Namespace) -> int:
     summaries = method_summaries(records)
     write_bytes_atomic(out / "metrics.json", json_bytes(summaries))
     for method in args.methods:
-        write_bytes_atomic(out / f"results_{method}.csv", results_csv(records, method).encode())
+        write_bytes_atomic(out / f"results_{method}.csv", format_results_csv(bop_estimates(records, method)).encode())
     table = markdown_summary(summaries, title=f"{args.dataset.name} ({args.split})")
     write_bytes_atomic(out / "summary.md", table.encode())
     print(table)

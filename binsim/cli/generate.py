@@ -31,7 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run_generate(args: argparse.Namespace) -> int:
     from binsim.config import load_scenario
-    from binsim.generate import GenerateOptions, generate_dataset, progress_bar
+    from binsim.cli.progress import progress_bar
+    from binsim.generate import GenerateOptions, generate_dataset
 
     scenario = load_scenario(args.scenario)
     changes = {}

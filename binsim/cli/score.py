@@ -30,7 +30,7 @@ def run_score(args: argparse.Namespace) -> int:
     from assets_procedural.export import json_bytes
     from binsim.atomic import check_writable_folder, write_bytes_atomic
     from binsim.bop.results_csv import read_results_csv
-    from binsim.score import score_results
+    from binsim.runner.score_csv import score_results
 
     out = check_writable_folder(args.out)
     results = read_results_csv(args.results)
@@ -46,23 +46,8 @@ def run_score(args: argparse.Namespace) -> int:
 
 
 def run_prench(args: argparse.Namespace) -> int:
-    from assets_procedural.export import json_bytes
-    from binsim.atomic import write_bytes_atomic
-    from binsim.bop.models import DatasetModels
-    from binsim.bop.reader import BopScene, scene_ids
-    from binsim.evaluation import image_problems
+    from binsim.runner.problems import annotate_dataset
 
-    models = DatasetModels(args.dataset)
-    counts = {"easy": 0, "medium": 0, "hard": 0}
-    for scene_id in scene_ids(args.dataset, args.split):
-        scene = BopScene(args.dataset, args.split, scene_id, sensor=args.sensor)
-        out = {}
-        for im_id in scene.image_ids():
-            _, entries = image_problems(scene, im_id, models=models, recompute=True)
-            out[str(im_id)] = entries
-            for entry in entries:
-                for pair in entry["pairs"]:
-                    counts[pair["difficulty"]] += 1
-        write_bytes_atomic(scene.folder / "prench.json", json_bytes(out))
-    print(f"pairs: easy {counts['easy']}, medium {counts['medium']}, hard {counts['hard']}")
+    counts = annotate_dataset(args.dataset, args.split, sensor=args.sensor)
+    print("pairs: " + ", ".join(f"{bin_} {n}" for bin_, n in counts.items()))
     return 0

@@ -27,8 +27,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run_stress(args: argparse.Namespace) -> int:
     from binsim.atomic import check_writable_folder
-    from binsim.stress import compare, results_markdown, run_points, write_outputs
-    from binsim.sweep import SweepError, load_sweep
+    from binsim.report.study_tables import results_markdown
+    from binsim.study.key_paths import SweepError
+    from binsim.study.outputs import write_outputs
+    from binsim.study.regression import compare
+    from binsim.study.run import run_points
+    from binsim.study.spec import load_sweep
 
     sweep = load_sweep(args.sweep)
     if args.workers < 1:

@@ -8,14 +8,14 @@ access. Modules:
 - :mod:`~binsim.eval.symmetry` - discretised symmetry transforms (bop_toolkit rule)
 - :mod:`~binsim.eval.pose_error` - VSD, MSSD, MSPD, ADD, ADI, ADD(S), RE, TE
 - :mod:`~binsim.eval.raycast` - exact depth rendering for VSD (Open3D ray casting)
-- :mod:`~binsim.eval.evaluate` - all errors of one estimate, with bop_toolkit's shortcuts
+- :mod:`~binsim.eval.estimate_errors` - all errors of one estimate, with bop_toolkit's shortcuts
 - :mod:`~binsim.eval.target_errors` - one target's errors (PoseErrors, TargetErrors)
 - :mod:`~binsim.eval.matching` - BOP19 greedy matching for unlabelled instances
 - :mod:`~binsim.eval.scoring` - recall, AR, ADD(S) accuracy, RE/TE statistics, groups
 - :mod:`~binsim.eval.prench` - PRENCH anchor, overlap and difficulty
 """
 
-from binsim.eval.evaluate import EvalModel, pose_errors
+from binsim.eval.estimate_errors import EvalModel, pose_errors
 from binsim.eval.geometry import relative_to_absolute
 from binsim.eval.matching import greedy_match, match_correct, valid_gt_mask
 from binsim.eval.pose_error import add, add_s, adi, mspd, mssd, re, re_sym, te, te_sym, vsd

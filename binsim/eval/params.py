@@ -45,6 +45,8 @@ ROTATION_ATOL = 1e-3
 #: ``PRENCH_HARD_BELOW <= overlap <= PRENCH_EASY_ABOVE`` is medium, below is hard.
 PRENCH_EASY_ABOVE = 0.6
 PRENCH_HARD_BELOW = 0.3
+#: The PRENCH difficulty bins, easiest first.
+PRENCH_DIFFICULTIES = ("easy", "medium", "hard")
 #: PRENCH depth agreement: a sample agrees with the depth image when
 #: ``|depth - z| <= max(PRENCH_DEPTH_TOL_MIN_M, PRENCH_DEPTH_TOL_DIAMETER_FRACTION * diameter)``.
 PRENCH_DEPTH_TOL_MIN_M = 0.005

@@ -2,7 +2,7 @@
 
 Semantics of ``bop_toolkit_lib/pose_error.py`` (VSD, MSSD, MSPD, ADD, ADI,
 RE, TE) and of the bounding-sphere checks that ``scripts/eval_calc_errors.py``
-applies before calling them (see :mod:`binsim.eval.evaluate`). Units: metres,
+applies before calling them (see :mod:`binsim.eval.estimate_errors`). Units: metres,
 pixels, degrees. Poses are ``(4, 4)`` model->camera transforms; symmetries are
 ``(k, 4, 4)`` model->model transforms from
 :func:`binsim.eval.symmetry.symmetry_transforms` (identity included).
@@ -65,7 +65,7 @@ def vsd(
 
     The "projected bounding spheres miss each other -> error 1" shortcut is
     applied by the caller before rendering (:func:`projected_spheres_overlap`,
-    :func:`binsim.eval.evaluate.pose_errors`), as in bop_toolkit.
+    :func:`binsim.eval.estimate_errors.pose_errors`), as in bop_toolkit.
 
     Parameters
     ----------

@@ -6,11 +6,14 @@ A third-party package registers a method in its own ``pyproject.toml``::
     my-method = "my_package.binsim_plugin:make_method"
 
 where ``make_method(**options)`` returns an object with ``name`` and
-``estimate(MethodInput)`` (see ``binsim.methods.base``).
+``estimate(MethodInput)`` (see ``binsim.methods.base``). The factory's signature declares its
+options (keyword parameters, or ``__signature__`` for a factory that forwards ``**options``);
+:func:`option_names` reads it so that sweeps can name a misspelt option before any work.
 """
 
 from __future__ import annotations
 
+import inspect
 from importlib.metadata import entry_points
 
 GROUP = "binsim.methods"
@@ -28,10 +31,22 @@ def available_methods() -> list[str]:
     return sorted({ep.name for ep in entry_points(group=GROUP)})
 
 
-def get_method(name: str, **options):
-    """Instantiate the method registered as ``name`` with its factory options."""
+def _factory(name: str):
     matches = [ep for ep in entry_points(group=GROUP) if ep.name == name]
     if not matches:
         raise UnknownMethodError(f"unknown method {name!r}; registered methods: {', '.join(available_methods())}")
-    factory = matches[0].load()
-    return factory(**options)
+    return matches[0].load()
+
+
+def get_method(name: str, **options):
+    """Instantiate the method registered as ``name`` with its factory options."""
+    return _factory(name)(**options)
+
+
+def option_names(name: str) -> tuple[str, ...] | None:
+    """The keyword options the factory of ``name`` declares; None when it accepts any (``**options``)."""
+    parameters = inspect.signature(_factory(name)).parameters.values()
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters):
+        return None
+    return tuple(p.name for p in parameters if p.kind in (inspect.Parameter.KEYWORD_ONLY,
+                                                          inspect.Parameter.POSITIONAL_OR_KEYWORD))

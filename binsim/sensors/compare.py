@@ -12,7 +12,6 @@ carry what this needs.
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -22,6 +21,7 @@ import numpy as np
 from binsim.bop.layout import MANIFEST, pose_from_bop
 from binsim.bop.reader import BopFormatError, load_json
 from binsim.render.base import Light, Lighting
+from binsim.report.figures import figure_png, pyplot
 from binsim.sensors import PRESETS, get_sensor
 
 #: Pixel error beyond which the error panel saturates, metres.
@@ -138,12 +138,7 @@ def views_through_sensors(
 
 def comparison_png(views: Sequence[SensorView]) -> bytes:
     """PNG bytes of the side-by-side panel: one row per sensor, columns image / depth / holes / error."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(len(views), 4, figsize=(16, 3.2 * len(views)), dpi=90, squeeze=False)
+    fig, axes = pyplot().subplots(len(views), 4, figsize=(16, 3.2 * len(views)), dpi=90, squeeze=False)
     surfaces = np.concatenate([v.ideal_depth_m[v.ideal_depth_m > 0] for v in views])
     depth_range = (float(np.percentile(surfaces, 1)), float(np.percentile(surfaces, 99))) if surfaces.size else (0, 1)
     for row, view in zip(axes, views):
@@ -163,8 +158,4 @@ def comparison_png(views: Sequence[SensorView]) -> bytes:
         row[3].set_title(f"error: RMSE {view.stats.rmse_m * 1000:.2f} mm")
         for ax in row:
             ax.set_axis_off()
-    fig.tight_layout()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
-    plt.close(fig)
-    return buffer.getvalue()
+    return figure_png(fig)

@@ -9,14 +9,18 @@ import numpy as np
 import pytest
 
 from binsim.bop.reader import BopFormatError
+from binsim.bop.results_csv import format_results_csv, read_results_csv
 from binsim.cli import main as binsim_main
-from binsim.eval_report import method_summaries, results_csv
-from binsim.evaluation import evaluate_dataset
-from binsim.records import RECORDS_FILE, read_records
 from binsim.generate import generate_dataset
 from binsim.methods.registry import UnknownMethodError, available_methods, get_method
-from binsim.bop.results_csv import read_results_csv
-from binsim.score import score_results
+from binsim.records import RECORDS_FILE, bop_estimates, read_records
+from binsim.runner.evaluate import evaluate_dataset
+from binsim.runner.score_csv import score_results
+from binsim.runner.summaries import method_summaries
+
+
+def results_csv(records, method):
+    return format_results_csv(bop_estimates(records, method))
 
 
 @pytest.fixture(scope="module")
@@ -130,7 +134,7 @@ def test_a_scene_without_masks_names_the_missing_file(dataset, tmp_path):
 
 
 def test_a_method_that_refuses_an_image_fails_its_pairs_not_the_run():
-    from binsim.evaluation import run_method
+    from binsim.runner.evaluate import run_method
     from binsim.methods.base import MethodInput
 
     class Refuses:

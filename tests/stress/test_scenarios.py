@@ -14,7 +14,7 @@ from scipy.spatial.distance import pdist
 import assets_procedural as ap
 from binsim import seeding
 from binsim.config import load_scenario
-from binsim.sweep import load_sweep
+from binsim.study.spec import load_sweep
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 FILES = sorted(SCENARIOS.glob("*.yaml"))

@@ -7,8 +7,9 @@ import copy
 import pytest
 import yaml
 
-from binsim.stress import compare
-from binsim.sweep import SweepError, load_sweep, sweep_from_dict
+from binsim.study.regression import compare
+from binsim.study.key_paths import SweepError
+from binsim.study.spec import load_sweep, sweep_from_dict
 
 BASE = {"name": "b", "objects": [{"family": "hex_nut"}], "instances": 3,
         "placement": {"mode": "bin", "inner_size_m": [0.2, 0.16]}, "camera": {"resolution": [160, 120]}}
@@ -54,10 +55,24 @@ def test_sensor_axis_resolves_the_preset_per_point():
     ({"colour": 1}, r"unknown key\(s\) \['colour'\]"),
     ({"base": "missing.yaml"}, r"base = 'missing\.yaml': cannot read"),
     ({"overrides": {"scenes": 2}}, r"overrides\.scenes: set 'scenes' at the top level"),
+    ({"methods": [{"name": "prose", "options": {"sync_iteratons": 8}}]},
+     r"s\.yaml: methods\[0\]\.options\.sync_iteratons is not an option of 'prose'; allowed: \[.*'sync_iterations'"),
+    ({"methods": [{"name": "prose", "options": {"sync_iterations": 0}}]},
+     r"methods\[0\]\.options are refused by 'prose': .*sync_iterations"),
+    ({"methods": ["identity", "oracle"], "gain": {"before": "identity", "after": "prose"}},
+     r"gain\.after = 'prose' is not one of the sweep's methods \['identity', 'oracle'\]"),
+    ({"methods": ["identity"], "gain": {"before": "identity", "after": "identity"}}, r"gain\.after must differ"),
+    ({"gain": {"before": "identity", "after": "oracle", "by": 1}}, r"gain: unknown key\(s\) \['by'\]"),
 ])
 def test_errors_name_the_file_and_the_key(changes, message):
     with pytest.raises(SweepError, match=message):
         sweep_from_dict(_sweep(**changes), source="s.yaml")
+
+
+def test_the_gain_pair_comes_from_the_sweep_file():
+    sweep = sweep_from_dict(_sweep(methods=["identity", "oracle"], gain={"before": "identity", "after": "oracle"}))
+    assert (sweep.gain.before, sweep.gain.after) == ("identity", "oracle")
+    assert sweep_from_dict(_sweep()).gain is None
 
 
 def test_base_files_resolve_next_to_the_sweep_file(tmp_path):

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from binsim.eval.evaluate import EvalModel, pose_errors
+from binsim.eval.estimate_errors import EvalModel, pose_errors
 from binsim.eval.geometry import relative_to_absolute
 from binsim.eval.raycast import RaycastDepthRenderer
 

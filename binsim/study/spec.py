@@ -17,6 +17,7 @@ axes; zip: the i-th value of every axis together), validated as a scenario. Exam
     methods:                       # registered method names, optionally with factory options
       - prose-coarse
       - {name: prose, options: {sync_iterations: 20}}
+    gain: {before: prose-coarse, after: prose}   # optional: AR(after) - AR(before) per pair
     vsd: true                      # score VSD (ray casting; off is faster)
     bootstrap: {samples: 1000, confidence: 0.95}
     qualitative: {pairs: 3, method: prose}
@@ -26,73 +27,27 @@ or one of two sweep-level keys: ``base`` (each value a scenario file or mapping;
 ``overrides`` and other axes apply on top) and ``scenes`` (scenes per point). Overrides are
 written into the base scenario's YAML mapping *before* validation, so defaults that depend on
 other keys (the camera resolution and K follow the sensor preset unless the base sets them)
-resolve per point. Every error names the sweep file, the key path and the allowed values.
+resolve per point. Every method is built once at load (``binsim.methods.registry``), so a
+misspelt or bad option fails before any work. Every error names the sweep file, the key path
+and the allowed values.
 """
 
 from __future__ import annotations
 
 import copy
-import hashlib
 import itertools
-import json
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
+from binsim.config import ConfigError, KeyReader, Scenario, scenario_from_dict
+from binsim.study.key_paths import SWEEP_KEYS, SweepError, check_key_path, set_key_path, value_label
+from binsim.study.method_specs import GainSpec, MethodSpec, gain_spec, method_specs
+from binsim.yaml_io import read_yaml
 
-from binsim.config import (
-    CameraConfig,
-    ConfigError,
-    LightingConfig,
-    PhysicsConfig,
-    PlacementConfig,
-    Scenario,
-    KeyReader,
-    scenario_from_dict,
-)
-from binsim.methods.registry import available_methods
-
-#: Sweep-level axis keys (everything else is a scenario key path).
-SWEEP_KEYS = ("base", "scenes")
-#: Scenario keys that hold a mapping, and the keys allowed inside it.
-_NESTED = {
-    "placement": tuple(f.name for f in fields(PlacementConfig)),
-    "camera": tuple(f.name for f in fields(CameraConfig)),
-    "lighting": tuple(f.name for f in fields(LightingConfig)),
-    "physics": tuple(f.name for f in fields(PhysicsConfig)),
-    "sensor": ("name", "overrides"),
-}
-_SCENARIO_KEYS = tuple(f.name for f in fields(Scenario) if f.name != "source")
-_TOP = ("name", "description", "base", "seed", "scenes", "overrides", "axes", "mode", "methods", "vsd",
+_TOP = ("name", "description", "base", "seed", "scenes", "overrides", "axes", "mode", "methods", "gain", "vsd",
         "bootstrap", "qualitative")
 MODES = ("grid", "zip")
-
-
-class SweepError(ConfigError):
-    """A sweep value that is missing, unknown or out of range; the message names file and key."""
-
-
-@dataclass(frozen=True)
-class MethodSpec:
-    """One method of the sweep.
-
-    Attributes
-    ----------
-    name : str
-        Registered method name (``binsim.methods.registry``).
-    options : mapping option -> value
-        Factory keyword options (``get_method(name, **options)``).
-    """
-
-    name: str
-    options: Mapping[str, Any]
-
-    @property
-    def tag(self) -> str:
-        """Folder-safe identity of name and options: ``prose-1a2b3c4d``."""
-        digest = hashlib.sha256(json.dumps(dict(self.options), sort_keys=True).encode()).hexdigest()[:8]
-        return f"{self.name}-{digest}"
 
 
 @dataclass(frozen=True)
@@ -155,6 +110,8 @@ class Sweep:
     axes : tuple of Axis
     mode : {"grid", "zip"}
     methods : tuple of MethodSpec
+    gain : GainSpec or None
+        The two methods whose AR difference is the sweep's gain (before / after), or None.
     seed : int
         Seed of the bootstrap (and of every point's scenario when the file sets it).
     vsd : bool
@@ -174,6 +131,7 @@ class Sweep:
     axes: tuple[Axis, ...]
     mode: str
     methods: tuple[MethodSpec, ...]
+    gain: GainSpec | None
     seed: int
     vsd: bool
     bootstrap_samples: int
@@ -190,70 +148,10 @@ class Sweep:
         raise KeyError(f"{self.source}: method {name!r} is not in the sweep's methods {[m.name for m in self.methods]}")
 
 
-def value_label(value: Any) -> str:
-    """Short text of an axis value: file stems for paths, names for inline scenarios, compact lists."""
-    if isinstance(value, str) and value.endswith((".yaml", ".yml")):
-        return Path(value).stem
-    if isinstance(value, Mapping):
-        return str(value.get("name", json.dumps(value, sort_keys=True)))
-    if isinstance(value, (list, tuple)):
-        return "[" + ",".join(value_label(v) for v in value) + "]"
-    return str(value)
-
-
-def check_key_path(key: Any, source: str, where: str) -> tuple[str, ...]:
-    """Split and check a dotted key path; raises :class:`SweepError` naming the allowed keys."""
-    if not isinstance(key, str) or not key:
-        raise SweepError(f"{source}: {where} must be a dotted key path string; got {key!r}")
-    if key in SWEEP_KEYS:
-        return (key,)
-    parts = tuple(key.split("."))
-    head = parts[0]
-    if head not in _SCENARIO_KEYS:
-        raise SweepError(
-            f"{source}: {where} = {key!r}: {head!r} is not a scenario key; allowed: {sorted(_SCENARIO_KEYS)} "
-            f"or the sweep keys {list(SWEEP_KEYS)}"
-        )
-    if len(parts) > 1:
-        if head not in _NESTED:
-            raise SweepError(f"{source}: {where} = {key!r}: {head!r} holds no nested keys; "
-                             f"only {sorted(_NESTED)} do")
-        if parts[1] not in _NESTED[head]:
-            raise SweepError(f"{source}: {where} = {key!r}: {parts[1]!r} is not a key of {head}; "
-                             f"allowed: {sorted(_NESTED[head])}")
-        if len(parts) > 2 and parts[:2] != ("sensor", "overrides"):
-            raise SweepError(f"{source}: {where} = {key!r} is too deep; only sensor.overrides.PARAM has three parts")
-        if len(parts) > 3:
-            raise SweepError(f"{source}: {where} = {key!r} is too deep; use sensor.overrides.PARAM")
-    return parts
-
-
-def set_key_path(data: dict, parts: tuple[str, ...], value: Any) -> None:
-    """Write ``value`` at ``parts`` into a scenario mapping, creating nested mappings as needed.
-
-    ``sensor: NAME`` becomes ``{name: NAME}`` when a nested sensor key is set.
-    """
-    node = data
-    for part in parts[:-1]:
-        child = node.get(part)
-        if part == "sensor" and isinstance(child, str):
-            child = {"name": child}
-        elif not isinstance(child, dict):
-            child = {}
-        node[part] = child
-        node = child
-    node[parts[-1]] = copy.deepcopy(value)
-
-
 def load_sweep(path: Path) -> Sweep:
     """Read and validate a sweep YAML file (module docstring); errors name the file and key."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as err:
-        raise SweepError(f"cannot read sweep file {path}: {err.strerror or err}") from None
-    except yaml.YAMLError as err:
-        raise SweepError(f"{path}: not valid YAML: {err}") from None
+    data = read_yaml(path, what="sweep file", error=SweepError)
     return sweep_from_dict(data, source=str(path), folder=path.parent)
 
 
@@ -264,12 +162,7 @@ def _scenario_mapping(value: Any, source: str, where: str, folder: Path) -> tupl
     if not isinstance(value, str):
         raise SweepError(f"{source}: {where} must be a scenario file path or a scenario mapping; got {value!r}")
     file = (folder / value) if not Path(value).is_absolute() else Path(value)
-    try:
-        loaded = yaml.safe_load(file.read_text())
-    except OSError as err:
-        raise SweepError(f"{source}: {where} = {value!r}: cannot read {file}: {err.strerror or err}") from None
-    except yaml.YAMLError as err:
-        raise SweepError(f"{source}: {where} = {value!r}: {file} is not valid YAML: {err}") from None
+    loaded = read_yaml(file, what="scenario file", error=SweepError, where=f"{source}: {where} = {value!r}")
     if not isinstance(loaded, Mapping):
         raise SweepError(f"{source}: {where} = {value!r}: {file} must hold a scenario mapping")
     return dict(loaded), str(file)
@@ -292,31 +185,6 @@ def _axes(top: KeyReader) -> tuple[Axis, ...]:
     if duplicates:
         raise top.error("axes", f"repeat the key(s) {duplicates}; each key may be swept once")
     return tuple(axes)
-
-
-def _methods(top: KeyReader) -> tuple[MethodSpec, ...]:
-    raw = top.raw("methods", ["prose", "prose-coarse"])
-    if not isinstance(raw, list) or not raw:
-        raise top.error("methods", f"must be a non-empty list of method names or {{name, options}}; got {raw!r}")
-    known = available_methods()
-    specs = []
-    for i, item in enumerate(raw):
-        where = f"methods[{i}]"
-        if isinstance(item, str):
-            name, options = item, {}
-        else:
-            r = KeyReader(item, top.source, where, ("name", "options"))
-            name, options = r.raw("name"), r.raw("options", {}) or {}
-            if not isinstance(options, Mapping):
-                raise r.error("options", f"must be a mapping option -> value; got {options!r}")
-            where = r.key("name")
-        if name not in known:
-            raise SweepError(f"{top.source}: {where} = {name!r} is not a registered method; allowed: {known}")
-        specs.append(MethodSpec(name, dict(sorted(options.items()))))
-    names = [s.name for s in specs]
-    if len(set(names)) != len(names):
-        raise top.error("methods", f"list a method more than once ({names}); each method may appear once")
-    return tuple(specs)
 
 
 def _combinations(axes: tuple[Axis, ...], mode: str, top: KeyReader) -> list[tuple[tuple[str, Any], ...]]:
@@ -371,7 +239,8 @@ def _sweep_from_dict(data: Mapping[str, Any], source: str, folder: Path) -> Swee
         seed = top.integer("seed", None, low=0, high=2**63 - 1)
     boot = top.child("bootstrap", ("samples", "confidence"))
     qual = top.child("qualitative", ("pairs", "method"))
-    methods = _methods(top)
+    methods = method_specs(top)
+    gain = gain_spec(top, methods)
     qualitative_method = qual.raw("method", methods[0].name if len(methods) == 1 else
                                   next((m.name for m in methods if m.name == "prose"), methods[0].name))
     if qualitative_method not in [m.name for m in methods]:
@@ -405,6 +274,7 @@ def _sweep_from_dict(data: Mapping[str, Any], source: str, folder: Path) -> Swee
         axes=axes,
         mode=mode,
         methods=methods,
+        gain=gain,
         seed=points[0].scenario.seed if seed is None else seed,
         vsd=vsd,
         bootstrap_samples=boot.integer("samples", 1000, low=10, high=1_000_000),

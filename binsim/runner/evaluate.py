@@ -1,4 +1,4 @@
-"""``binsim eval``: run relative-pose methods on a BOP dataset and score every anchor->instance pair.
+"""``binsim eval``: run relative-pose methods on a BOP dataset and score every anchor -> instance pair.
 
 For every image and every object with at least two (target) instances, the method gets the
 image, depth, K, the visible masks and the PRENCH anchor; its relative estimate T_aj is scored
@@ -14,18 +14,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-import numpy as np
 
 from binsim.bop.models import DatasetModels
-from binsim.bop.reader import BopScene, load_json, scene_ids
-from binsim.eval.evaluate import pose_errors
-from binsim.eval.target_errors import PoseErrors
-from binsim.eval.params import VSD_TAUS
+from binsim.bop.reader import BopScene, scene_ids
 from binsim.executors import make_executor
 from binsim.methods.base import MethodInput, MethodOutput, as_output
 from binsim.methods.registry import get_method
-from binsim.prench import annotate_image
 from binsim.records import RECORDS_FILE, PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
+from binsim.runner.pair_errors import pair_errors
+from binsim.runner.problems import image_problems
 
 @dataclass(frozen=True)
 class EvalOptions:
@@ -49,34 +46,6 @@ class EvalOptions:
     sensor: str | None = None
     vsd: bool = True
     method_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
-
-
-def image_problems(
-    scene: BopScene, im_id: int, *, models: DatasetModels, recompute: bool = False
-) -> tuple[Any, list[dict]]:
-    """The observation of an image and its PRENCH entries (from prench.json unless ``recompute``).
-
-    Computed entries use the image's own depth (measured, for real data) and treat every GT
-    instance as a target.
-    """
-    obs = scene.observation(im_id)
-    prench_path = scene.folder / "prench.json"
-    if prench_path.exists() and not recompute:
-        entries = load_json(prench_path).get(str(im_id), [])
-    else:
-        visib = obs.visib_fract
-        sampled = {int(o): models[int(o)].samples for o in set(obs.obj_ids.tolist())}
-        entries = annotate_image(obs.obj_ids, obs.poses, obs.K, obs.masks_visib, obs.depth_m, visib, sampled)
-    return obs, entries
-
-
-def score_pair(pose_rel: np.ndarray | None, obs, anchor: int, gt_id: int, model, *, vsd: bool) -> PoseErrors:
-    """Errors of one relative estimate (None = no estimate) of pair (anchor, gt_id)."""
-    if pose_rel is None:
-        return PoseErrors.missing(n_taus=len(VSD_TAUS) if vsd else None)
-    pose_abs = pose_rel @ obs.poses[anchor]
-    extra = {"depth_test_m": obs.depth_m, "renderer": model.renderer} if vsd else {}
-    return pose_errors(pose_abs, obs.poses[gt_id], model.eval_model, obs.K, **extra)
 
 
 def run_method(method, problem: MethodInput, *, name: str, n_instances: int, anchor: int) -> MethodOutput:
@@ -121,7 +90,7 @@ def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], opt
                         overlap=pair["overlap"], inst_count=len(gt_ids), im_width_px=int(obs.depth_m.shape[1]),
                         diameter_m=model.diameter_m, symmetric=bool(model.eval_model.symmetric),
                         visib_fract=float(visib[pair["gt_id"]]),
-                        errors=score_pair(pose, obs, entry["anchor"], pair["gt_id"], model, vsd=options.vsd),
+                        errors=pair_errors(pose, obs, entry["anchor"], pair["gt_id"], model, vsd=options.vsd),
                         pose_abs=None if pose is None else pose @ obs.poses[entry["anchor"]],
                         confidence=output.confidence.get(j), failed=output.failed.get(j),
                         time_s=elapsed, timings_s=dict(output.timings_s),

@@ -1,39 +1,20 @@
 """Sweep figures as PNG files (matplotlib, Agg backend), drawn from a ``results.json`` mapping.
 
-Every function takes the results of :func:`binsim.stress.aggregate` and an output path, and
+Every function takes the results of :func:`binsim.study.aggregate.aggregate` and an output path, and
 draws AR in percent with the bootstrap intervals as error bars. ``write_plots`` draws every
 figure the results support and returns their paths with captions.
 """
 
 from __future__ import annotations
 
-import io
 import re
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
 
-from binsim.atomic import write_bytes_atomic
-from binsim.eval_report import DIFFICULTIES
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path) -> Path:
-    buffer = io.BytesIO()
-    fig.tight_layout()
-    fig.savefig(buffer, format="png", dpi=100)
-    _pyplot().close(fig)
-    write_bytes_atomic(Path(path), buffer.getvalue())
-    return Path(path)
+from binsim.eval.params import PRENCH_DIFFICULTIES
+from binsim.report.figures import pyplot, save_figure
 
 
 def _yerr(intervals: Sequence[Mapping]) -> tuple[np.ndarray, np.ndarray]:
@@ -70,18 +51,18 @@ def _bars(ax, labels: Sequence[str], by_method: Mapping[str, Mapping[str, Mappin
 
 def ar_vs_instances(results: Mapping, path: Path) -> Path:
     """AR per instance count of the image, every method (before / after sync: prose-coarse / prose)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4))
     _lines(ax, results["pooled"]["by_inst_count"])
     ax.set_xlabel("instances of the object in the image")
     ax.set_ylabel(f"{results['ar_kind']} (%)")
     ax.set_title("AR vs instance count")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def gain_vs_instances(results: Mapping, path: Path) -> Path:
     """Sync gain per instance count with its intervals, the pair-level trend line and Spearman rho."""
-    plt = _pyplot()
+    plt = pyplot()
     pooled = results["pooled"]
     groups, corr = pooled["gain_by_inst_count"], pooled["gain_rank_correlation"]
     labels = sorted(groups, key=float)
@@ -100,34 +81,34 @@ def gain_vs_instances(results: Mapping, path: Path) -> Path:
                  fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def ar_by_difficulty(results: Mapping, path: Path) -> Path:
     """AR per PRENCH difficulty bin (overlap with the anchor), pooled over the points."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4))
-    _bars(ax, list(DIFFICULTIES), results["pooled"]["by_difficulty"])
+    _bars(ax, list(PRENCH_DIFFICULTIES), results["pooled"]["by_difficulty"])
     ax.set_ylabel(f"{results['ar_kind']} (%)")
     ax.set_title("AR per difficulty (easy > 0.6 > medium > 0.3 > hard overlap)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def ar_vs_visibility(results: Mapping, path: Path) -> Path:
     """AR per achieved visible-fraction bin of the target instance, pooled over the points."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4))
     _lines(ax, results["pooled"]["by_visib_bin"], x_of=lambda label: np.mean([float(v) for v in label.split("-")]))
     ax.set_xlabel("achieved visible fraction of the target instance (bin centre)")
     ax.set_ylabel(f"{results['ar_kind']} (%)")
     ax.set_xlim(0, 1)
     ax.set_title("AR vs achieved visible fraction")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def ar_vs_axis(results: Mapping, key: str, path: Path) -> Path:
     """AR per value of one sweep axis (pooled over the other axes): a line if numeric, else bars."""
-    plt = _pyplot()
+    plt = pyplot()
     axis = results["pooled"]["by_axis"][key]
     by_method: dict[str, dict] = {}
     for label, entry in axis["values"].items():
@@ -142,12 +123,12 @@ def ar_vs_axis(results: Mapping, key: str, path: Path) -> Path:
     ax.set_xlabel(key)
     ax.set_ylabel(f"{results['ar_kind']} (%)")
     ax.set_title(f"AR vs {key}")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def runtime_vs_instances(results: Mapping, path: Path) -> Path:
     """Mean seconds per stage per method call vs instance count, one panel per method (log y)."""
-    plt = _pyplot()
+    plt = pyplot()
     timings = results["pooled"]["timings_by_inst_count"]
     fig, axes = plt.subplots(1, len(timings), figsize=(4.5 * len(timings), 3.8), squeeze=False)
     for ax, (method, by_count) in zip(axes[0], timings.items()):
@@ -163,7 +144,7 @@ def runtime_vs_instances(results: Mapping, path: Path) -> Path:
         ax.set_ylabel("seconds per image")
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _slug(text: str) -> str:
@@ -171,12 +152,12 @@ def _slug(text: str) -> str:
 
 
 def write_plots(results: Mapping, folder: Path) -> list[tuple[str, Path]]:
-    """Every figure the results support, as (caption, path); the gain plots need both prose methods."""
+    """Every figure the results support, as (caption, path); the gain plot needs the sweep's gain pair."""
     folder = Path(folder)
     out = [
         ("AR vs instance count (prose-coarse = before sync, prose = after)", ar_vs_instances(results, folder / "ar_vs_instances.png")),
     ]
-    if results["gain_methods"]:
+    if "gain_by_inst_count" in results["pooled"]:
         out.append(("Sync gain vs instance count", gain_vs_instances(results, folder / "gain_vs_instances.png")))
     out.append(("AR per difficulty bin", ar_by_difficulty(results, folder / "ar_by_difficulty.png")))
     out.append(("AR vs achieved visible fraction", ar_vs_visibility(results, folder / "ar_vs_visible_fraction.png")))

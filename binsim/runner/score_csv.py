@@ -17,7 +17,7 @@ import numpy as np
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopFormatError, BopScene, load_json
 from binsim.bop.results_csv import Estimate
-from binsim.eval.evaluate import pose_errors
+from binsim.eval.estimate_errors import pose_errors
 from binsim.eval.matching import match_correct, valid_gt_mask
 from binsim.eval.params import (
     MSPD_REFERENCE_WIDTH_PX,
@@ -78,7 +78,7 @@ def score_results(
         scene = scenes.setdefault(scene_id, BopScene(dataset, split, scene_id, sensor=sensor))
         obs = scene.observation(im_id)
         gt_ids = [g for g, o in enumerate(obs.obj_ids) if o == obj_id]
-        visib = [obs.gt_info[g]["visib_fract"] for g in gt_ids] if obs.gt_info else [1.0] * len(gt_ids)
+        visib = obs.visib_fract[gt_ids]
         valid = valid_gt_mask(np.asarray(visib, float), inst_count)
         estimates = sorted(by_image.get((scene_id, im_id, obj_id), []), key=lambda e: -e.score)[:inst_count]
         model = models[obj_id]

@@ -1,0 +1,71 @@
+"""The tables of a study (``results.md``, ``results.csv``, the report's sections).
+
+Built from the ``results.json`` mapping of :func:`binsim.study.aggregate.aggregate` as
+:class:`binsim.report.table.Table`; the overall figures reuse the summary table's columns
+(:mod:`binsim.report.summary_table`), the per-point gain is :mod:`binsim.report.gain_table`.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from binsim.eval.params import PRENCH_DIFFICULTIES
+from binsim.report.gain_table import correlation_line, gain_table
+from binsim.report.summary_table import SUMMARY_COLUMNS, summary_cells
+from binsim.report.table import Column, Table, to_csv, to_markdown
+from binsim.study.key_paths import value_label
+
+_POINT = (Column("point", "point"), Column("settings", "settings"))
+
+
+def method_table(results: Mapping[str, Any]) -> Table:
+    """One row per point and method: pairs, AR with its interval and the summary figures."""
+    columns = [*_POINT, Column("method", "method"), Column("n_pairs", "pairs"),
+               Column("ar", f"{results['ar_kind']} [CI]", "ci"), *SUMMARY_COLUMNS]
+    rows = [[point["id"], point["label"], method, figures["ar"]["n"], figures["ar"], *summary_cells(figures["overall"])]
+            for point in results["points"] for method, figures in point["methods"].items()]
+    return Table.build(columns, rows)
+
+
+def difficulty_table(results: Mapping[str, Any]) -> Table:
+    """Pooled AR per PRENCH difficulty and method, with intervals."""
+    by = results["pooled"]["by_difficulty"]
+    columns = [Column("method", "method"), *[Column(d, d, "ci") for d in PRENCH_DIFFICULTIES]]
+    return Table.build(columns, [[m, *[d.get(k) for k in PRENCH_DIFFICULTIES]] for m, d in by.items()])
+
+
+def results_table(results: Mapping[str, Any]) -> Table:
+    """``results.csv``: per point and method, the axis values, the figures, the point's instance
+    count and visible fraction, and its gain."""
+    axis_keys = [a["key"] for a in results["sweep"]["axes"]]
+    columns = [Column("point", "point"), *[Column(k, k) for k in axis_keys], Column("method", "method"),
+               Column("n_pairs", "pairs"), Column("ar", "AR", "ci"), *SUMMARY_COLUMNS,
+               *[Column(k, k) for k in ("inst_mean", "visib_mean", "visib_p10", "visib_median", "visib_p90")],
+               Column("gain", "gain", "gain")]
+    rows = []
+    for point in results["points"]:
+        v = point["visib_fract"]
+        for method, figures in point["methods"].items():
+            rows.append([
+                point["id"], *[value_label(point["settings"][k]) for k in axis_keys], method, figures["ar"]["n"],
+                figures["ar"], *summary_cells(figures["overall"]), point["inst_count"].get("mean"),
+                *[v.get(k) for k in ("mean", "p10", "median", "p90")], point["gain"],
+            ])
+    return Table.build(columns, rows)
+
+
+def results_markdown(results: Mapping[str, Any]) -> str:
+    """``results.md``: the method table, the gain table with its correlation, AR per difficulty."""
+    s = results["sweep"]
+    parts = [f"## Sweep {s['name']} ({s['source']})", "",
+             f"{results['ar_kind']} and figures in %; intervals: {100 * s['confidence']:.0f}% bootstrap over images "
+             f"(pairs of one image resampled together) ({s['bootstrap_samples']} resamples, seed {s['seed']}).", "",
+             to_markdown(method_table(results)), "", to_markdown(gain_table(results)), "",
+             correlation_line(results), "", "AR per PRENCH difficulty, pooled over the points:", "",
+             to_markdown(difficulty_table(results))]
+    return "\n".join(parts) + "\n"
+
+
+def results_csv(results: Mapping[str, Any]) -> str:
+    """``results.csv`` text: fractions in [0, 1], RE deg, TE mm, intervals as value/low/high."""
+    return to_csv(results_table(results))
