@@ -11,6 +11,8 @@ from typing import Mapping
 
 import numpy as np
 
+from assets_procedural.geometry import point_set_diameter
+
 
 def readonly(array: np.ndarray, dtype=None) -> np.ndarray:
     """Return a C-contiguous copy of ``array`` (optionally cast) with the write flag cleared."""
@@ -203,8 +205,6 @@ class ObjectAsset:
     def diameter_m(self) -> float:
         """Largest distance between two vertices of the visual mesh, metres (BOP ``diameter``)."""
         if "diameter" not in self._derived:
-            from assets_procedural.geometry import point_set_diameter
-
             self._derived["diameter"] = point_set_diameter(self.visual.vertices_m)
         return self._derived["diameter"]
 

@@ -13,7 +13,6 @@ import trimesh
 from manifold3d import CrossSection, Manifold, Mesh, OpType
 from scipy.spatial import ConvexHull
 
-from assets_procedural.asset import ContinuousSymmetry, Material, Symmetries, VisualModel
 
 #: Facets per full turn of revolved and cylindrical surfaces.
 DEFAULT_SEGMENTS = 64
@@ -403,70 +402,3 @@ def point_set_diameter(points_m: np.ndarray) -> float:
         d2 = ((block[:, None, :] - hull_points[None, :, :]) ** 2).sum(-1)
         best = max(best, float(d2.max()))
     return float(np.sqrt(best))
-
-
-def finish_visual(
-    solid: Manifold,
-    *,
-    uv: str,
-    material: Material,
-    texture_rgb: np.ndarray | None,
-    symmetries: Symmetries,
-    convex_parts: Sequence[Manifold] = (),
-    label_v: tuple[float, float] = (0.0, 1.0),
-    plain_v: float | None = None,
-) -> tuple[VisualModel, Symmetries]:
-    """Turn a recipe's solid into a VisualModel centred at its bounding-box centre.
-
-    The symmetries, declared in the recipe's construction frame, are conjugated by the same
-    centring translation so that they stay exact.
-
-    Parameters
-    ----------
-    solid : Manifold, metres
-    uv : {"cylindrical", "box"}
-        UV projection (cylindrical about the construction z axis, or a 6-face box atlas).
-    material : Material
-    texture_rgb : (H, W, 3) uint8 or None
-    symmetries : Symmetries in the construction frame
-    convex_parts : sequence of Manifold, optional
-        Convex solids (construction frame) whose union is the collision shape, when the recipe
-        knows them from its construction; they replace the CoACD decomposition.
-    label_v, plain_v : optional
-        For ``uv="cylindrical"``: the texture band of the label and the row of plain colour
-        for caps and insides (:func:`cylindrical_uv`; a wrap label gives them,
-        :func:`assets_procedural.texture.wrap_uv`).
-    """
-    vertices, faces = to_arrays(solid)
-    if uv == "cylindrical":
-        uv_corners = cylindrical_uv(vertices, faces, label_v=label_v, plain_v=plain_v)
-    elif uv == "box":
-        uv_corners = box_uv(vertices, faces)
-    else:
-        raise ValueError(f"uv must be 'cylindrical' or 'box'; got {uv!r}")
-    centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
-    shift = rigid(None, -centre)
-    unshift = rigid(None, centre)
-    centred = Symmetries(
-        discrete=tuple(shift @ s @ unshift for s in symmetries.discrete),
-        continuous=tuple(
-            ContinuousSymmetry(axis=c.axis, offset_m=np.asarray(c.offset_m) - centre)
-            for c in symmetries.continuous
-        ),
-    )
-    parts = []
-    for k, part in enumerate(convex_parts):
-        points = np.asarray(part.to_mesh().vert_properties, dtype=np.float64)[:, :3] - centre
-        hull = ConvexHull(points)
-        if not np.isclose(hull.volume, part.volume(), rtol=1e-3):
-            raise ValueError(f"convex part {k} is not convex (hull volume {hull.volume:.3e} != {part.volume():.3e})")
-        parts.append(points[hull.vertices])
-    visual = VisualModel(
-        vertices_m=vertices - centre,
-        faces=faces,
-        uv_corners=uv_corners,
-        texture_rgb=texture_rgb,
-        material=material,
-        convex_parts_m=tuple(parts),
-    )
-    return visual, centred

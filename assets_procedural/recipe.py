@@ -1,15 +1,19 @@
-"""The recipe type: one per object family, a parametric ``build(params, rng) -> ObjectAsset``."""
+"""The recipe type: one per object family, a parametric ``build(params, rng) -> ObjectAsset``;
+and :func:`finish_visual`, which turns a recipe's solid into its centred visual model."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
+from manifold3d import Manifold
+from scipy.spatial import ConvexHull
 
-from assets_procedural.asset import ObjectAsset, Symmetries, VisualModel
+from assets_procedural.asset import ContinuousSymmetry, Material, ObjectAsset, Symmetries, VisualModel
 from assets_procedural.collision import DecompositionSettings, cache_key, convex_pieces, default_cache_dir
+from assets_procedural.geometry import box_uv, cylindrical_uv, rigid, to_arrays
 from assets_procedural.params import ParamSpec, resolve_params
 
 #: A recipe's geometry function: validated params (SI) and a Generator for appearance variation.
@@ -107,3 +111,70 @@ class Recipe:
             collision_pieces=pieces,
             textured=self.textured,
         )
+
+
+def finish_visual(
+    solid: Manifold,
+    *,
+    uv: str,
+    material: Material,
+    texture_rgb: np.ndarray | None,
+    symmetries: Symmetries,
+    convex_parts: Sequence[Manifold] = (),
+    label_v: tuple[float, float] = (0.0, 1.0),
+    plain_v: float | None = None,
+) -> tuple[VisualModel, Symmetries]:
+    """Turn a recipe's solid into a VisualModel centred at its bounding-box centre.
+
+    The symmetries, declared in the recipe's construction frame, are conjugated by the same
+    centring translation so that they stay exact.
+
+    Parameters
+    ----------
+    solid : Manifold, metres
+    uv : {"cylindrical", "box"}
+        UV projection (cylindrical about the construction z axis, or a 6-face box atlas).
+    material : Material
+    texture_rgb : (H, W, 3) uint8 or None
+    symmetries : Symmetries in the construction frame
+    convex_parts : sequence of Manifold, optional
+        Convex solids (construction frame) whose union is the collision shape, when the recipe
+        knows them from its construction; they replace the CoACD decomposition.
+    label_v, plain_v : optional
+        For ``uv="cylindrical"``: the texture band of the label and the row of plain colour
+        for caps and insides (:func:`cylindrical_uv`; a wrap label gives them,
+        :func:`assets_procedural.texture.wrap_uv`).
+    """
+    vertices, faces = to_arrays(solid)
+    if uv == "cylindrical":
+        uv_corners = cylindrical_uv(vertices, faces, label_v=label_v, plain_v=plain_v)
+    elif uv == "box":
+        uv_corners = box_uv(vertices, faces)
+    else:
+        raise ValueError(f"uv must be 'cylindrical' or 'box'; got {uv!r}")
+    centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+    shift = rigid(None, -centre)
+    unshift = rigid(None, centre)
+    centred = Symmetries(
+        discrete=tuple(shift @ s @ unshift for s in symmetries.discrete),
+        continuous=tuple(
+            ContinuousSymmetry(axis=c.axis, offset_m=np.asarray(c.offset_m) - centre)
+            for c in symmetries.continuous
+        ),
+    )
+    parts = []
+    for k, part in enumerate(convex_parts):
+        points = np.asarray(part.to_mesh().vert_properties, dtype=np.float64)[:, :3] - centre
+        hull = ConvexHull(points)
+        if not np.isclose(hull.volume, part.volume(), rtol=1e-3):
+            raise ValueError(f"convex part {k} is not convex (hull volume {hull.volume:.3e} != {part.volume():.3e})")
+        parts.append(points[hull.vertices])
+    visual = VisualModel(
+        vertices_m=vertices - centre,
+        faces=faces,
+        uv_corners=uv_corners,
+        texture_rgb=texture_rgb,
+        material=material,
+        convex_parts_m=tuple(parts),
+    )
+    return visual, centred

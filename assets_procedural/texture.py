@@ -17,7 +17,7 @@ back and sides carry different artwork), so a label breaks the object's symmetri
 Every instance of an object shares its texture, as real copies do: the texture is part of
 the asset, built once per object.
 
-Two layouts match the UV maps of :func:`assets_procedural.geometry.finish_visual`:
+Two layouts match the UV maps of :func:`assets_procedural.recipe.finish_visual`:
 :func:`wrap_label` for ``uv="cylindrical"`` (u = azimuth, v = height) and :func:`box_label`
 for ``uv="box"`` (a 3 x 2 atlas of the six faces, each panel drawn at its face's aspect and
 mirrored where the projection mirrors it, so text reads the right way round).

@@ -33,7 +33,7 @@ from binsim.physics import settle_pile  # noqa: E402
 from binsim.render.base import Frame  # noqa: E402
 from binsim.scene import Container  # noqa: E402
 from binsim.sensors import PRESETS  # noqa: E402
-from binsim.sensors.compare import views_through_sensors  # noqa: E402
+from binsim.sensor_comparison import views_through_sensors  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 MATTE = Material(albedo_rgb=(0.8, 0.8, 0.8), metallic=0.0, roughness=0.8, specular=0.1)

@@ -12,8 +12,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from assets_procedural.asset import readonly
-from binsim.config import CameraConfig
-from binsim.scene import Container
 
 
 @dataclass(frozen=True)
@@ -64,10 +62,9 @@ def invert_rigid(transform: np.ndarray) -> np.ndarray:
     return out
 
 
-def intrinsics(config: CameraConfig) -> np.ndarray:
-    """(3, 3) K of a camera configuration."""
-    cx, cy = config.principal_point
-    return np.array([[config.fx, 0.0, cx], [0.0, config.fy, cy], [0.0, 0.0, 1.0]])
+def intrinsic_matrix(fx: float, fy: float, cx: float, cy: float) -> np.ndarray:
+    """(3, 3) float64 pinhole K from focal lengths and principal point, pixels."""
+    return np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
 
 
 def look_at(eye_m: np.ndarray, target_m: np.ndarray, *, up_hint=(0.0, 0.0, 1.0)) -> np.ndarray:
@@ -92,13 +89,35 @@ def look_at(eye_m: np.ndarray, target_m: np.ndarray, *, up_hint=(0.0, 0.0, 1.0))
     return out
 
 
-def sample_camera(config: CameraConfig, container: Container, *, rng: np.random.Generator) -> Camera:
-    """A viewpoint looking at the container floor centre (plus jitter) from the configured ranges."""
-    distance = rng.uniform(*config.distance_m)
-    elevation = np.radians(rng.uniform(*config.elevation_deg))
-    azimuth = np.radians(rng.uniform(*config.azimuth_deg))
-    target = np.array([*rng.uniform(-1.0, 1.0, 2) * config.target_jitter_m, 0.0])
+def sample_camera(
+    K: np.ndarray,
+    resolution: tuple[int, int],
+    *,
+    distance_m: tuple[float, float],
+    elevation_deg: tuple[float, float],
+    azimuth_deg: tuple[float, float],
+    target_jitter_m: float,
+    rng: np.random.Generator,
+) -> Camera:
+    """A viewpoint looking at the world origin (the container floor centre) plus jitter.
+
+    Parameters
+    ----------
+    K : (3, 3) float64, pixels
+    resolution : (width, height), pixels
+    distance_m : (low, high)
+        Range of the eye's distance to the target, metres.
+    elevation_deg, azimuth_deg : (low, high)
+        Ranges of the viewing direction's elevation above the floor and azimuth, degrees.
+    target_jitter_m : float
+        Half-width of the uniform target offset in x and y, metres.
+    rng : numpy.random.Generator
+    """
+    distance = rng.uniform(*distance_m)
+    elevation = np.radians(rng.uniform(*elevation_deg))
+    azimuth = np.radians(rng.uniform(*azimuth_deg))
+    target = np.array([*rng.uniform(-1.0, 1.0, 2) * target_jitter_m, 0.0])
     direction = np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)])
     eye = target + distance * direction
-    width, height = config.resolution
-    return Camera(K=intrinsics(config), width=width, height=height, world_to_cam=look_at(eye, target))
+    width, height = resolution
+    return Camera(K=K, width=width, height=height, world_to_cam=look_at(eye, target))

@@ -26,7 +26,7 @@ from binsim import seeding
 from binsim.atomic import check_writable_folder, write_bytes_atomic
 from binsim.bop.layout import MANIFEST, SCENE_MARKER, TARGETS_FILE, scene_dir
 from binsim.bop.writer import SceneRecord, ViewRecord, write_scene
-from binsim.camera import sample_camera
+from binsim.camera import intrinsic_matrix, sample_camera
 from binsim.config import Scenario, scenario_from_dict
 from binsim.executors import make_executor
 from binsim.models import write_models_folder
@@ -36,6 +36,7 @@ from binsim.render import open_renderer
 from binsim.lighting import sample_lighting
 from binsim.scene import Container
 from binsim.sensors import get_sensor
+from binsim.sensors.pipeline import simulate
 
 SPLIT = "test"
 #: Packages whose versions the manifest records.
@@ -125,12 +126,15 @@ def build_scene(
     sensor = get_sensor(scenario.sensor)
     view_rng = np.random.default_rng(seeding.scene_stream(scenario.seed, scene_index, seeding.VIEWS))
     sensor_rng = np.random.default_rng(seeding.scene_stream(scenario.seed, scene_index, seeding.SENSOR))
-    width, height = scenario.camera.resolution
+    cam = scenario.camera
+    width, height = cam.resolution
+    K = intrinsic_matrix(cam.fx, cam.fy, *cam.principal_point)
     start = time.perf_counter()
     views = []
     with open_renderer(options.renderer, assets, state, width=width, height=height) as renderer:
         for _ in range(scenario.images_per_scene):
-            camera = sample_camera(scenario.camera, container, rng=view_rng)
+            camera = sample_camera(K, cam.resolution, distance_m=cam.distance_m, elevation_deg=cam.elevation_deg,
+                                   azimuth_deg=cam.azimuth_deg, target_jitter_m=cam.target_jitter_m, rng=view_rng)
             lighting = sample_lighting(scenario.lighting, camera, np.zeros(3), rng=view_rng)
             frame = renderer.render(camera, lighting)
             if not frame.instance_ids.any():
@@ -139,7 +143,8 @@ def build_scene(
                     "check camera.distance_m / elevation_deg against the container size"
                 )
             materials = [assets[inst.obj_id].visual.material for inst in state.instances]
-            measured = sensor.apply(frame, K=camera.K, materials=materials, rng=sensor_rng)
+            measured = simulate(sensor, frame.rgb, frame.depth_m, frame.instance_ids, K=camera.K, materials=materials,
+                                rng=sensor_rng)
             views.append(ViewRecord(
                 camera=camera, image=measured.image, depth_m=measured.depth_m, ideal_depth_m=frame.depth_m,
                 instance_ids=frame.instance_ids, amodal_masks=frame.amodal_masks,

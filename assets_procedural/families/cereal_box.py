@@ -19,10 +19,10 @@ from typing import Mapping
 import numpy as np
 
 from assets_procedural.asset import Symmetries
-from assets_procedural.geometry import box, extent_m, finish_visual, rigid, rotation_matrix
+from assets_procedural.geometry import box, extent_m, rigid, rotation_matrix
 from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 from assets_procedural.texture import box_label
 
 PARAMS = (

@@ -19,7 +19,6 @@ import numpy as np
 from assets_procedural.asset import Symmetries
 from assets_procedural.geometry import (
     box,
-    finish_visual,
     hulls_in_cells,
     revolve,
     sector_angles,
@@ -29,7 +28,7 @@ from assets_procedural.geometry import (
 )
 from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 from assets_procedural.texture import wrap_label, wrap_uv
 
 PARAMS = (

@@ -20,10 +20,10 @@ from typing import Mapping
 import numpy as np
 
 from assets_procedural.asset import Symmetries
-from assets_procedural.geometry import circle_xy, extrude, finish_visual, hull_of, revolve, rotational_symmetries
+from assets_procedural.geometry import circle_xy, extrude, hull_of, revolve, rotational_symmetries
 from assets_procedural.materials import metal_material
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 
 PARAMS = (
     ParamSpec("diameter", 0.008, 0.02, 0.01, "m", "nominal (major) thread diameter d, M8 to M20"),

@@ -16,7 +16,6 @@ from assets_procedural.asset import Symmetries
 from assets_procedural.geometry import (
     circle_xy,
     extrude,
-    finish_visual,
     hulls_in_cells,
     rigid,
     rotation_matrix,
@@ -28,7 +27,7 @@ from assets_procedural.geometry import (
 )
 from assets_procedural.materials import metal_material
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 
 PARAMS = (
     ParamSpec("across_flats", 0.02, 0.06, 0.03, "m", "width across the flats of the hexagon"),

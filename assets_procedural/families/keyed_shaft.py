@@ -26,7 +26,6 @@ from assets_procedural.asset import Symmetries
 from assets_procedural.geometry import (
     box,
     cylinder,
-    finish_visual,
     hulls_in_cells,
     revolve,
     rigid,
@@ -35,7 +34,7 @@ from assets_procedural.geometry import (
 )
 from assets_procedural.materials import metal_material
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 
 PARAMS = (
     ParamSpec("diameter", 0.012, 0.04, 0.025, "m", "main body diameter D"),

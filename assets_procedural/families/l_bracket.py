@@ -25,7 +25,6 @@ from assets_procedural.geometry import (
     box,
     circle_xy,
     extrude,
-    finish_visual,
     hulls_in_cells,
     rigid,
     rotation_matrix,
@@ -35,7 +34,7 @@ from assets_procedural.geometry import (
 )
 from assets_procedural.materials import metal_material
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 
 PARAMS = (
     ParamSpec("leg_length", 0.04, 0.12, 0.06, "m", "outer length of leg A (along x)"),

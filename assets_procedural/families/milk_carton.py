@@ -17,10 +17,10 @@ from typing import Mapping
 import numpy as np
 
 from assets_procedural.asset import Symmetries
-from assets_procedural.geometry import extent_m, extrude, finish_visual, rigid, rotational_symmetries, transformed
+from assets_procedural.geometry import extent_m, extrude, rigid, rotational_symmetries, transformed
 from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 from assets_procedural.texture import box_label
 
 PARAMS = (

@@ -26,7 +26,6 @@ from assets_procedural.geometry import (
     cylinder,
     box,
     extrude,
-    finish_visual,
     hulls_in_cells,
     rigid,
     rotation_matrix,
@@ -37,7 +36,7 @@ from assets_procedural.geometry import (
 )
 from assets_procedural.materials import metal_material
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 
 PARAMS = (
     ParamSpec("pipe_diameter", 0.025, 0.08, 0.04, "m", "outer diameter of the run pipe"),

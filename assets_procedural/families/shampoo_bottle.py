@@ -19,10 +19,10 @@ from typing import Mapping
 import numpy as np
 
 from assets_procedural.asset import Symmetries
-from assets_procedural.geometry import box, ellipse_perimeter, finish_visual, hulls_in_cells, revolve, rigid, transformed
+from assets_procedural.geometry import box, ellipse_perimeter, hulls_in_cells, revolve, rigid, transformed
 from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 from assets_procedural.texture import wrap_label, wrap_uv
 
 PARAMS = (

@@ -12,10 +12,10 @@ from typing import Mapping
 import numpy as np
 
 from assets_procedural.asset import ContinuousSymmetry, Symmetries
-from assets_procedural.geometry import finish_visual, revolve
+from assets_procedural.geometry import revolve
 from assets_procedural.materials import LABEL_STOCKS
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 from assets_procedural.texture import wrap_label, wrap_uv
 
 PARAMS = (

@@ -22,7 +22,6 @@ from assets_procedural.asset import Symmetries
 from assets_procedural.geometry import (
     cylinder,
     dihedral_symmetries,
-    finish_visual,
     hulls_in_cells,
     polar_array,
     revolve,
@@ -35,7 +34,7 @@ from assets_procedural.geometry import (
 )
 from assets_procedural.materials import metal_material
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 
 PARAMS = (
     ParamSpec("diameter", 0.06, 0.25, 0.12, "m", "outer diameter of the rim"),

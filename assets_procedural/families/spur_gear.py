@@ -30,7 +30,6 @@ from assets_procedural.geometry import (
     circle_xy,
     dihedral_symmetries,
     extrude,
-    finish_visual,
     hull_of,
     hulls_in_cells,
     involute_gear_outline,
@@ -43,7 +42,7 @@ from assets_procedural.geometry import (
 )
 from assets_procedural.materials import metal_material
 from assets_procedural.params import ParamSpec
-from assets_procedural.recipe import Recipe
+from assets_procedural.recipe import Recipe, finish_visual
 
 PARAMS = (
     ParamSpec("teeth", 12, 40, 18, "count", "number of teeth N"),

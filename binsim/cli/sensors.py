@@ -55,7 +55,7 @@ def run_list(args: argparse.Namespace) -> int:
 def run_compare(args: argparse.Namespace) -> int:
     from binsim.atomic import write_bytes_atomic
     from binsim.sensors import PRESETS
-    from binsim.sensors.compare import comparison_png, scene_from_dataset, views_through_sensors
+    from binsim.sensor_comparison import comparison_png, scene_from_dataset, views_through_sensors
 
     assets, state, world_to_cam = scene_from_dataset(args.scene_dir, args.image)
     views = views_through_sensors(

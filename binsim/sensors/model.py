@@ -13,14 +13,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
-from typing import TYPE_CHECKING, Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from assets_procedural.asset import Material
-    from binsim.render.base import Frame
-    from binsim.sensors.pipeline import SensorOutput
 
 MODALITIES = ("rgb", "gray")
 #: Axial noise models (``binsim.sensors.noise.AXIAL_SIGMA``).
@@ -276,24 +271,6 @@ class Sensor:
     def resolution(self) -> tuple[int, int]:
         """Native (width, height), pixels."""
         return self.intrinsics.width, self.intrinsics.height
-
-    def apply(
-        self, frame: "Frame", *, K: np.ndarray, materials: Sequence["Material"], rng: np.random.Generator
-    ) -> "SensorOutput":
-        """Turn an ideal frame into the sensor's image and depth (``binsim.sensors.pipeline``).
-
-        Parameters
-        ----------
-        frame : binsim.render.base.Frame
-        K : (3, 3) float
-            Intrinsics the frame was rendered with, pixels.
-        materials : sequence of Material
-            One per instance of the frame, in instance order (instance id k -> materials[k - 1]).
-        rng : numpy.random.Generator
-        """
-        from binsim.sensors.pipeline import simulate  # the pipeline's stages import this module
-
-        return simulate(self, frame.rgb, frame.depth_m, frame.instance_ids, K=K, materials=materials, rng=rng)
 
 
 #: Parameter groups of a Sensor: attribute -> dataclass.

@@ -79,7 +79,8 @@ def test_unknown_renderer_is_named(pile):
 
 def _checker_cube(size_m: float, texture_px: int):
     import assets_procedural as ap
-    from assets_procedural.geometry import box, finish_visual
+    from assets_procedural.geometry import box
+    from assets_procedural.recipe import finish_visual
     from assets_procedural.materials import LABEL_STOCKS
 
     checker = ((np.indices((texture_px, texture_px)).sum(axis=0) % 2) * 255).astype(np.uint8)

@@ -20,9 +20,15 @@ import numpy as np
 
 from binsim.bop.layout import MANIFEST, pose_from_bop
 from binsim.bop.reader import BopFormatError, load_json
+from binsim.camera import Camera, invert_rigid
+from binsim.config import scenario_from_dict
+from binsim.generate import container_of, dataset_assets
+from binsim.render import open_renderer
 from binsim.render.base import Light, Lighting
 from binsim.report.figures import figure_png, pyplot
+from binsim.scene import InstanceState, SceneState
 from binsim.sensors import PRESETS, get_sensor
+from binsim.sensors.pipeline import simulate
 
 #: Pixel error beyond which the error panel saturates, metres.
 ERROR_SCALE_M = 0.005
@@ -74,11 +80,6 @@ def scene_from_dataset(scene_dir: Path, im_id: int = 0):
     scene_dir : Path
         ``DATASET/SPLIT/SCENE_ID`` folder of a dataset made by ``binsim generate``.
     """
-    from binsim.camera import invert_rigid
-    from binsim.config import scenario_from_dict
-    from binsim.generate import container_of, dataset_assets
-    from binsim.scene import InstanceState, SceneState
-
     scene_dir = Path(scene_dir)
     dataset = scene_dir.parents[1]
     manifest = load_json(dataset / MANIFEST)
@@ -117,9 +118,6 @@ def views_through_sensors(
     seed : int
         Seed of every sensor's noise.
     """
-    from binsim.camera import Camera
-    from binsim.render import open_renderer
-
     if not 0.05 <= scale <= 1.0:
         raise ValueError(f"scale must be in [0.05, 1]; got {scale}")
     materials = [assets[inst.obj_id].visual.material for inst in state.instances]
@@ -131,7 +129,8 @@ def views_through_sensors(
         camera = Camera(K=intrinsics.K, width=width, height=height, world_to_cam=world_to_cam)
         with open_renderer(renderer, assets, state, width=width, height=height) as backend:
             frame = backend.render(camera, COMPARE_LIGHTING)
-        out = sensor.apply(frame, K=camera.K, materials=materials, rng=np.random.default_rng(seed))
+        out = simulate(sensor, frame.rgb, frame.depth_m, frame.instance_ids, K=camera.K, materials=materials,
+                       rng=np.random.default_rng(seed))
         views.append(SensorView(name, out.image, out.depth_m, np.array(frame.depth_m), depth_stats(out.depth_m, frame.depth_m)))
     return views
 
