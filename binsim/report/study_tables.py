@@ -12,7 +12,7 @@ from typing import Any, Mapping
 from binsim.eval.params import PRENCH_DIFFICULTIES
 from binsim.report.gain_table import correlation_line, gain_table
 from binsim.report.summary_table import SUMMARY_COLUMNS, summary_cells
-from binsim.report.table import Column, Table, to_csv, to_markdown
+from binsim.report.table import Column, Table, to_markdown
 from binsim.study.key_paths import value_label
 
 _POINT = (Column("point", "point"), Column("settings", "settings"))
@@ -35,7 +35,7 @@ def difficulty_table(results: Mapping[str, Any]) -> Table:
 
 
 def results_table(results: Mapping[str, Any]) -> Table:
-    """``results.csv``: per point and method, the axis values, the figures, the point's instance
+    """``results.csv`` (rendered with :func:`binsim.report.table.to_csv`): per point and method, the axis values, the figures, the point's instance
     count and visible fraction, and its gain."""
     axis_keys = [a["key"] for a in results["sweep"]["axes"]]
     columns = [Column("point", "point"), *[Column(k, k) for k in axis_keys], Column("method", "method"),
@@ -64,8 +64,3 @@ def results_markdown(results: Mapping[str, Any]) -> str:
              correlation_line(results), "", "AR per PRENCH difficulty, pooled over the points:", "",
              to_markdown(difficulty_table(results))]
     return "\n".join(parts) + "\n"
-
-
-def results_csv(results: Mapping[str, Any]) -> str:
-    """``results.csv`` text: fractions in [0, 1], RE deg, TE mm, intervals as value/low/high."""
-    return to_csv(results_table(results))

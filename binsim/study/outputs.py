@@ -14,9 +14,9 @@ from binsim.atomic import write_bytes_atomic
 from binsim.report import plots, qualitative
 from binsim.report.gain_table import correlation_line, gain_table
 from binsim.report.html import write_report
-from binsim.report.study_tables import difficulty_table, method_table, results_csv, results_markdown
+from binsim.report.study_tables import difficulty_table, method_table, results_markdown, results_table
 from binsim.report.summary_table import breakdown_table, summary_table
-from binsim.report.table import to_html
+from binsim.report.table import to_csv, to_html
 from binsim.study.aggregate import aggregate
 from binsim.study.qualitative_data import correspondence_data, pose_contour_masks, select_pairs
 from binsim.study.run import PointRun, eval_folder
@@ -74,7 +74,7 @@ def write_outputs(
     run_dir = Path(run_dir)
     results = aggregate(runs, sweep)
     write_bytes_atomic(run_dir / "results.json", json_bytes(results))
-    write_bytes_atomic(run_dir / "results.csv", results_csv(results).encode())
+    write_bytes_atomic(run_dir / "results.csv", to_csv(results_table(results)).encode())
     write_bytes_atomic(run_dir / "results.md", results_markdown(results).encode())
     figures = plots.write_plots(results, run_dir / "plots") + _qualitative_figures(runs, sweep, run_dir, log)
     s = results["sweep"]

@@ -19,7 +19,7 @@ from binsim.runner.score_csv import score_results
 from binsim.runner.summaries import method_summaries
 
 
-def results_csv(records, method):
+def _bop_csv(records, method):
     return format_results_csv(bop_estimates(records, method))
 
 
@@ -59,7 +59,7 @@ def test_every_pair_is_recorded_with_its_prench_labels(records, dataset):
 
 def test_results_csv_scores_like_bop(records, dataset, tmp_path):
     path = tmp_path / "oracle.csv"
-    path.write_text(results_csv(records, "oracle"))
+    path.write_text(_bop_csv(records, "oracle"))
     scores = score_results(dataset, "test", read_results_csv(path))
     # the anchors carry no estimate in a relative-pose run: recall = pairs / all instances
     pairs = sum(1 for r in records if r.method == "oracle")
@@ -109,17 +109,67 @@ def test_registry_lists_methods_and_names_unknown_ones():
         get_method("magic")
 
 
-def test_cli_eval_score_and_prench(dataset, tmp_path, capsys):
+def test_cli_eval_score_and_prench(dataset, records, tmp_path, capsys):
     run = tmp_path / "run"
     assert binsim_main(["eval", str(dataset), "--method", "oracle", "--out", str(run), "--no-vsd"]) == 0
     out = capsys.readouterr().out
-    assert "| oracle |" in out and (run / "summary.md").exists() and (run / "metrics.json").exists()
+    oracle_row = next(line for line in out.splitlines() if line.startswith("| oracle |"))
+    pairs = sum(1 for r in records if r.method == "oracle")
+    # pairs, AR and AR_VSD (VSD not evaluated), AR_MSSD, AR_MSPD, AR w/o VSD, ADD(S): a perfect method
+    assert oracle_row.split(" | ")[1:8] == [str(pairs), "-", "-", "100.0", "100.0", "100.0", "100.0"]
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["oracle"]["overall"]["n_targets"] == pairs and metrics["oracle"]["overall"]["ar_vsd"] is None
     assert binsim_main(["score", "--dataset", str(dataset), "--results", str(run / "results_oracle.csv"),
                         "--out", str(tmp_path / "s"), "--no-vsd"]) == 0
     scores = json.loads((tmp_path / "s" / "scores.json").read_text())
-    assert {"AR", "AR_VSD", "AR_MSSD", "AR_MSPD"} <= set(scores)
+    # every pair's estimate is exact; the anchors carry none: recall = pairs / all valid instances
+    assert scores["AR_VSD"] is None and scores["vsd_evaluated"] is False
+    assert scores["AR_MSSD"] == pytest.approx(pairs / scores["n_targets"]) == scores["AR_MSPD"] == scores["AR"]
     assert binsim_main(["eval", str(dataset), "--method", "nope", "--out", str(run)]) == 2
     assert "unknown method 'nope'" in capsys.readouterr().err
+
+
+def test_cli_prench_recomputes_the_metadata_from_the_measured_depth(dataset, tmp_path, capsys):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(dataset, copy)
+    written = {}
+    for scene in ("000000", "000001"):
+        path = copy / "test" / scene / "prench.json"
+        written[scene] = json.loads(path.read_text())
+        path.unlink()
+    assert binsim_main(["prench", str(copy)]) == 0
+    counts = capsys.readouterr().out
+    total = 0
+    for scene, generated in written.items():
+        recomputed = json.loads((copy / "test" / scene / "prench.json").read_text())
+        assert recomputed.keys() == generated.keys()
+        for im_id, entries in generated.items():
+            for old, new in zip(entries, recomputed[im_id], strict=True):
+                # the generator annotates with the ideal depth, binsim prench with the measured one
+                assert (new["obj_id"], new["gt_ids"], new["anchor"]) == (old["obj_id"], old["gt_ids"], old["anchor"])
+                assert [p["gt_id"] for p in new["pairs"]] == [p["gt_id"] for p in old["pairs"]]
+                for a, b in zip(old["pairs"], new["pairs"]):
+                    assert b["overlap"] == pytest.approx(a["overlap"], abs=0.05)
+                total += len(new["pairs"])
+    assert counts.startswith("pairs: easy ") and sum(int(n) for n in counts.replace(",", " ").split()[2::2]) == total
+
+
+def test_image_problems_recompute_ignores_the_file_and_uses_the_image(dataset):
+    from binsim.bop.models import DatasetModels
+    from binsim.bop.reader import BopScene
+    from binsim.runner.problems import image_problems
+
+    scene = BopScene(dataset, "test", 0)
+    models = DatasetModels(dataset)
+    obs, from_file = image_problems(scene, 0, models=models)
+    same_obs, computed = image_problems(scene, 0, models=models, recompute=True)
+    assert same_obs.im_id == obs.im_id == 0 and len(computed) == len(from_file) >= 1
+    entry = computed[0]
+    assert entry["gt_ids"] == [g for g, o in enumerate(obs.obj_ids) if o == entry["obj_id"]]
+    assert entry["anchor"] in entry["gt_ids"] and {p["gt_id"] for p in entry["pairs"]} == set(entry["gt_ids"]) - {entry["anchor"]}
+    assert all(p["difficulty"] in ("easy", "medium", "hard") and 0.0 <= p["overlap"] <= 1.0 for p in entry["pairs"])
 
 
 def test_a_scene_without_masks_names_the_missing_file(dataset, tmp_path):
@@ -154,7 +204,7 @@ def test_score_follows_bops_dataset_table_for_vsd(records, dataset, tmp_path):
     import shutil
 
     path = tmp_path / "oracle.csv"
-    path.write_text(results_csv(records, "oracle"))
+    path.write_text(_bop_csv(records, "oracle"))
     xyzibd = tmp_path / "xyzibd"  # a dataset BOP scores without VSD, recognised by its folder name
     shutil.copytree(dataset, xyzibd)
     without = score_results(xyzibd, "test", read_results_csv(path))
@@ -162,3 +212,19 @@ def test_score_follows_bops_dataset_table_for_vsd(records, dataset, tmp_path):
     assert without["AR"] == pytest.approx((without["AR_MSSD"] + without["AR_MSPD"]) / 2)
     default = score_results(dataset, "test", read_results_csv(path))
     assert default["vsd_evaluated"] is True and default["AR_VSD"] is not None
+
+
+def test_visible_fraction_without_scene_gt_info_falls_back_to_the_masks(dataset, tmp_path):
+    import shutil
+
+    from binsim.bop.reader import BopScene
+
+    with_info = BopScene(dataset, "test", 0).observation(0)
+    copy = tmp_path / "no-info"
+    shutil.copytree(dataset, copy)
+    (copy / "test" / "000000" / "scene_gt_info.json").unlink()
+    without = BopScene(copy, "test", 0).observation(0)
+    ratio = without.masks_visib.sum(axis=(1, 2)) / without.masks.sum(axis=(1, 2))
+    assert without.visib_fract == pytest.approx(ratio)
+    # scene_gt_info's fractions come from the same renders: close to the mask ratio
+    assert with_info.visib_fract == pytest.approx(ratio, abs=0.05)
