@@ -33,85 +33,12 @@ from typing import Any, Mapping
 import assets_procedural as ap
 from assets_procedural.params import resolve_params
 from binsim.lighting import LIGHTING_KEYS, LightingConfig, read_lighting
+from binsim.config_reader import ConfigError, KeyReader, field_default, one_of, read_settings, setting, span
 from binsim.sensors import SensorChoice, SensorParameterError, UnknownSensorError, get_sensor
 from binsim.yaml_io import read_yaml
 
-
-class ConfigError(ValueError):
-    """A scenario value that is missing, unknown or out of range; the message says where."""
-
-
-def _where(source: str, path: str) -> str:
-    return f"{source}: {path}" if path else source
-
-
-class KeyReader:
-    """Reads one mapping of a YAML document, tracking the key path and the keys used."""
-
-    def __init__(self, data: Any, source: str, path: str, allowed: tuple[str, ...]):
-        if not isinstance(data, Mapping):
-            raise ConfigError(f"{_where(source, path)} must be a mapping; got {type(data).__name__}")
-        unknown = sorted(set(map(str, data)) - set(allowed))
-        if unknown:
-            raise ConfigError(
-                f"{_where(source, path)}: unknown key(s) {unknown}; allowed keys: {sorted(allowed)}"
-            )
-        self.data, self.source, self.path = data, source, path
-
-    def key(self, name: str) -> str:
-        return f"{self.path}.{name}" if self.path else name
-
-    def error(self, name: str, message: str) -> ConfigError:
-        return ConfigError(f"{self.source}: {self.key(name)} {message}")
-
-    def has(self, name: str) -> bool:
-        return name in self.data
-
-    def raw(self, name: str, default: Any = None) -> Any:
-        return self.data.get(name, default)
-
-    def number(self, name: str, default: float | None, *, low: float | None = None, high: float | None = None) -> float:
-        value = self.data.get(name, default)
-        if value is None:
-            raise self.error(name, "is required")
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(name, f"must be a number; got {value!r}")
-        value = float(value)
-        if (low is not None and value < low) or (high is not None and value > high):
-            raise self.error(name, f"= {value!r} is outside the allowed range [{low}, {high}]")
-        return value
-
-    def integer(self, name: str, default: int | None, *, low: int | None = None, high: int | None = None) -> int:
-        value = self.data.get(name, default)
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(name, f"must be an integer; got {value!r}")
-        if (low is not None and value < low) or (high is not None and value > high):
-            raise self.error(name, f"= {value!r} is outside the allowed range [{low}, {high}]")
-        return value
-
-    def range(
-        self, name: str, default: Any, *, low: float, high: float, integer: bool = False
-    ) -> tuple[float, float]:
-        """A fixed value or a [min, max] pair inside [low, high]; returned as (min, max)."""
-        value = self.data.get(name, default)
-        pair = value if isinstance(value, (list, tuple)) else [value, value]
-        kind = int if integer else (int, float)
-        if len(pair) != 2 or any(isinstance(v, bool) or not isinstance(v, kind) for v in pair):
-            what = "an integer or a [min, max] pair of integers" if integer else "a number or a [min, max] pair"
-            raise self.error(name, f"must be {what}; got {value!r}")
-        lo, hi = pair
-        if not low <= lo <= hi <= high:
-            raise self.error(name, f"= {value!r} must satisfy {low} <= min <= max <= {high}")
-        return (int(lo), int(hi)) if integer else (float(lo), float(hi))
-
-    def choice(self, name: str, default: str, allowed: tuple[str, ...]) -> str:
-        value = self.data.get(name, default)
-        if value not in allowed:
-            raise self.error(name, f"= {value!r} is not one of the allowed values {list(allowed)}")
-        return value
-
-    def child(self, name: str, allowed: tuple[str, ...]) -> "KeyReader":
-        return KeyReader(self.data.get(name, {}) or {}, self.source, self.key(name), allowed)
+__all__ = ["CameraConfig", "ConfigError", "KeyReader", "LightingConfig", "ObjectConfig", "PhysicsConfig",
+           "PlacementConfig", "Scenario", "load_scenario", "scenario_from_dict"]
 
 
 @dataclass(frozen=True)
@@ -150,11 +77,11 @@ class PlacementConfig:
         Families the distractors are drawn from (default: every family not among the objects).
     """
 
-    mode: str = "bin"
+    mode: str = one_of("bin", ("bin", "table"))
     inner_size_m: tuple[float, float] = (0.4, 0.3)
-    wall_height_m: float = 0.12
-    wall_thickness_m: float = 0.01
-    distractors: tuple[int, int] = (0, 0)
+    wall_height_m: float = setting(0.12, low=0.0, high=1.0, unit="m")
+    wall_thickness_m: float = setting(0.01, low=0.002, high=0.1, unit="m")
+    distractors: tuple[int, int] = span((0, 0), low=0, high=100, integer=True)
     distractor_families: tuple[str, ...] = ()
 
 
@@ -180,14 +107,14 @@ class CameraConfig:
     """
 
     resolution: tuple[int, int] = (640, 480)
-    fx: float = 550.0
-    fy: float = 550.0
+    fx: float = setting(550.0, low=10.0, high=1e5, unit="px")
+    fy: float = setting(550.0, low=10.0, high=1e5, unit="px")
     cx: float | None = None
     cy: float | None = None
-    distance_m: tuple[float, float] = (0.7, 0.9)
-    elevation_deg: tuple[float, float] = (65.0, 90.0)
-    azimuth_deg: tuple[float, float] = (0.0, 360.0)
-    target_jitter_m: float = 0.02
+    distance_m: tuple[float, float] = span((0.7, 0.9), low=0.1, high=10.0, unit="m")
+    elevation_deg: tuple[float, float] = span((65.0, 90.0), low=10.0, high=90.0, unit="deg")
+    azimuth_deg: tuple[float, float] = span((0.0, 360.0), low=-360.0, high=720.0, unit="deg")
+    target_jitter_m: float = setting(0.02, low=0.0, high=1.0, unit="m")
 
     @property
     def principal_point(self) -> tuple[float, float]:
@@ -216,12 +143,12 @@ class PhysicsConfig:
         Attempts per scene before generation fails with an error.
     """
 
-    timestep_s: float = 0.004
-    max_time_s: float = 6.0
-    settle_linear_mps: float = 0.01
-    settle_angular_radps: float = 0.1
-    settle_window_s: float = 0.2
-    max_attempts: int = 4
+    timestep_s: float = setting(0.004, low=1e-4, high=0.01, unit="s")
+    max_time_s: float = setting(6.0, low=0.1, high=120.0, unit="s")
+    settle_linear_mps: float = setting(0.01, low=1e-5, high=1.0, unit="m/s")
+    settle_angular_radps: float = setting(0.1, low=1e-4, high=10.0, unit="rad/s")
+    settle_window_s: float = setting(0.2, low=0.0, high=10.0, unit="s")
+    max_attempts: int = setting(4, low=1, high=50, integer=True)
 
 
 @dataclass(frozen=True)
@@ -251,12 +178,12 @@ class Scenario:
     """
 
     name: str
-    seed: int
+    seed: int = setting(0, low=0, high=2**63 - 1, integer=True, required_in_code=True)
     objects: tuple[ObjectConfig, ...]
     targets_per_scene: tuple[int, int] = (1, 1)
-    instances: tuple[int, int] = (5, 10)
-    label_richness: float | None = None
-    images_per_scene: int = 1
+    instances: tuple[int, int] = span((5, 10), low=1, high=200, integer=True)
+    label_richness: float | None = setting(None, low=0.0, high=1.0)
+    images_per_scene: int = setting(1, low=1, high=1000, integer=True)
     placement: PlacementConfig = PlacementConfig()
     camera: CameraConfig = CameraConfig()
     lighting: LightingConfig = LightingConfig()
@@ -292,19 +219,14 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
     if not isinstance(name, str) or not name:
         raise top.error("name", f"must be a non-empty string; got {name!r}")
     objects = _objects(top)
-    targets = top.range("targets_per_scene", [1, 1], low=1, high=len(objects), integer=True)
-    richness = top.raw("label_richness")
-    if richness is not None:
-        richness = top.number("label_richness", None, low=0.0, high=1.0)
+    targets = top.range("targets_per_scene", list(field_default(Scenario, "targets_per_scene")), low=1,
+                        high=len(objects), integer=True)
     sensor = _sensor(top)
     return Scenario(
         name=name,
-        seed=top.integer("seed", 0, low=0, high=2**63 - 1),
         objects=objects,
         targets_per_scene=targets,
-        instances=top.range("instances", [5, 10], low=1, high=200, integer=True),
-        label_richness=richness,
-        images_per_scene=top.integer("images_per_scene", 1, low=1, high=1000),
+        **read_settings(top, Scenario),
         placement=_placement(top, objects),
         camera=_camera(top, sensor),
         lighting=read_lighting(top.child("lighting", LIGHTING_KEYS)),
@@ -335,22 +257,19 @@ def _objects(top: KeyReader) -> tuple[ObjectConfig, ...]:
 
 def _placement(top: KeyReader, objects: tuple[ObjectConfig, ...]) -> PlacementConfig:
     r = top.child("placement", tuple(f.name for f in fields(PlacementConfig)))
-    size = r.raw("inner_size_m", [0.4, 0.3])
+    size = r.raw("inner_size_m", list(field_default(PlacementConfig, "inner_size_m")))
     if not (isinstance(size, (list, tuple)) and len(size) == 2 and all(isinstance(s, (int, float)) and 0.05 <= s <= 3.0 for s in size)):
         raise r.error("inner_size_m", f"must be [length, width] in metres within [0.05, 3.0]; got {size!r}")
     families = tuple(r.raw("distractor_families", []) or [])
     for fam in families:
         if fam not in ap.FAMILIES:
             raise r.error("distractor_families", f"contains {fam!r}, not a known family; allowed: {list(ap.FAMILIES)}")
-    distractors = r.range("distractors", [0, 0], low=0, high=100, integer=True)
-    if distractors[1] > 0 and not families:
+    settings = read_settings(r, PlacementConfig)
+    if settings["distractors"][1] > 0 and not families:
         families = tuple(f for f in ap.FAMILIES if f not in {o.family for o in objects})
     return PlacementConfig(
-        mode=r.choice("mode", "bin", ("bin", "table")),
+        **settings,
         inner_size_m=(float(size[0]), float(size[1])),
-        wall_height_m=r.number("wall_height_m", 0.12, low=0.0, high=1.0),
-        wall_thickness_m=r.number("wall_thickness_m", 0.01, low=0.002, high=0.1),
-        distractors=distractors,
         distractor_families=families,
     )
 
@@ -364,32 +283,20 @@ def _camera(top: KeyReader, sensor: SensorChoice) -> CameraConfig:
     preset = native.scaled_to(int(res[0]), int(res[1]))
     return CameraConfig(
         resolution=(int(res[0]), int(res[1])),
-        fx=r.number("fx", preset.fx, low=10.0, high=1e5),
-        fy=r.number("fy", preset.fy, low=10.0, high=1e5),
+        **read_settings(r, CameraConfig, defaults={"fx": preset.fx, "fy": preset.fy}),
         cx=r.number("cx", preset.cx, low=0.0, high=float(res[0])),
         cy=r.number("cy", preset.cy, low=0.0, high=float(res[1])),
-        distance_m=r.range("distance_m", [0.7, 0.9], low=0.1, high=10.0),
-        elevation_deg=r.range("elevation_deg", [65.0, 90.0], low=10.0, high=90.0),
-        azimuth_deg=r.range("azimuth_deg", [0.0, 360.0], low=-360.0, high=720.0),
-        target_jitter_m=r.number("target_jitter_m", 0.02, low=0.0, high=1.0),
     )
 
 
 def _physics(top: KeyReader) -> PhysicsConfig:
     r = top.child("physics", tuple(f.name for f in fields(PhysicsConfig)))
-    return PhysicsConfig(
-        timestep_s=r.number("timestep_s", 0.004, low=1e-4, high=0.01),
-        max_time_s=r.number("max_time_s", 6.0, low=0.1, high=120.0),
-        settle_linear_mps=r.number("settle_linear_mps", 0.01, low=1e-5, high=1.0),
-        settle_angular_radps=r.number("settle_angular_radps", 0.1, low=1e-4, high=10.0),
-        settle_window_s=r.number("settle_window_s", 0.2, low=0.0, high=10.0),
-        max_attempts=r.integer("max_attempts", 4, low=1, high=50),
-    )
+    return PhysicsConfig(**read_settings(r, PhysicsConfig))
 
 
 def _sensor(top: KeyReader) -> SensorChoice:
     """``sensor: NAME`` or ``sensor: {name: NAME, overrides: {PARAM: VALUE}}``, checked against the presets."""
-    value = top.raw("sensor", "ideal")
+    value = top.raw("sensor", SensorChoice().name)
     if isinstance(value, str):
         choice = SensorChoice(value)
     elif not isinstance(value, Mapping):

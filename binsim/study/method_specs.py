@@ -20,7 +20,7 @@ import json
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from binsim.config import KeyReader
+from binsim.config_reader import KeyReader
 from binsim.methods.registry import available_methods, get_method, option_names
 from binsim.study.key_paths import SweepError
 
