@@ -119,14 +119,17 @@ def _max_distances(points_m, est_image, poses_gt, to_image):
     return np.linalg.norm(est_image[None] - to_image(gt), axis=-1).max(axis=1)
 
 
-def _min_max_distance(points_m, pose_est, pose_gt, symmetries, to_image):
-    """``min_S max_x |to_image(T_est x) - to_image(T_gt S x)|``, exact.
+def _min_max_distance(pose_est, pose_gt, points_m, symmetries, to_image):
+    """``min_S max_x |to_image(T_est x) - to_image(T_gt S x)|``, exact (arguments checked here).
 
     A strided subset of the points gives a lower bound of the maximum for
     every symmetry; symmetries are then evaluated on all points in increasing
     order of their bound until the bound reaches the best exact value, so the
     result equals the exhaustive minimum at a fraction of its cost.
     """
+    points_m = as_points(points_m, "points_m")
+    pose_est, pose_gt = as_pose(pose_est, "pose_est"), as_pose(pose_gt, "pose_gt")
+    symmetries = as_symmetries(symmetries)
     est = to_image(transform_points(points_m, pose_est))
     poses_gt = pose_gt @ symmetries
     stride = max(1, len(points_m) // _BOUND_POINTS)
@@ -158,13 +161,7 @@ def mssd(pose_est, pose_gt, points_m, symmetries):
     float
         MSSD in metres (divide by the diameter to score).
     """
-    return _min_max_distance(
-        as_points(points_m, "points_m"),
-        as_pose(pose_est, "pose_est"),
-        as_pose(pose_gt, "pose_gt"),
-        as_symmetries(symmetries),
-        lambda pts: pts,
-    )
+    return _min_max_distance(pose_est, pose_gt, points_m, symmetries, lambda pts: pts)
 
 
 def mspd(pose_est, pose_gt, points_m, symmetries, K):
@@ -175,12 +172,8 @@ def mspd(pose_est, pose_gt, points_m, symmetries, K):
 
     Parameters
     ----------
-    pose_est, pose_gt : (4, 4) float64
-        Estimated and GT model->camera poses (metres).
-    points_m : (n, 3) float64
-        Model vertices in metres.
-    symmetries : (k, 4, 4) float64
-        Symmetry transforms, identity included.
+    pose_est, pose_gt, points_m, symmetries
+        As in :func:`mssd`.
     K : (3, 3) float64
         Intrinsic matrix.
 
@@ -191,13 +184,7 @@ def mspd(pose_est, pose_gt, points_m, symmetries, K):
         (:func:`binsim.eval.scoring.normalized_mspd`).
     """
     K = as_intrinsics(K)
-    return _min_max_distance(
-        as_points(points_m, "points_m"),
-        as_pose(pose_est, "pose_est"),
-        as_pose(pose_gt, "pose_gt"),
-        as_symmetries(symmetries),
-        lambda pts: project_points(pts, K),
-    )
+    return _min_max_distance(pose_est, pose_gt, points_m, symmetries, lambda pts: project_points(pts, K))
 
 
 def _posed_points(pose_est, pose_gt, points_m):
@@ -212,10 +199,8 @@ def add(pose_est, pose_gt, points_m):
 
     Parameters
     ----------
-    pose_est, pose_gt : (4, 4) float64
-        Estimated and GT model->camera poses (metres).
-    points_m : (n, 3) float64
-        Model vertices in metres.
+    pose_est, pose_gt, points_m
+        As in :func:`mssd`: (4, 4) model->camera poses and (n, 3) model vertices, metres.
 
     Returns
     -------
@@ -231,10 +216,8 @@ def adi(pose_est, pose_gt, points_m):
 
     Parameters
     ----------
-    pose_est, pose_gt : (4, 4) float64
-        Estimated and GT model->camera poses (metres).
-    points_m : (n, 3) float64
-        Model vertices in metres.
+    pose_est, pose_gt, points_m
+        As in :func:`add`.
 
     Returns
     -------
