@@ -19,6 +19,7 @@ import numpy as np
 
 from binsim.bop.reader import BopFormatError
 from binsim.bop.results_csv import Estimate
+from binsim.eval.correspondences import StagePrecision
 from binsim.eval.target_errors import PoseErrors, TargetErrors
 
 RECORDS_FILE = "records.jsonl"
@@ -64,6 +65,12 @@ class PairRecord:
         Seconds of the method call (one call per image and object).
     timings_s : mapping stage -> seconds
         The method's own per-stage timings of that call.
+    correspondences : mapping stage -> StagePrecision
+        Precision of the method's declared matches of this pair per stage, in pipeline order,
+        against the GT (:mod:`binsim.eval.correspondences`); empty when it declares none.
+    covisibility : float or None
+        Fraction of the anchor's samples with a right target among the instance's samples
+        (the precision ceiling); None when the method declares no matches.
     """
 
     method: str
@@ -85,6 +92,8 @@ class PairRecord:
     failed: Optional[str] = None
     time_s: float = 0.0
     timings_s: Mapping[str, float] = field(default_factory=dict)
+    correspondences: Mapping[str, StagePrecision] = field(default_factory=dict)
+    covisibility: Optional[float] = None
 
     def __post_init__(self):
         if not isinstance(self.errors, PoseErrors):
@@ -131,6 +140,10 @@ class PairRecord:
             "pose_abs": None if self.pose_abs is None else self.pose_abs.reshape(-1).tolist(),
             "confidence": self.confidence, "failed": self.failed, "time_s": self.time_s,
             "timings_s": dict(self.timings_s),
+            "correspondences": {stage: {"matches": p.matches, "precision": _finite_or_none(p.precision),
+                                        "chance": _finite_or_none(p.chance)}
+                                for stage, p in self.correspondences.items()},
+            "covisibility": None if self.covisibility is None else _finite_or_none(self.covisibility),
         }
 
     @classmethod
@@ -154,6 +167,11 @@ class PairRecord:
                 confidence=None if data["confidence"] is None else float(data["confidence"]),
                 failed=data["failed"], time_s=float(data["time_s"]),
                 timings_s={str(k): float(v) for k, v in data["timings_s"].items()},
+                correspondences={
+                    str(stage): StagePrecision(int(p["matches"]), _nan_if_none(p["precision"]), _nan_if_none(p["chance"]))
+                    for stage, p in data.get("correspondences", {}).items()
+                },
+                covisibility=None if data.get("covisibility") is None else float(data["covisibility"]),
             )
         except KeyError as err:
             raise BopFormatError(f"{where}: missing field {err.args[0]!r}") from None
@@ -163,6 +181,10 @@ class PairRecord:
 
 def _finite_or_none(value: float) -> float | None:
     return float(value) if np.isfinite(value) else None
+
+
+def _nan_if_none(value: float | None) -> float:
+    return float("nan") if value is None else float(value)
 
 
 def read_records(path: Path) -> list[PairRecord]:

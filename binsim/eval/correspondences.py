@@ -20,7 +20,10 @@ from typing import Mapping
 
 import numpy as np
 
+from scipy.spatial import cKDTree
+
 from binsim.eval._checks import as_array, as_points, as_pose, as_positive, as_symmetries
+from binsim.eval.geometry import transform_points
 
 
 @dataclass(frozen=True)
@@ -66,13 +69,16 @@ def right_targets(samples_anchor_m, samples_j_m, pose_anchor, pose_j, symmetries
     dst = as_points(samples_j_m, "samples_j_m")
     pose_anchor, pose_j = as_pose(pose_anchor, "pose_anchor"), as_pose(pose_j, "pose_j")
     syms = as_symmetries(symmetries)
-    tol_sq = as_positive(tol_m, "tol_m") ** 2
-    relative = pose_j @ syms @ np.linalg.inv(pose_anchor)  # (k, 4, 4): anchor camera points -> j's
-    near = np.zeros((len(src), len(dst)), dtype=bool)
-    for rel in relative:
-        moved = src @ rel[:3, :3].T + rel[:3, 3]
-        near |= ((moved[:, None, :] - dst[None, :, :]) ** 2).sum(axis=2) < tol_sq
-    return near
+    tol_m = as_positive(tol_m, "tol_m")
+    # in model coordinates: x is right for y when some S maps inv(T_a) x within tol of inv(T_j) y
+    model_src = transform_points(src, np.linalg.inv(pose_anchor))
+    model_dst = transform_points(dst, np.linalg.inv(pose_j))
+    moved = (model_src @ np.swapaxes(syms[:, :3, :3], 1, 2) + syms[:, None, :3, 3]).reshape(-1, 3)  # (k * W_a, 3)
+    close = cKDTree(moved).sparse_distance_matrix(cKDTree(model_dst), tol_m, output_type="ndarray")
+    close = close[close["v"] < tol_m]
+    right = np.zeros((len(src), len(dst)), dtype=bool)
+    right[close["i"] % len(src), close["j"]] = True
+    return right
 
 
 def stage_precision(right, pairs) -> StagePrecision:

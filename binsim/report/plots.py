@@ -147,6 +147,32 @@ def runtime_vs_instances(results: Mapping, path: Path) -> Path:
     return save_figure(fig, path)
 
 
+def precision_vs_instances(results: Mapping, path: Path) -> Path:
+    """Correspondence precision per stage vs instance count (chance dashed, co-visibility ceiling
+    dotted), one panel per method that declares its matches."""
+    plt = pyplot()
+    by_method = results["pooled"]["precision_by_inst_count"]
+    fig, axes = plt.subplots(1, len(by_method), figsize=(4.5 * len(by_method), 3.8), squeeze=False)
+    for ax, (method, by_count) in zip(axes[0], by_method.items()):
+        counts = sorted(by_count, key=float)
+        x = [float(c) for c in counts]
+        stages = list(dict.fromkeys(s for c in counts for s in by_count[c]["stages"]))
+        for k, stage in enumerate(stages):
+            colour = f"C{k}"
+            cells = [by_count[c]["stages"].get(stage, {}) for c in counts]
+            value = lambda key: [100 * v if (v := cell.get(key)) is not None else np.nan for cell in cells]  # noqa: E731
+            ax.plot(x, value("precision"), marker="o", color=colour, label=stage)
+            ax.plot(x, value("chance"), "--", marker="x", color=colour, linewidth=0.8)
+        ceiling = [100 * by_count[c]["covisibility"] if by_count[c]["covisibility"] is not None else np.nan for c in counts]
+        ax.plot(x, ceiling, ":", marker="s", color="0.3", label="co-visibility ceiling")
+        ax.set_title(method, fontsize=9)
+        ax.set_xlabel("instances")
+        ax.set_ylabel("right matches (%); chance dashed")
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    return save_figure(fig, path)
+
+
 def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_")
 
@@ -164,4 +190,7 @@ def write_plots(results: Mapping, folder: Path) -> list[tuple[str, Path]]:
     for key in results["pooled"]["by_axis"]:
         out.append((f"AR vs {key}", ar_vs_axis(results, key, folder / f"ar_vs_{_slug(key)}.png")))
     out.append(("Runtime per stage vs instance count", runtime_vs_instances(results, folder / "runtime_vs_instances.png")))
+    if results["pooled"]["precision_by_inst_count"]:
+        out.append(("Correspondence precision per stage vs instance count",
+                    precision_vs_instances(results, folder / "precision_vs_instances.png")))
     return out

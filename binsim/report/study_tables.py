@@ -11,7 +11,7 @@ from typing import Any, Mapping
 
 from binsim.eval.params import PRENCH_DIFFICULTIES
 from binsim.report.gain_table import correlation_line, gain_table
-from binsim.report.summary_table import SUMMARY_COLUMNS, summary_cells
+from binsim.report.summary_table import PRECISION_COLUMNS, SUMMARY_COLUMNS, precision_cells, summary_cells
 from binsim.report.table import Column, Table, to_markdown
 from binsim.study.key_paths import value_label
 
@@ -32,6 +32,16 @@ def difficulty_table(results: Mapping[str, Any]) -> Table:
     by = results["pooled"]["by_difficulty"]
     columns = [Column("method", "method"), *[Column(d, d, "ci") for d in PRENCH_DIFFICULTIES]]
     return Table.build(columns, [[m, *[d.get(k) for k in PRENCH_DIFFICULTIES]] for m, d in by.items()])
+
+
+def precision_table(results: Mapping[str, Any]) -> Table:
+    """Pooled correspondence precision per method, stage and instance count (no rows without matches)."""
+    columns = [Column("method", "method"), Column("stage", "stage"), Column("instances", "instances"),
+               *PRECISION_COLUMNS]
+    rows = [[method, stage, count, *precision_cells(figures, summary["covisibility"])]
+            for method, by_count in results["pooled"]["precision_by_inst_count"].items()
+            for count, summary in by_count.items() for stage, figures in summary["stages"].items()]
+    return Table.build(columns, rows)
 
 
 def results_table(results: Mapping[str, Any]) -> Table:
@@ -63,4 +73,8 @@ def results_markdown(results: Mapping[str, Any]) -> str:
              to_markdown(method_table(results)), "", to_markdown(gain_table(results)), "",
              correlation_line(results), "", "AR per PRENCH difficulty, pooled over the points:", "",
              to_markdown(difficulty_table(results))]
+    precision = precision_table(results)
+    if precision.rows:
+        parts += ["", "Correspondence precision per stage and instance count, pooled over the points (%):", "",
+                  to_markdown(precision)]
     return "\n".join(parts) + "\n"

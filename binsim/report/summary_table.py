@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from binsim.eval.params import PRENCH_DIFFICULTIES
+from binsim.eval.params import CORRESPONDENCE_TOL_DIAMETER_FRACTION, PRENCH_DIFFICULTIES
 from binsim.report.table import Column, Table, to_markdown
 
 #: The overall figures of one summary (:class:`binsim.eval.scoring.Summary` keys), as columns.
@@ -19,7 +19,7 @@ SUMMARY_COLUMNS = (
     Column("ar_mspd", "AR_MSPD", "pct"),
     Column("ar_without_vsd", "AR w/o VSD", "pct"),
     Column("adds", "ADD(S)", "pct"),
-    Column("re_mean_deg", "RE mean (deg)", "deg"),
+    Column("re_mean_deg", "RE mean (deg)", "num"),
     Column("te_mean_mm", "TE mean (mm)", "mm"),
 )
 _SUMMARY_KEYS = ("ar_vsd", "ar_mssd", "ar_mspd", "ar_without_vsd", "adds_accuracy", "re_mean_deg", "te_mean_m")
@@ -57,10 +57,39 @@ def breakdown_table(summaries: Mapping[str, Mapping[str, Any]], *, count_bins: b
     return Table.build(columns, rows)
 
 
+#: Columns of a correspondence-precision table after its leading label columns.
+PRECISION_COLUMNS = (
+    Column("pairs", "pairs"), Column("matches", "matches per pair", "num"), Column("precision", "precision", "pct"),
+    Column("chance", "chance", "pct"), Column("covisibility", "co-visibility ceiling", "pct"),
+)
+
+
+def precision_cells(stage: Mapping[str, Any], covisibility: float | None) -> list[Any]:
+    """Raw cells of :data:`PRECISION_COLUMNS` for one stage summary."""
+    return [stage["pairs"], stage["matches"], stage["precision"], stage["chance"], covisibility]
+
+
+def precision_table(summaries: Mapping[str, Mapping[str, Any]]) -> Table:
+    """Correspondence precision per method and stage (pipeline order), in %; no rows when no
+    method declares matches."""
+    columns = [Column("method", "method"), Column("stage", "stage"), *PRECISION_COLUMNS]
+    rows = [[method, stage, *precision_cells(figures, f["correspondences"]["covisibility"])]
+            for method, f in summaries.items() for stage, figures in f["correspondences"]["stages"].items()]
+    return Table.build(columns, rows)
+
+
 def markdown_summary(summaries: Mapping[str, Mapping[str, Any]], *, title: str) -> str:
-    """``summary.md``: the summary table, then AR per difficulty and instance-count bin."""
-    return "\n".join([
+    """``summary.md``: the summary table, AR per difficulty and instance-count bin, and the
+    correspondence precision of the methods that declare their matches."""
+    parts = [
         f"## {title}", "", to_markdown(summary_table(summaries)), "",
         "AR (with VSD where evaluated, else AR w/o VSD) per PRENCH difficulty and per instance count:", "",
         to_markdown(breakdown_table(summaries)),
-    ]) + "\n"
+    ]
+    precision = precision_table(summaries)
+    if precision.rows:
+        parts += ["", "Correspondence precision per stage (right = within "
+                  f"{CORRESPONDENCE_TOL_DIAMETER_FRACTION:g} x diameter of the true counterpart, symmetry-aware; "
+                  "chance = random targets; ceiling = anchor samples with any right target):", "",
+                  to_markdown(precision)]
+    return "\n".join(parts) + "\n"

@@ -46,12 +46,13 @@ def _interval(signed: bool) -> Callable[[Any], str]:
     return text
 
 
-#: Column kind -> cell text. ``pct``: fraction shown in %; ``deg``: degrees; ``mm``: metres shown
-#: in mm; ``ci`` / ``gain``: interval of a fraction in % (``gain`` signed).
+#: Column kind -> cell text. ``pct``: fraction shown in %; ``num``: a number with one decimal
+#: (degrees, counts); ``mm``: metres shown in mm; ``ci`` / ``gain``: interval of a fraction in %
+#: (``gain`` signed).
 TEXT = {
     "text": lambda v: "-" if v is None else str(v),
     "pct": _pct,
-    "deg": _one_decimal,
+    "num": _one_decimal,
     "mm": _mm,
     "ci": _interval(False),
     "gain": _interval(True),

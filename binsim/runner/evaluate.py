@@ -21,7 +21,7 @@ from binsim.executors import make_executor
 from binsim.methods.base import MethodInput, MethodOutput, as_output
 from binsim.methods.registry import get_method
 from binsim.records import RECORDS_FILE, PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
-from binsim.runner.pair_errors import pair_errors
+from binsim.runner.pair_errors import pair_correspondences, pair_errors
 from binsim.runner.problems import image_problems
 
 @dataclass(frozen=True)
@@ -84,6 +84,8 @@ def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], opt
                 for pair in entry["pairs"]:
                     j = gt_ids.index(pair["gt_id"])
                     pose = output.poses.get(j)
+                    precision, ceiling = pair_correspondences(output, j, anchor_index, obs.poses[entry["anchor"]],
+                                                              obs.poses[pair["gt_id"]], model)
                     records.append(PairRecord(
                         method=name, scene_id=scene_id, im_id=im_id, obj_id=entry["obj_id"],
                         anchor=entry["anchor"], gt_id=pair["gt_id"], difficulty=pair["difficulty"],
@@ -94,6 +96,7 @@ def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], opt
                         pose_abs=None if pose is None else pose @ obs.poses[entry["anchor"]],
                         confidence=output.confidence.get(j), failed=output.failed.get(j),
                         time_s=elapsed, timings_s=dict(output.timings_s),
+                        correspondences=precision, covisibility=ceiling,
                     ))
     return records
 

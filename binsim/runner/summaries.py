@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections import defaultdict
 from typing import Any, Sequence
 
+import numpy as np
+
 from binsim.eval.scoring import instance_count_bin, summarize, summarize_by
 from binsim.records import PairRecord
 
@@ -12,15 +14,44 @@ from binsim.records import PairRecord
 INSTANCE_COUNT_EDGES = (2, 3, 5, 8, 12, 20, 30, 45)
 
 
+def correspondence_summary(records: Sequence[PairRecord]) -> dict[str, Any]:
+    """Mean correspondence precision per stage (pipeline order) over the pairs with matches.
+
+    Returns
+    -------
+    dict with ``stages``: stage -> {"pairs", "matches" (mean per pair), "precision", "chance"}
+    (means over the pairs whose stage has matches; fractions in [0, 1]) and ``covisibility``
+    (mean ceiling, None without matches).
+    """
+    stages: dict[str, list] = {}
+    for record in records:
+        for stage, figures in record.correspondences.items():
+            stages.setdefault(stage, []).append(figures)
+    ceilings = [r.covisibility for r in records if r.covisibility is not None and np.isfinite(r.covisibility)]
+    out = {}
+    for stage, figures in stages.items():
+        scored = [f for f in figures if f.matches > 0]
+        out[stage] = {
+            "pairs": len(scored),
+            "matches": float(np.mean([f.matches for f in figures])),
+            "precision": float(np.mean([f.precision for f in scored])) if scored else None,
+            "chance": float(np.mean([f.chance for f in scored])) if scored else None,
+        }
+    return {"stages": out, "covisibility": float(np.mean(ceilings)) if ceilings else None}
+
+
 def method_summaries(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
     """Per method: every figure (:class:`binsim.eval.scoring.Summary` as a dict) overall and per
-    PRENCH difficulty, instance-count bin, object and scene."""
+    PRENCH difficulty, instance-count bin, object and scene; and its correspondence precision
+    (:func:`correspondence_summary`)."""
     by_method: dict[str, list] = defaultdict(list)
     for record in records:
-        by_method[record.method].append(record.target())
+        by_method[record.method].append(record)
     out = {}
-    for method, targets in by_method.items():
+    for method, chosen in by_method.items():
+        targets = [r.target() for r in chosen]
         out[method] = {
+            "correspondences": correspondence_summary(chosen),
             "overall": summarize(targets).to_dict(),
             "by_difficulty": {k: v.to_dict() for k, v in summarize_by(targets, "difficulty").items()},
             "by_instance_count": {

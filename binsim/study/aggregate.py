@@ -4,7 +4,8 @@ AR is BOP19 AR when VSD is scored, else AR without VSD (mean of AR_MSSD and AR_M
 is AR(``gain.after``) - AR(``gain.before``) of the sweep file on the same pairs, with a paired
 bootstrap interval (:mod:`binsim.stats`). The achieved visible fraction of a point is the
 distribution of the target instances' ``visib_fract`` over its pairs; instance counts are
-those of each image's object, whatever the axes.
+those of each image's object, whatever the axes. The correspondence precision per stage
+(methods that declare their matches) is pooled per instance count.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from binsim.records import PairRecord
-from binsim.runner.summaries import method_summaries
+from binsim.runner.summaries import correspondence_summary, method_summaries
 from binsim.stats import bootstrap_mean, image_of, pair_scores, paired_differences, spearman, trend_line
 from binsim.study.key_paths import value_label
 from binsim.study.run import PointRun
@@ -131,6 +132,11 @@ def _pooled(runs: Sequence[PointRun], sweep: Sweep, rng) -> dict:
             for method, rs in by_method.items()
         },
         "summaries": method_summaries(records),
+        "precision_by_inst_count": {
+            method: {str(c): correspondence_summary([r for r in rs if r.inst_count == c])
+                     for c in sorted({r.inst_count for r in rs})}
+            for method, rs in by_method.items() if any(r.correspondences for r in rs)
+        },
     }
     # the instance count of each pair's image (not the axis value): works for every sweep
     _, keys, diff = _gain(by_method, sweep, rng)

@@ -14,7 +14,7 @@ from binsim.atomic import write_bytes_atomic
 from binsim.report import plots, qualitative
 from binsim.report.gain_table import correlation_line, gain_table
 from binsim.report.html import write_report
-from binsim.report.study_tables import difficulty_table, method_table, results_markdown, results_table
+from binsim.report.study_tables import difficulty_table, method_table, precision_table, results_markdown, results_table
 from binsim.report.summary_table import breakdown_table, summary_table
 from binsim.report.table import to_csv, to_html
 from binsim.study.aggregate import aggregate
@@ -86,6 +86,9 @@ def write_outputs(
         ("Per point: instances, achieved visible fraction, gain",
          to_html(gain_table(results)) + f"<p>{html_escape(correlation_line(results))}</p>"),
         ("AR per difficulty (pooled)", to_html(difficulty_table(results))),
+        ("Correspondence precision per stage vs instance count (pooled)",
+         "<p>Right = within the tolerance of the true counterpart (symmetry-aware); chance = random targets; "
+         "ceiling = anchor samples with any right target.</p>" + to_html(precision_table(results))),
         ("Pooled over all points", to_html(summary_table(pooled)) + "<p>AR per PRENCH difficulty (overlap with the "
                                    "anchor):</p>" + to_html(breakdown_table(pooled, count_bins=False))),
     ]

@@ -60,3 +60,50 @@ def test_empty_stage_and_bad_indices():
     assert empty.matches == 0 and np.isnan(empty.precision)
     with pytest.raises(ValueError, match=r"`pairs` column 1 must index 0..1"):
         stage_precision(right, np.array([[0, 2]]))
+
+
+def test_a_pairs_declared_matches_are_scored_and_summarised(planted):
+    from types import SimpleNamespace
+
+    from binsim.eval.target_errors import PoseErrors
+    from binsim.methods.base import as_output
+    from binsim.records import PairRecord
+    from binsim.runner.pair_errors import pair_correspondences
+    from binsim.runner.summaries import correspondence_summary
+
+    samples_a, samples_j, pose_a, pose_j, counterpart = planted
+    output = as_output({"poses": {}, "samples": {0: samples_a, 1: samples_j},
+                        "matches": {1: {"coarse": [[0, counterpart[0]], [1, counterpart[0]]],
+                                        "sync": [[a, counterpart[a]] for a in range(6)]}}},
+                       method="planted", n_instances=2, anchor=0)
+    model = SimpleNamespace(eval_model=SimpleNamespace(symmetries=np.eye(4)[None]), diameter_m=0.02)  # tol 1 mm
+    figures, ceiling = pair_correspondences(output, 1, 0, pose_a, pose_j, model)
+    assert figures["coarse"].precision == 0.5 and figures["sync"].precision == 1.0 and ceiling == pytest.approx(0.6)
+    assert pair_correspondences(as_output({"poses": {}}, method="m", n_instances=2, anchor=0), 1, 0, pose_a, pose_j,
+                                model) == ({}, None)
+    record = PairRecord(method="planted", scene_id=0, im_id=0, obj_id=1, anchor=0, gt_id=1, difficulty="easy",
+                        overlap=0.9, inst_count=2, im_width_px=64, diameter_m=0.02, symmetric=False, visib_fract=1.0,
+                        errors=PoseErrors.missing(), correspondences=figures, covisibility=ceiling)
+    back = PairRecord.from_json(record.to_json())
+    assert back.correspondences["sync"].precision == 1.0 and back.covisibility == pytest.approx(0.6)
+    summary = correspondence_summary([record, back])
+    assert list(summary["stages"]) == ["coarse", "sync"] and summary["stages"]["coarse"]["precision"] == 0.5
+    assert summary["stages"]["sync"]["pairs"] == 2 and summary["covisibility"] == pytest.approx(0.6)
+    from binsim.report.summary_table import markdown_summary
+    from binsim.runner.summaries import method_summaries
+
+    text = markdown_summary(method_summaries([record, back]), title="planted")
+    assert "| planted | coarse | 2 | 2.0 | 50.0 |" in text and "| planted | sync | 2 | 6.0 | 100.0 |" in text
+
+
+def test_right_targets_equal_the_brute_force_minimum_over_symmetries():
+    rng = np.random.default_rng(1)
+    syms = np.stack([np.eye(4)] + [_pose([0, 0, a], rng.normal(0, 0.01, 3)) for a in np.linspace(0.3, 6.0, 20)])
+    pose_a, pose_j = _pose([0, 0.2, 0], [0.1, 0, 0.4]), _pose([0.3, 0.2, 1.0], [0, 0.1, 0.5])
+    a = rng.uniform(-0.05, 0.05, (50, 3)) @ pose_a[:3, :3].T + pose_a[:3, 3]
+    j = rng.uniform(-0.05, 0.05, (60, 3)) @ pose_j[:3, :3].T + pose_j[:3, 3]
+    right = right_targets(a, j, pose_a, pose_j, syms, tol_m=0.02)
+    brute = np.zeros_like(right)
+    for rel in pose_j @ syms @ np.linalg.inv(pose_a):
+        brute |= np.linalg.norm((a @ rel[:3, :3].T + rel[:3, 3])[:, None] - j[None], axis=2) < 0.02
+    assert 20 < brute.sum() < brute.size / 2 and np.array_equal(right, brute)

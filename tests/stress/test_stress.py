@@ -37,8 +37,20 @@ def test_every_output_file_is_written(tiny_run):
     pngs = sorted((tiny_run / "plots").glob("*.png")) + sorted((tiny_run / "qualitative").glob("*.png"))
     names = {p.name for p in pngs}
     assert {"ar_vs_instances.png", "gain_vs_instances.png", "ar_by_difficulty.png", "ar_vs_visible_fraction.png",
-            "ar_vs_camera_elevation_deg.png", "runtime_vs_instances.png", "correspondences.png", "pose_0.png"} <= names
+            "ar_vs_camera_elevation_deg.png", "runtime_vs_instances.png", "precision_vs_instances.png",
+            "correspondences.png", "pose_0.png"} <= names
     assert (tiny_run / "report.html").read_text().count("data:image/png;base64,") == len(pngs)
+
+
+def test_correspondence_precision_per_stage_is_pooled_per_instance_count(tiny_run):
+    results = json.loads((tiny_run / "results.json").read_text())
+    by_count = results["pooled"]["precision_by_inst_count"]
+    assert set(by_count) == {"prose-coarse", "prose"}
+    assert list(by_count["prose"]["3"]["stages"]) == ["coarse", "sync"] and list(by_count["prose-coarse"]["3"]["stages"]) == ["coarse"]
+    for figures in by_count["prose"]["3"]["stages"].values():
+        assert figures["pairs"] == 4 and 0.0 <= figures["chance"] <= 1.0 and 0.0 <= figures["precision"] <= 1.0
+    assert 0.0 < by_count["prose"]["3"]["covisibility"] <= 1.0
+    assert "Correspondence precision per stage" in (tiny_run / "results.md").read_text()
 
 
 def test_plots_are_non_empty_images(tiny_run):
