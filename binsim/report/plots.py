@@ -126,6 +126,15 @@ def ar_vs_axis(results: Mapping, key: str, path: Path) -> Path:
     return save_figure(fig, path)
 
 
+def _method_panel(ax, method: str, ylabel: str) -> None:
+    """Title, axis labels, legend and grid of one per-method panel over the instance count."""
+    ax.set_title(method, fontsize=9)
+    ax.set_xlabel("instances")
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+
+
 def runtime_vs_instances(results: Mapping, path: Path) -> Path:
     """Mean seconds per stage per method call vs instance count, one panel per method (log y)."""
     plt = pyplot()
@@ -139,11 +148,7 @@ def runtime_vs_instances(results: Mapping, path: Path) -> Path:
             if np.any(seconds > 1e-4):
                 ax.plot([float(c) for c in counts], np.maximum(seconds, 1e-4), marker="o", label=stage)
         ax.set_yscale("log")
-        ax.set_title(method, fontsize=9)
-        ax.set_xlabel("instances")
-        ax.set_ylabel("seconds per image")
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
+        _method_panel(ax, method, "seconds per image")
     return save_figure(fig, path)
 
 
@@ -165,11 +170,7 @@ def precision_vs_instances(results: Mapping, path: Path) -> Path:
             ax.plot(x, value("chance"), "--", marker="x", color=colour, linewidth=0.8)
         ceiling = [100 * by_count[c]["covisibility"] if by_count[c]["covisibility"] is not None else np.nan for c in counts]
         ax.plot(x, ceiling, ":", marker="s", color="0.3", label="co-visibility ceiling")
-        ax.set_title(method, fontsize=9)
-        ax.set_xlabel("instances")
-        ax.set_ylabel("right matches (%); chance dashed")
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
+        _method_panel(ax, method, "right matches (%); chance dashed")
     return save_figure(fig, path)
 
 
