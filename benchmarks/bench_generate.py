@@ -28,7 +28,7 @@ from machine import describe_machine  # noqa: E402
 import binsim  # noqa: E402,F401  (sets the headless GL default)
 import assets_procedural as ap  # noqa: E402
 from binsim.bop.writer import SceneRecord, ViewRecord, write_scene  # noqa: E402
-from binsim.camera import sample_camera  # noqa: E402
+from binsim.generate import sample_view  # noqa: E402
 from binsim.config import CameraConfig, PhysicsConfig  # noqa: E402
 from binsim.lighting import LightingConfig, sample_lighting  # noqa: E402
 from binsim.physics import settle_pile  # noqa: E402
@@ -70,7 +70,7 @@ def main() -> None:
                     render, more_view, write = [], [], []
                     for seed, scene in enumerate(scenes):
                         rng = np.random.default_rng(seed)
-                        cameras = [sample_camera(config, BIN, rng=rng) for _ in range(2)]
+                        cameras = [sample_view(config, rng=rng) for _ in range(2)]
                         lights = [sample_lighting(lighting_config, c, np.zeros(3), rng=rng) for c in cameras]
                         start = time.perf_counter()
                         with open_renderer(renderer_name, {1: asset}, scene, width=width, height=height) as renderer:

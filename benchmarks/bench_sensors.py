@@ -25,14 +25,15 @@ from machine import describe_machine  # noqa: E402
 
 import binsim  # noqa: E402,F401  (sets the headless GL default)
 from assets_procedural.asset import Material  # noqa: E402
-from binsim.camera import look_at, sample_camera  # noqa: E402
+from binsim.camera import look_at  # noqa: E402
 from binsim.config import PhysicsConfig, load_scenario  # noqa: E402
-from binsim.generate import compose_scene, container_of, dataset_assets  # noqa: E402
+from binsim.generate import compose_scene, container_of, dataset_assets, sample_view  # noqa: E402
 from binsim import seeding  # noqa: E402
 from binsim.physics import settle_pile  # noqa: E402
 from binsim.render.base import Frame  # noqa: E402
 from binsim.scene import Container  # noqa: E402
 from binsim.sensors import PRESETS  # noqa: E402
+from binsim.sensors.pipeline import simulate  # noqa: E402
 from binsim.sensor_comparison import views_through_sensors  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,7 +58,8 @@ def cost_table(repeats: int) -> None:
         times = []
         for seed in range(repeats):
             start = time.perf_counter()
-            sensor.apply(frame, K=sensor.intrinsics.K, materials=[MATTE], rng=np.random.default_rng(seed))
+            simulate(sensor, frame.rgb, frame.depth_m, frame.instance_ids, K=sensor.intrinsics.K, materials=[MATTE],
+                     rng=np.random.default_rng(seed))
             times.append(time.perf_counter() - start)
         w, h = sensor.resolution
         median = float(np.median(times))
@@ -76,9 +78,7 @@ def quick_scene():
         assets, obj_ids, targets, container, config=scenario.physics,
         seed_sequence=seeding.scene_stream(scenario.seed, 0, seeding.PHYSICS),
     )
-    camera = sample_camera(
-        scenario.camera, container, rng=np.random.default_rng(seeding.scene_stream(scenario.seed, 0, seeding.VIEWS))
-    )
+    camera = sample_view(scenario.camera, rng=np.random.default_rng(seeding.scene_stream(scenario.seed, 0, seeding.VIEWS)))
     return assets, state, camera.world_to_cam
 
 

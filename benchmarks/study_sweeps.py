@@ -4,7 +4,7 @@
         [--prench-scenes 2 4 4] [--samples 100] [--sync-iterations 20] [--sync-solver sparse]
         [--resolution 320 240] [--workers 1]
 
-Two runs of ``binsim stress`` (binsim.stress) built from the shipped sweep files with their
+Two runs of ``binsim stress`` (binsim.study) built from the shipped sweep files with their
 sizes reduced for a 2-core machine (the files themselves are the full studies):
 
 1. ``scenarios/sweep_instances.yaml`` restricted to ``--counts`` instances, ``--scenes`` scenes

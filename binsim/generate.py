@@ -26,8 +26,8 @@ from binsim import seeding
 from binsim.atomic import check_writable_folder, write_bytes_atomic
 from binsim.bop.layout import MANIFEST, SCENE_MARKER, TARGETS_FILE, scene_dir
 from binsim.bop.writer import SceneRecord, ViewRecord, write_scene
-from binsim.camera import intrinsic_matrix, sample_camera
-from binsim.config import Scenario, scenario_from_dict
+from binsim.camera import Camera, intrinsic_matrix, sample_camera
+from binsim.config import CameraConfig, Scenario, scenario_from_dict
 from binsim.executors import make_executor
 from binsim.models import write_models_folder
 from binsim.physics import settle_pile
@@ -101,6 +101,13 @@ def compose_scene(scenario: Scenario, *, rng: np.random.Generator) -> tuple[list
     return obj_ids, targets
 
 
+def sample_view(config: CameraConfig, *, rng: np.random.Generator) -> Camera:
+    """A camera drawn from a scenario's camera ranges (:func:`binsim.camera.sample_camera`)."""
+    K = intrinsic_matrix(config.fx, config.fy, *config.principal_point)
+    return sample_camera(K, config.resolution, distance_m=config.distance_m, elevation_deg=config.elevation_deg,
+                         azimuth_deg=config.azimuth_deg, target_jitter_m=config.target_jitter_m, rng=rng)
+
+
 def container_of(scenario: Scenario) -> Container:
     p = scenario.placement
     return Container(p.mode, p.inner_size_m, p.wall_height_m, p.wall_thickness_m)
@@ -126,15 +133,12 @@ def build_scene(
     sensor = get_sensor(scenario.sensor)
     view_rng = np.random.default_rng(seeding.scene_stream(scenario.seed, scene_index, seeding.VIEWS))
     sensor_rng = np.random.default_rng(seeding.scene_stream(scenario.seed, scene_index, seeding.SENSOR))
-    cam = scenario.camera
-    width, height = cam.resolution
-    K = intrinsic_matrix(cam.fx, cam.fy, *cam.principal_point)
+    width, height = scenario.camera.resolution
     start = time.perf_counter()
     views = []
     with open_renderer(options.renderer, assets, state, width=width, height=height) as renderer:
         for _ in range(scenario.images_per_scene):
-            camera = sample_camera(K, cam.resolution, distance_m=cam.distance_m, elevation_deg=cam.elevation_deg,
-                                   azimuth_deg=cam.azimuth_deg, target_jitter_m=cam.target_jitter_m, rng=view_rng)
+            camera = sample_view(scenario.camera, rng=view_rng)
             lighting = sample_lighting(scenario.lighting, camera, np.zeros(3), rng=view_rng)
             frame = renderer.render(camera, lighting)
             if not frame.instance_ids.any():
