@@ -9,6 +9,7 @@ access. Modules:
 - :mod:`~binsim.eval.pose_error` - VSD, MSSD, MSPD, ADD, ADI, ADD(S), RE, TE
 - :mod:`~binsim.eval.raycast` - exact depth rendering for VSD (Open3D ray casting)
 - :mod:`~binsim.eval.estimate_errors` - all errors of one estimate, with bop_toolkit's shortcuts
+- :mod:`~binsim.eval.correspondences` - precision of a method's matches against the GT
 - :mod:`~binsim.eval.target_errors` - one target's errors (PoseErrors, TargetErrors)
 - :mod:`~binsim.eval.matching` - BOP19 greedy matching for unlabelled instances
 - :mod:`~binsim.eval.scoring` - recall, AR, ADD(S) accuracy, RE/TE statistics, groups

@@ -4,7 +4,8 @@ For every image and every object with at least two (target) instances, the metho
 image, depth, K, the visible masks and the PRENCH anchor; its relative estimate T_aj is scored
 as the absolute pose T_aj @ T_a_gt against T_j_gt with the BOP errors (VSD with the exact
 ray-cast renderer against the test depth, MSSD, MSPD, ADD(S), RE, TE). Records go to a JSONL
-file one scene at a time, so an interrupted run resumes where it stopped.
+file one scene at a time (:mod:`binsim.records`), so an interrupted run resumes where it
+stopped.
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
 from binsim.executors import make_executor
@@ -23,6 +23,7 @@ from binsim.methods.registry import get_method
 from binsim.records import RECORDS_FILE, PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
 from binsim.runner.pair_errors import pair_correspondences, pair_errors
 from binsim.runner.problems import image_problems
+
 
 @dataclass(frozen=True)
 class EvalOptions:

@@ -6,19 +6,18 @@ Also annotates a whole (real) BOP dataset, ``binsim prench``.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 from assets_procedural.export import json_bytes
 from binsim.atomic import write_bytes_atomic
 from binsim.bop.models import DatasetModels
 from binsim.bop.prench_entries import annotate_image
-from binsim.bop.reader import BopScene, load_json, scene_ids
+from binsim.bop.reader import BopScene, Observation, load_json, scene_ids
 from binsim.eval.params import PRENCH_DIFFICULTIES
 
 
 def image_problems(
     scene: BopScene, im_id: int, *, models: DatasetModels, recompute: bool = False
-) -> tuple[Any, list[dict]]:
+) -> tuple[Observation, list[dict]]:
     """The observation of an image and its PRENCH entries (from prench.json unless ``recompute``).
 
     Computed entries use the image's own depth (measured, for real data) and treat every GT
@@ -29,9 +28,8 @@ def image_problems(
     if prench_path.exists() and not recompute:
         entries = load_json(prench_path).get(str(im_id), [])
     else:
-        visib = obs.visib_fract
         sampled = {int(o): models[int(o)].samples for o in set(obs.obj_ids.tolist())}
-        entries = annotate_image(obs.obj_ids, obs.poses, obs.K, obs.masks_visib, obs.depth_m, visib, sampled)
+        entries = annotate_image(obs.obj_ids, obs.poses, obs.K, obs.masks_visib, obs.depth_m, obs.visib_fract, sampled)
     return obs, entries
 
 

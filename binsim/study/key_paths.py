@@ -32,6 +32,7 @@ _NESTED = {
 }
 _SCENARIO_KEYS = tuple(f.name for f in fields(Scenario) if f.name != "source")
 
+
 def value_label(value: Any) -> str:
     """Short text of an axis value: file stems for paths, names for inline scenarios, compact lists."""
     if isinstance(value, str) and value.endswith((".yaml", ".yml")):
