@@ -6,8 +6,7 @@ is duck-typed: ``estimate(problem)`` reads ``problem.image``, ``.depth_m``, ``.K
 ``failed``, ``timings_s``, ``samples``, ``matches``) so that prose never imports the harness.
 ``samples`` are the farthest-point samples per instance (metres, camera frame); ``matches``
 gives, per instance, the anchor -> instance correspondences of each stage in pipeline order
-(``coarse``: nearest neighbours Pi^0; ``sync``: after synchronisation, Pi) as (M, 2) rows
-(anchor sample, instance sample).
+(:func:`stage_matches`) as (M, 2) rows (anchor sample, instance sample).
 
 Variants (the paper's ablations plus a classic baseline):
 
@@ -61,10 +60,21 @@ class ProseMethod:
 
 
 def stage_matches(diagnostics: Any) -> dict[int, dict[str, np.ndarray]]:
-    """Instance -> stage -> (M, 2) int64 (anchor sample, instance sample) of a prose ``Diagnostics``."""
+    """Instance -> stage -> (M, 2) int64 (anchor sample, instance sample) of a prose ``Diagnostics``.
+
+    Stages in pipeline order, each present only when the configuration ran it: ``appearance``
+    and ``geometry`` (single-modality nearest neighbours, fused mode), ``coarse`` (Pi^0),
+    ``sync`` (Pi), ``ransac_inliers`` (inliers of the final pose).
+    """
+    found: list[tuple[str, dict]] = [
+        (modality, {j: by[modality] for j, by in diagnostics.modality_matches.items() if modality in by})
+        for modality in ("appearance", "geometry")
+    ]
+    found += [("coarse", diagnostics.coarse), ("sync", diagnostics.refined),
+              ("ransac_inliers", diagnostics.registration_inliers)]
     out: dict[int, dict[str, np.ndarray]] = {}
-    for stage, found in (("coarse", diagnostics.coarse), ("sync", diagnostics.refined)):
-        for j, corr in found.items():
+    for stage, by_instance in found:
+        for j, corr in by_instance.items():
             out.setdefault(int(j), {})[stage] = np.stack([corr.source, corr.target], axis=1).astype(np.int64)
     return out
 

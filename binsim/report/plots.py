@@ -161,10 +161,11 @@ def precision_vs_instances(results: Mapping, path: Path) -> Path:
     for ax, (method, by_count) in zip(axes[0], by_method.items()):
         counts = sorted(by_count, key=float)
         x = [float(c) for c in counts]
-        stages = list(dict.fromkeys(s for c in counts for s in by_count[c]["stages"]))
+        by_stage = {c: {f["stage"]: f for f in by_count[c]["stages"]} for c in counts}
+        stages = list(dict.fromkeys(s for c in counts for s in by_stage[c]))
         for k, stage in enumerate(stages):
             colour = f"C{k}"
-            cells = [by_count[c]["stages"].get(stage, {}) for c in counts]
+            cells = [by_stage[c].get(stage, {}) for c in counts]
             value = lambda key: [100 * v if (v := cell.get(key)) is not None else np.nan for cell in cells]  # noqa: E731
             ax.plot(x, value("precision"), marker="o", color=colour, label=stage)
             ax.plot(x, value("chance"), "--", marker="x", color=colour, linewidth=0.8)

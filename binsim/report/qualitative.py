@@ -3,9 +3,9 @@
 - Pose contours (the paper's qualitative figure): the target instance's silhouette at the GT
   pose in green and at the estimated pose in red, the anchor in blue.
 - Correspondences on a triplet: the anchor and two other instances; each line joins an anchor
-  sample to its match (the method's first stage on the left, e.g. prose's coarse Pi^0; its last
-  on the right, e.g. synchronised Pi), green when the match is right under the GT poses, red
-  otherwise.
+  sample to its match, one panel per stage of the method in pipeline order (prose: coarse
+  Pi^0 before synchronisation, Pi after, ...), green when the match is right under the GT
+  poses, red otherwise.
 
 The data (silhouettes, matches and their correctness) come from
 :mod:`binsim.study.qualitative_data`.
@@ -81,25 +81,30 @@ def pose_contour_figure(image: np.ndarray, anchor: np.ndarray, gt: np.ndarray, e
 
 
 def correspondence_figure(data: dict, out_png: Path, *, rng: np.random.Generator, max_lines: int = 25) -> Path:
-    """Two panels (coarse | synchronised) of triplet matches; ``max_lines`` drawn per instance, chosen by ``rng``."""
+    """One panel per stage (pipeline order, 3 per row) of triplet matches; ``max_lines`` drawn per
+    instance and stage, chosen by ``rng``; the title gives each instance's right-match rate."""
     anchor, *others = [int(i) for i in data["instances"]]
-    fig, axes = pyplot().subplots(1, 2, figsize=(11, 4.6))
+    stages = [str(s) for s in data["stages"]]
+    columns = min(3, len(stages))
+    rows = -(-len(stages) // columns)
+    fig, axes = pyplot().subplots(rows, columns, figsize=(5.5 * columns, 4.6 * rows), squeeze=False)
     gray = data["image"].ndim == 2
     pixels = np.concatenate([data[f"pixels_{i}"] for i in data["instances"]])
     low, high = pixels.min(axis=0), pixels.max(axis=0)
     margin = 0.15 * (high - low).max() + 5.0
-    for ax, stage in zip(axes, (0, 1)):
-        title = f"{'first' if stage == 0 else 'last'} stage: {data['stages'][stage]}"
+    for ax in axes.flat[len(stages):]:
+        ax.set_axis_off()
+    for k, (ax, stage) in enumerate(zip(axes.flat, stages)):
         ax.imshow(data["image"], cmap="gray" if gray else None)
         rates = []
         for j in others:
-            pairs, correct = data[f"pairs_{stage}_{j}"], data[f"correct_{stage}_{j}"]
-            rates.append(f"{j}: {100 * correct.mean():.0f}%")
+            pairs, correct = data[f"pairs_{k}_{j}"], data[f"correct_{k}_{j}"]
+            rates.append(f"{j}: {100 * correct.mean():.0f}%" if len(pairs) else f"{j}: -")
             shown = rng.choice(len(pairs), size=min(max_lines, len(pairs)), replace=False) if len(pairs) else []
-            for k in shown:
-                a, b = data[f"pixels_{anchor}"][pairs[k, 0]], data[f"pixels_{j}"][pairs[k, 1]]
-                ax.plot([a[0], b[0]], [a[1], b[1]], color="lime" if correct[k] else "red", linewidth=0.7, alpha=0.8)
-        ax.set_title(f"{title}; right matches {', '.join(rates)} (anchor {anchor})", fontsize=9)
+            for m in shown:
+                a, b = data[f"pixels_{anchor}"][pairs[m, 0]], data[f"pixels_{j}"][pairs[m, 1]]
+                ax.plot([a[0], b[0]], [a[1], b[1]], color="lime" if correct[m] else "red", linewidth=0.7, alpha=0.8)
+        ax.set_title(f"{k + 1}. {stage}; right matches {', '.join(rates)} (anchor {anchor})", fontsize=9)
         ax.set_xlim(low[0] - margin, high[0] + margin)
         ax.set_ylim(high[1] + margin, low[1] - margin)
         ax.set_axis_off()

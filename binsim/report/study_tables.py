@@ -38,9 +38,10 @@ def precision_table(results: Mapping[str, Any]) -> Table:
     """Pooled correspondence precision per method, stage and instance count (no rows without matches)."""
     columns = [Column("method", "method"), Column("stage", "stage"), Column("instances", "instances"),
                *PRECISION_COLUMNS]
-    rows = [[method, stage, count, *precision_cells(figures, summary["covisibility"])]
+    rows = [[method, figures["stage"], count, *precision_cells(figures, summary["covisibility"])]
             for method, by_count in results["pooled"]["precision_by_inst_count"].items()
-            for count, summary in by_count.items() for stage, figures in summary["stages"].items()]
+            for count, summary in sorted(by_count.items(), key=lambda item: int(item[0]))
+            for figures in summary["stages"]]
     return Table.build(columns, rows)
 
 

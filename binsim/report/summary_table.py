@@ -73,8 +73,8 @@ def precision_table(summaries: Mapping[str, Mapping[str, Any]]) -> Table:
     """Correspondence precision per method and stage (pipeline order), in %; no rows when no
     method declares matches."""
     columns = [Column("method", "method"), Column("stage", "stage"), *PRECISION_COLUMNS]
-    rows = [[method, stage, *precision_cells(figures, f["correspondences"]["covisibility"])]
-            for method, f in summaries.items() for stage, figures in f["correspondences"]["stages"].items()]
+    rows = [[method, figures["stage"], *precision_cells(figures, f["correspondences"]["covisibility"])]
+            for method, f in summaries.items() for figures in f["correspondences"]["stages"]]
     return Table.build(columns, rows)
 
 

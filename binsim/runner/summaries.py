@@ -19,24 +19,26 @@ def correspondence_summary(records: Sequence[PairRecord]) -> dict[str, Any]:
 
     Returns
     -------
-    dict with ``stages``: stage -> {"pairs", "matches" (mean per pair), "precision", "chance"}
-    (means over the pairs whose stage has matches; fractions in [0, 1]) and ``covisibility``
-    (mean ceiling, None without matches).
+    dict with ``stages``: a list, in pipeline order (kept through JSON files written with sorted
+    keys), of {"stage", "pairs", "matches" (mean per pair), "precision", "chance"} (means over
+    the pairs whose stage has matches; fractions in [0, 1]) and ``covisibility`` (mean ceiling,
+    None without matches).
     """
     stages: dict[str, list] = {}
     for record in records:
         for stage, figures in record.correspondences.items():
             stages.setdefault(stage, []).append(figures)
     ceilings = [r.covisibility for r in records if r.covisibility is not None and np.isfinite(r.covisibility)]
-    out = {}
+    out = []
     for stage, figures in stages.items():
         scored = [f for f in figures if f.matches > 0]
-        out[stage] = {
+        out.append({
+            "stage": stage,
             "pairs": len(scored),
             "matches": float(np.mean([f.matches for f in figures])),
             "precision": float(np.mean([f.precision for f in scored])) if scored else None,
             "chance": float(np.mean([f.chance for f in scored])) if scored else None,
-        }
+        })
     return {"stages": out, "covisibility": float(np.mean(ceilings)) if ceilings else None}
 
 

@@ -62,7 +62,7 @@ def _qualitative_figures(runs: Sequence[PointRun], sweep: Sweep, run_dir: Path, 
     if data is not None:
         png = qualitative.correspondence_figure(data, run_dir / "qualitative" / "correspondences.png",
                                                 rng=np.random.default_rng(sweep.seed))
-        figures.append((f"{sweep.qualitative_method}: correspondences anchor -> two instances, first and last "
+        figures.append((f"{sweep.qualitative_method}: correspondences anchor -> two instances, one panel per "
                         "stage (green = right under GT)", png))
     return figures
 

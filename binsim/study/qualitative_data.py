@@ -62,14 +62,15 @@ def correspondence_data(dataset: Path, scene_id: int, im_id: int, obj_id: int, m
     """Run ``method`` on one image and object; return the triplet's matches as plain arrays.
 
     The matches are the method's declared ``samples`` and ``matches``
-    (:class:`binsim.methods.base.MethodOutput`): the first and the last stage of each instance.
+    (:class:`binsim.methods.base.MethodOutput`): every stage both instances have, in pipeline
+    order.
 
     Returns
     -------
     dict with ``image`` (H, W[, 3]) uint8, ``instances`` (3,) int (anchor first; indices into
-    the problem's masks), ``stages`` (2,) str (first and last stage), ``pixels_<i>`` (W_i, 2)
+    the problem's masks), ``stages`` (S,) str (pipeline order), ``pixels_<i>`` (W_i, 2)
     float64 sample pixels, ``correct_<k>_<j>`` (m,) bool and ``pairs_<k>_<j>`` (m, 2) int64
-    sample indices (anchor, instance j) for k = 0 (first stage) and 1 (last stage).
+    sample indices (anchor, instance j) for stage k = 0 .. S - 1.
 
     Raises
     ------
@@ -92,16 +93,15 @@ def correspondence_data(dataset: Path, scene_id: int, im_id: int, obj_id: int, m
         raise ValueError(f"method {method!r} declared matches for {len(others)} instance(s) of the triplet; 2 are needed")
     model = models[obj_id]
     poses = obs.poses[gt_ids]
-    stage_names = list(output.matches[others[0]])
-    out = {"image": obs.image, "instances": np.array([anchor, *others]),
-           "stages": np.array([stage_names[0], stage_names[-1]])}
+    stage_names = [s for s in output.matches[others[0]] if s in output.matches[others[1]]]
+    out = {"image": obs.image, "instances": np.array([anchor, *others]), "stages": np.array(stage_names)}
     for i in out["instances"]:
         out[f"pixels_{i}"] = project_points(output.samples[int(i)], obs.K)
     for j in others:
         right = right_targets(output.samples[anchor], output.samples[j], poses[anchor], poses[j],
                               model.eval_model.symmetries, tol_m=CORRESPONDENCE_TOL_DIAMETER_FRACTION * model.diameter_m)
-        stages = list(output.matches[j].values())
-        for k, pairs in enumerate((stages[0], stages[-1])):
+        for k, stage in enumerate(stage_names):
+            pairs = output.matches[j][stage]
             out[f"correct_{k}_{j}"] = right[pairs[:, 0], pairs[:, 1]]
             out[f"pairs_{k}_{j}"] = np.asarray(pairs, dtype=np.int64)
     return out

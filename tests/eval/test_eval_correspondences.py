@@ -87,8 +87,9 @@ def test_a_pairs_declared_matches_are_scored_and_summarised(planted):
     back = PairRecord.from_json(record.to_json())
     assert back.correspondences["sync"].precision == 1.0 and back.covisibility == pytest.approx(0.6)
     summary = correspondence_summary([record, back])
-    assert list(summary["stages"]) == ["coarse", "sync"] and summary["stages"]["coarse"]["precision"] == 0.5
-    assert summary["stages"]["sync"]["pairs"] == 2 and summary["covisibility"] == pytest.approx(0.6)
+    coarse, sync = summary["stages"]
+    assert (coarse["stage"], sync["stage"]) == ("coarse", "sync") and coarse["precision"] == 0.5
+    assert sync["pairs"] == 2 and summary["covisibility"] == pytest.approx(0.6)
     from binsim.report.summary_table import markdown_summary
     from binsim.runner.summaries import method_summaries
 

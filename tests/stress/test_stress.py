@@ -46,8 +46,11 @@ def test_correspondence_precision_per_stage_is_pooled_per_instance_count(tiny_ru
     results = json.loads((tiny_run / "results.json").read_text())
     by_count = results["pooled"]["precision_by_inst_count"]
     assert set(by_count) == {"prose-coarse", "prose"}
-    assert list(by_count["prose"]["3"]["stages"]) == ["coarse", "sync"] and list(by_count["prose-coarse"]["3"]["stages"]) == ["coarse"]
-    for figures in by_count["prose"]["3"]["stages"].values():
+    # pipeline order; prose-coarse runs no synchronisation
+    stages = lambda method: [f["stage"] for f in by_count[method]["3"]["stages"]]  # noqa: E731
+    assert stages("prose") == ["appearance", "geometry", "coarse", "sync", "ransac_inliers"]
+    assert stages("prose-coarse") == ["appearance", "geometry", "coarse", "ransac_inliers"]
+    for figures in by_count["prose"]["3"]["stages"]:
         assert figures["pairs"] == 4 and 0.0 <= figures["chance"] <= 1.0 and 0.0 <= figures["precision"] <= 1.0
     assert 0.0 < by_count["prose"]["3"]["covisibility"] <= 1.0
     assert "Correspondence precision per stage" in (tiny_run / "results.md").read_text()
