@@ -13,7 +13,6 @@ from binsim.eval.params import PRENCH_DIFFICULTIES
 from binsim.report.gain_table import correlation_line, gain_table
 from binsim.report.summary_table import PRECISION_COLUMNS, SUMMARY_COLUMNS, precision_cells, summary_cells
 from binsim.report.table import Column, Table, to_markdown
-from binsim.study.key_paths import value_label
 
 _POINT = (Column("point", "point"), Column("settings", "settings"))
 
@@ -58,7 +57,7 @@ def results_table(results: Mapping[str, Any]) -> Table:
         v = point["visib_fract"]
         for method, figures in point["methods"].items():
             rows.append([
-                point["id"], *[value_label(point["settings"][k]) for k in axis_keys], method, figures["ar"]["n"],
+                point["id"], *[point["setting_labels"][k] for k in axis_keys], method, figures["ar"]["n"],
                 figures["ar"], *summary_cells(figures["overall"]), point["inst_count"].get("mean"),
                 *[v.get(k) for k in ("mean", "p10", "median", "p90")], point["gain"],
             ])

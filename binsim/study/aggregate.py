@@ -99,6 +99,7 @@ def _point_result(run: PointRun, sweep: Sweep, rng) -> dict:
         "id": run.point.point_id,
         "label": run.point.label,
         "settings": {k: v for k, v in run.point.settings},
+        "setting_labels": {k: value_label(v) for k, v in run.point.settings},
         "scenario": run.point.scenario.name,
         "fingerprint": run.point.scenario.fingerprint(),
         "scenes": run.point.scenes,
