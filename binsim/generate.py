@@ -10,7 +10,6 @@ skips complete scenes; a different scenario in the same folder is refused.
 from __future__ import annotations
 
 import json
-import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import dataclass
@@ -27,16 +26,17 @@ from binsim import seeding
 from binsim.atomic import check_writable_folder, write_bytes_atomic
 from binsim.bop.layout import MANIFEST, SCENE_MARKER, TARGETS_FILE, scene_dir
 from binsim.bop.writer import SceneRecord, ViewRecord, write_scene
-from binsim.camera import sample_camera
-from binsim.config import Scenario, scenario_from_dict
+from binsim.camera import Camera, intrinsic_matrix, sample_camera
+from binsim.config import CameraConfig, Scenario, scenario_from_dict
 from binsim.executors import make_executor
 from binsim.models import write_models_folder
 from binsim.physics import settle_pile
-from binsim.prench import annotate_image, model_samples
+from binsim.bop.prench_entries import annotate_image, model_samples
 from binsim.render import open_renderer
 from binsim.lighting import sample_lighting
 from binsim.scene import Container
 from binsim.sensors import get_sensor
+from binsim.sensors.pipeline import simulate
 
 SPLIT = "test"
 #: Packages whose versions the manifest records.
@@ -101,6 +101,13 @@ def compose_scene(scenario: Scenario, *, rng: np.random.Generator) -> tuple[list
     return obj_ids, targets
 
 
+def sample_view(config: CameraConfig, *, rng: np.random.Generator) -> Camera:
+    """A camera drawn from a scenario's camera ranges (:func:`binsim.camera.sample_camera`)."""
+    K = intrinsic_matrix(config.fx, config.fy, *config.principal_point)
+    return sample_camera(K, config.resolution, distance_m=config.distance_m, elevation_deg=config.elevation_deg,
+                         azimuth_deg=config.azimuth_deg, target_jitter_m=config.target_jitter_m, rng=rng)
+
+
 def container_of(scenario: Scenario) -> Container:
     p = scenario.placement
     return Container(p.mode, p.inner_size_m, p.wall_height_m, p.wall_thickness_m)
@@ -131,7 +138,7 @@ def build_scene(
     views = []
     with open_renderer(options.renderer, assets, state, width=width, height=height) as renderer:
         for _ in range(scenario.images_per_scene):
-            camera = sample_camera(scenario.camera, container, rng=view_rng)
+            camera = sample_view(scenario.camera, rng=view_rng)
             lighting = sample_lighting(scenario.lighting, camera, np.zeros(3), rng=view_rng)
             frame = renderer.render(camera, lighting)
             if not frame.instance_ids.any():
@@ -140,7 +147,8 @@ def build_scene(
                     "check camera.distance_m / elevation_deg against the container size"
                 )
             materials = [assets[inst.obj_id].visual.material for inst in state.instances]
-            measured = sensor.apply(frame, K=camera.K, materials=materials, rng=sensor_rng)
+            measured = simulate(sensor, frame.rgb, frame.depth_m, frame.instance_ids, K=camera.K, materials=materials,
+                                rng=sensor_rng)
             views.append(ViewRecord(
                 camera=camera, image=measured.image, depth_m=measured.depth_m, ideal_depth_m=frame.depth_m,
                 instance_ids=frame.instance_ids, amodal_masks=frame.amodal_masks,
@@ -331,10 +339,3 @@ def generate_dataset(
             pool.shutdown(cancel_futures=True)
     write_targets(root)
     return manifest
-
-
-def progress_bar(total: int, description: str):
-    """A tqdm bar on a terminal (silent when stderr is not a TTY: CI, pipes); close it when done."""
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=description, disable=not sys.stderr.isatty(), unit="scene")

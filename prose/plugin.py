@@ -3,7 +3,10 @@
 binsim registers these under its ``binsim.methods`` group (see pyproject.toml). A method here
 is duck-typed: ``estimate(problem)`` reads ``problem.image``, ``.depth_m``, ``.K``, ``.masks``
 ((N, H, W) bool) and ``.anchor``, and returns a plain mapping (``poses``, ``confidence``,
-``failed``, ``timings_s``, ``diagnostics``) so that prose never imports the harness.
+``failed``, ``timings_s``, ``samples``, ``matches``) so that prose never imports the harness.
+``samples`` are the farthest-point samples per instance (metres, camera frame); ``matches``
+gives, per instance, the anchor -> instance correspondences of each stage in pipeline order
+(:func:`stage_matches`) as (M, 2) rows (anchor sample, instance sample).
 
 Variants (the paper's ablations plus a classic baseline):
 
@@ -19,7 +22,11 @@ Variants (the paper's ablations plus a classic baseline):
 
 from __future__ import annotations
 
+import inspect
+from dataclasses import MISSING, fields
 from typing import Any
+
+import numpy as np
 
 from prose.config import PAPER_SETTINGS, ProseConfig
 from prose.observation import Observation
@@ -47,8 +54,29 @@ class ProseMethod:
             "confidence": {p.instance: p.confidence for p in est.poses},
             "failed": {f.instance: f.reason for f in est.failed},
             "timings_s": dict(est.timings),
-            "diagnostics": est.diagnostics,
+            "samples": dict(est.diagnostics.samples),
+            "matches": stage_matches(est.diagnostics),
         }
+
+
+def stage_matches(diagnostics: Any) -> dict[int, dict[str, np.ndarray]]:
+    """Instance -> stage -> (M, 2) int64 (anchor sample, instance sample) of a prose ``Diagnostics``.
+
+    Stages in pipeline order, each present only when the configuration ran it: ``appearance``
+    and ``geometry`` (single-modality nearest neighbours, fused mode), ``coarse`` (Pi^0),
+    ``sync`` (Pi), ``ransac_inliers`` (inliers of the final pose).
+    """
+    found: list[tuple[str, dict]] = [
+        (modality, {j: by[modality] for j, by in diagnostics.modality_matches.items() if modality in by})
+        for modality in ("appearance", "geometry")
+    ]
+    found += [("coarse", diagnostics.coarse), ("sync", diagnostics.refined),
+              ("ransac_inliers", diagnostics.registration_inliers)]
+    out: dict[int, dict[str, np.ndarray]] = {}
+    for stage, by_instance in found:
+        for j, corr in by_instance.items():
+            out.setdefault(int(j), {})[stage] = np.stack([corr.source, corr.target], axis=1).astype(np.int64)
+    return out
 
 
 def _factory(name: str, **preset: Any):
@@ -56,6 +84,11 @@ def _factory(name: str, **preset: Any):
         return ProseMethod(name, ProseConfig(**{**preset, **options}))
 
     make.__doc__ = f"The ``{name}`` method; keyword options override ProseConfig fields ({preset or 'paper defaults'})."
+    # declare the options (the ProseConfig fields) so that harnesses can check them before use
+    make.__signature__ = inspect.Signature([
+        inspect.Parameter(f.name, inspect.Parameter.KEYWORD_ONLY, default=preset.get(f.name, inspect.Parameter.empty if f.default is MISSING else f.default))
+        for f in fields(ProseConfig)
+    ])
     return make
 
 

@@ -2,7 +2,7 @@
 
 Semantics of ``bop_toolkit_lib/pose_error.py`` (VSD, MSSD, MSPD, ADD, ADI,
 RE, TE) and of the bounding-sphere checks that ``scripts/eval_calc_errors.py``
-applies before calling them (see :mod:`binsim.eval.evaluate`). Units: metres,
+applies before calling them (see :mod:`binsim.eval.estimate_errors`). Units: metres,
 pixels, degrees. Poses are ``(4, 4)`` model->camera transforms; symmetries are
 ``(k, 4, 4)`` model->model transforms from
 :func:`binsim.eval.symmetry.symmetry_transforms` (identity included).
@@ -65,7 +65,7 @@ def vsd(
 
     The "projected bounding spheres miss each other -> error 1" shortcut is
     applied by the caller before rendering (:func:`projected_spheres_overlap`,
-    :func:`binsim.eval.evaluate.pose_errors`), as in bop_toolkit.
+    :func:`binsim.eval.estimate_errors.pose_errors`), as in bop_toolkit.
 
     Parameters
     ----------
@@ -119,14 +119,17 @@ def _max_distances(points_m, est_image, poses_gt, to_image):
     return np.linalg.norm(est_image[None] - to_image(gt), axis=-1).max(axis=1)
 
 
-def _min_max_distance(points_m, pose_est, pose_gt, symmetries, to_image):
-    """``min_S max_x |to_image(T_est x) - to_image(T_gt S x)|``, exact.
+def _min_max_distance(pose_est, pose_gt, points_m, symmetries, to_image):
+    """``min_S max_x |to_image(T_est x) - to_image(T_gt S x)|``, exact (arguments checked here).
 
     A strided subset of the points gives a lower bound of the maximum for
     every symmetry; symmetries are then evaluated on all points in increasing
     order of their bound until the bound reaches the best exact value, so the
     result equals the exhaustive minimum at a fraction of its cost.
     """
+    points_m = as_points(points_m, "points_m")
+    pose_est, pose_gt = as_pose(pose_est, "pose_est"), as_pose(pose_gt, "pose_gt")
+    symmetries = as_symmetries(symmetries)
     est = to_image(transform_points(points_m, pose_est))
     poses_gt = pose_gt @ symmetries
     stride = max(1, len(points_m) // _BOUND_POINTS)
@@ -158,13 +161,7 @@ def mssd(pose_est, pose_gt, points_m, symmetries):
     float
         MSSD in metres (divide by the diameter to score).
     """
-    return _min_max_distance(
-        as_points(points_m, "points_m"),
-        as_pose(pose_est, "pose_est"),
-        as_pose(pose_gt, "pose_gt"),
-        as_symmetries(symmetries),
-        lambda pts: pts,
-    )
+    return _min_max_distance(pose_est, pose_gt, points_m, symmetries, lambda pts: pts)
 
 
 def mspd(pose_est, pose_gt, points_m, symmetries, K):
@@ -175,12 +172,8 @@ def mspd(pose_est, pose_gt, points_m, symmetries, K):
 
     Parameters
     ----------
-    pose_est, pose_gt : (4, 4) float64
-        Estimated and GT model->camera poses (metres).
-    points_m : (n, 3) float64
-        Model vertices in metres.
-    symmetries : (k, 4, 4) float64
-        Symmetry transforms, identity included.
+    pose_est, pose_gt, points_m, symmetries
+        As in :func:`mssd`.
     K : (3, 3) float64
         Intrinsic matrix.
 
@@ -191,13 +184,7 @@ def mspd(pose_est, pose_gt, points_m, symmetries, K):
         (:func:`binsim.eval.scoring.normalized_mspd`).
     """
     K = as_intrinsics(K)
-    return _min_max_distance(
-        as_points(points_m, "points_m"),
-        as_pose(pose_est, "pose_est"),
-        as_pose(pose_gt, "pose_gt"),
-        as_symmetries(symmetries),
-        lambda pts: project_points(pts, K),
-    )
+    return _min_max_distance(pose_est, pose_gt, points_m, symmetries, lambda pts: project_points(pts, K))
 
 
 def _posed_points(pose_est, pose_gt, points_m):
@@ -212,10 +199,8 @@ def add(pose_est, pose_gt, points_m):
 
     Parameters
     ----------
-    pose_est, pose_gt : (4, 4) float64
-        Estimated and GT model->camera poses (metres).
-    points_m : (n, 3) float64
-        Model vertices in metres.
+    pose_est, pose_gt, points_m
+        As in :func:`mssd`: (4, 4) model->camera poses and (n, 3) model vertices, metres.
 
     Returns
     -------
@@ -231,10 +216,8 @@ def adi(pose_est, pose_gt, points_m):
 
     Parameters
     ----------
-    pose_est, pose_gt : (4, 4) float64
-        Estimated and GT model->camera poses (metres).
-    points_m : (n, 3) float64
-        Model vertices in metres.
+    pose_est, pose_gt, points_m
+        As in :func:`add`.
 
     Returns
     -------

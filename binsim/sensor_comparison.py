@@ -12,7 +12,6 @@ carry what this needs.
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -21,8 +20,15 @@ import numpy as np
 
 from binsim.bop.layout import MANIFEST, pose_from_bop
 from binsim.bop.reader import BopFormatError, load_json
+from binsim.camera import Camera, invert_rigid
+from binsim.config import scenario_from_dict
+from binsim.generate import container_of, dataset_assets
+from binsim.render import open_renderer
 from binsim.render.base import Light, Lighting
+from binsim.report.figures import figure_png, pyplot
+from binsim.scene import InstanceState, SceneState
 from binsim.sensors import PRESETS, get_sensor
+from binsim.sensors.pipeline import simulate
 
 #: Pixel error beyond which the error panel saturates, metres.
 ERROR_SCALE_M = 0.005
@@ -74,11 +80,6 @@ def scene_from_dataset(scene_dir: Path, im_id: int = 0):
     scene_dir : Path
         ``DATASET/SPLIT/SCENE_ID`` folder of a dataset made by ``binsim generate``.
     """
-    from binsim.camera import invert_rigid
-    from binsim.config import scenario_from_dict
-    from binsim.generate import container_of, dataset_assets
-    from binsim.scene import InstanceState, SceneState
-
     scene_dir = Path(scene_dir)
     dataset = scene_dir.parents[1]
     manifest = load_json(dataset / MANIFEST)
@@ -117,9 +118,6 @@ def views_through_sensors(
     seed : int
         Seed of every sensor's noise.
     """
-    from binsim.camera import Camera
-    from binsim.render import open_renderer
-
     if not 0.05 <= scale <= 1.0:
         raise ValueError(f"scale must be in [0.05, 1]; got {scale}")
     materials = [assets[inst.obj_id].visual.material for inst in state.instances]
@@ -131,19 +129,15 @@ def views_through_sensors(
         camera = Camera(K=intrinsics.K, width=width, height=height, world_to_cam=world_to_cam)
         with open_renderer(renderer, assets, state, width=width, height=height) as backend:
             frame = backend.render(camera, COMPARE_LIGHTING)
-        out = sensor.apply(frame, K=camera.K, materials=materials, rng=np.random.default_rng(seed))
+        out = simulate(sensor, frame.rgb, frame.depth_m, frame.instance_ids, K=camera.K, materials=materials,
+                       rng=np.random.default_rng(seed))
         views.append(SensorView(name, out.image, out.depth_m, np.array(frame.depth_m), depth_stats(out.depth_m, frame.depth_m)))
     return views
 
 
 def comparison_png(views: Sequence[SensorView]) -> bytes:
     """PNG bytes of the side-by-side panel: one row per sensor, columns image / depth / holes / error."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(len(views), 4, figsize=(16, 3.2 * len(views)), dpi=90, squeeze=False)
+    fig, axes = pyplot().subplots(len(views), 4, figsize=(16, 3.2 * len(views)), dpi=90, squeeze=False)
     surfaces = np.concatenate([v.ideal_depth_m[v.ideal_depth_m > 0] for v in views])
     depth_range = (float(np.percentile(surfaces, 1)), float(np.percentile(surfaces, 99))) if surfaces.size else (0, 1)
     for row, view in zip(axes, views):
@@ -163,8 +157,4 @@ def comparison_png(views: Sequence[SensorView]) -> bytes:
         row[3].set_title(f"error: RMSE {view.stats.rmse_m * 1000:.2f} mm")
         for ax in row:
             ax.set_axis_off()
-    fig.tight_layout()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
-    plt.close(fig)
-    return buffer.getvalue()
+    return figure_png(fig)

@@ -1,0 +1,139 @@
+"""``binsim eval``: run relative-pose methods on a BOP dataset and score every anchor -> instance pair.
+
+For every image and every object with at least two (target) instances, the method gets the
+image, depth, K, the visible masks and the PRENCH anchor; its relative estimate T_aj is scored
+as the absolute pose T_aj @ T_a_gt against T_j_gt with the BOP errors (VSD with the exact
+ray-cast renderer against the test depth, MSSD, MSPD, ADD(S), RE, TE). Records go to a JSONL
+file one scene at a time (:mod:`binsim.records`), so an interrupted run resumes where it
+stopped.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+from binsim.bop.models import DatasetModels
+from binsim.bop.reader import BopScene, scene_ids
+from binsim.executors import make_executor
+from binsim.methods.base import MethodInput, MethodOutput, as_output
+from binsim.methods.registry import get_method
+from binsim.records import RECORDS_FILE, PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
+from binsim.runner.pair_errors import pair_correspondences, pair_errors
+from binsim.runner.problems import image_problems
+
+
+@dataclass(frozen=True)
+class EvalOptions:
+    """What to read and how to score.
+
+    Attributes
+    ----------
+    split : str
+    sensor : str or None
+        BOP sensor suffix of folder and file names (XYZ-IBD: ``xyz``), see ``binsim.bop.reader``.
+    vsd : bool
+        Evaluate VSD (ray casting two depth maps per pair); off for speed or for datasets that
+        BOP scores without VSD.
+    method_options : mapping method name -> mapping option -> value
+        Factory keyword options per method (``get_method(name, **options)``), e.g. a smaller
+        ``n_samples`` for ``prose``; a method not listed gets its defaults. Records do not
+        store the options: keep runs with different options in different output folders.
+    """
+
+    split: str = "test"
+    sensor: str | None = None
+    vsd: bool = True
+    method_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+
+
+def run_method(method, problem: MethodInput, *, name: str, n_instances: int, anchor: int) -> MethodOutput:
+    """A method's validated output; when the method refuses the whole problem (raises
+    ``ValueError``, e.g. too few instances with depth), every pair is recorded as failed with
+    the method's message, so the run goes on and the failure is counted, not hidden."""
+    try:
+        result = method.estimate(problem)
+    except ValueError as err:
+        reason = f"{type(err).__name__}: {err}"
+        return MethodOutput(poses={}, failed={j: reason for j in range(n_instances) if j != anchor})
+    return as_output(result, method=name, n_instances=n_instances, anchor=anchor)
+
+
+def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], options: EvalOptions) -> list[PairRecord]:
+    """Run the methods on every image of one scene; return one record per pair."""
+    models = DatasetModels(Path(dataset))
+    scene = BopScene(Path(dataset), options.split, scene_id, sensor=options.sensor)
+    methods = {name: get_method(name, **options.method_options.get(name, {})) for name in method_names}
+    records = []
+    for im_id in scene.image_ids():
+        obs, entries = image_problems(scene, im_id, models=models)
+        visib = obs.visib_fract
+        for entry in entries:
+            gt_ids = list(entry["gt_ids"])
+            anchor_index = gt_ids.index(entry["anchor"])
+            problem = MethodInput(
+                image=obs.image, depth_m=obs.depth_m, K=obs.K, masks=obs.masks_visib[gt_ids],
+                anchor=anchor_index, gt_poses=obs.poses[gt_ids],
+            )
+            model = models[entry["obj_id"]]
+            for name, method in methods.items():
+                start = time.perf_counter()
+                output = run_method(method, problem, name=name, n_instances=len(gt_ids), anchor=anchor_index)
+                elapsed = time.perf_counter() - start
+                for pair in entry["pairs"]:
+                    j = gt_ids.index(pair["gt_id"])
+                    pose = output.poses.get(j)
+                    precision, ceiling = pair_correspondences(output, j, anchor_index, obs.poses[entry["anchor"]],
+                                                              obs.poses[pair["gt_id"]], model)
+                    records.append(PairRecord(
+                        method=name, scene_id=scene_id, im_id=im_id, obj_id=entry["obj_id"],
+                        anchor=entry["anchor"], gt_id=pair["gt_id"], difficulty=pair["difficulty"],
+                        overlap=pair["overlap"], inst_count=len(gt_ids), im_width_px=int(obs.depth_m.shape[1]),
+                        diameter_m=model.diameter_m, symmetric=bool(model.eval_model.symmetric),
+                        visib_fract=float(visib[pair["gt_id"]]),
+                        errors=pair_errors(pose, obs, entry["anchor"], pair["gt_id"], model, vsd=options.vsd),
+                        pose_abs=None if pose is None else pose @ obs.poses[entry["anchor"]],
+                        confidence=output.confidence.get(j), failed=output.failed.get(j),
+                        time_s=elapsed, timings_s=dict(output.timings_s),
+                        correspondences=precision, covisibility=ceiling,
+                    ))
+    return records
+
+
+def evaluate_dataset(
+    dataset: Path,
+    method_names: Sequence[str],
+    out_dir: Path,
+    *,
+    options: EvalOptions = EvalOptions(),
+    scenes: Iterable[int] | None = None,
+    workers: int = 1,
+    progress: Callable[[int], Any] | None = None,
+) -> list[PairRecord]:
+    """Evaluate methods on (a subset of) the scenes of a dataset; resumable. Returns all records."""
+    for name in method_names:
+        get_method(name, **options.method_options.get(name, {}))  # fail before any work on a bad name or option
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    records_path = out_dir / RECORDS_FILE
+    drop_torn_tail(records_path)
+    done = complete_batches(records_path)
+    wanted = sorted(scenes) if scenes is not None else scene_ids(Path(dataset), options.split)
+    pool = make_executor(workers)
+    try:
+        futures = []
+        for scene_id in wanted:
+            todo = [m for m in method_names if (scene_id, m) not in done]
+            if todo:
+                futures.append((pool.submit(evaluate_scene, str(dataset), scene_id, todo, options), scene_id, todo))
+            elif progress:
+                progress(1)
+        for future, scene_id, todo in futures:
+            append_batch(records_path, future.result(), scene_id=scene_id, methods=todo)
+            if progress:
+                progress(1)
+    finally:
+        pool.shutdown(cancel_futures=True)
+    return [r for r in read_records(records_path) if r.method in method_names and r.scene_id in wanted]
