@@ -12,7 +12,7 @@ masks, and for every anchor -> instance pair, with ground truth:
   "geometry", fused nearest neighbours "coarse", synchronised "sync", what registration
   received "reg_input", its inliers "inliers"): a match (s, t) is right when sample t of
   instance j lies within 0.05 x diameter of where the GT relative pose maps anchor sample s
-  (minimum over the object's symmetries, continuous ones subsampled to at most 64 steps);
+  (minimum over the object's symmetries; ``binsim.eval.correspondences``);
 - "chance": the expected precision of a uniformly random target;
 - "ceiling": the fraction of anchor samples that have any sample of j within 0.05 d of their
   true counterpart (co-visibility: no matcher can be right on the others);
@@ -30,13 +30,13 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import time
 from pathlib import Path
 
 import numpy as np
 
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
+from binsim.eval.correspondences import covisibility_ceiling, right_targets, stage_precision
 from binsim.eval.target_errors import TargetErrors
 from binsim.eval.scoring import summarize
 from binsim.runner.pair_errors import pair_errors
@@ -87,30 +87,10 @@ VARIANTS = {
 }
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")
-MAX_SYMMETRIES = 64
 
 
-def true_distances(samples_a, samples_j, pose_a, pose_j, symmetries):
-    """(W_a, W_j) metres: distance of sample t of j to the GT image of anchor sample s (min over symmetries)."""
-    step = max(1, int(np.ceil(len(symmetries) / MAX_SYMMETRIES)))
-    model_a = (samples_a - pose_a[:3, 3]) @ pose_a[:3, :3]  # anchor samples in model coordinates
-    best = np.full((len(samples_a), len(samples_j)), np.inf)
-    for sym in symmetries[::step]:
-        T = pose_j @ sym
-        mapped = model_a @ T[:3, :3].T + T[:3, 3]
-        np.minimum(best, np.linalg.norm(mapped[:, None] - samples_j[None], axis=2), out=best)
-    return best
-
-
-def precision(dist, corr, tol):
-    """Fraction of matches (source, target) within ``tol``; None without matches."""
-    if corr is None or len(corr) == 0:
-        return None
-    return float(np.mean(dist[corr.source, corr.target] < tol))
-
-
-def pair_stages(est, j, dist, tol, threshold):
-    """Per-stage figures of pair (anchor, j) from PROSE's diagnostics."""
+def pair_stages(est, j, samples_args, diameter_m, threshold_m):
+    """Per-stage figures of pair (anchor, j) from PROSE's diagnostics (binsim.eval.correspondences)."""
     d = est.diagnostics
     modal = d.modality_matches.get(j, {})
     stages = {
@@ -121,14 +101,15 @@ def pair_stages(est, j, dist, tol, threshold):
         "reg_input": d.registration_input.get(j),
         "inliers": d.registration_inliers.get(j),
     }
-    row = {name: precision(dist, corr, tol) for name, corr in stages.items()}
-    within = dist < tol
-    row["chance"] = float(within.mean())
-    row["ceiling"] = float(within.any(axis=1).mean())
-    reg = stages["reg_input"]
-    if reg is not None and len(reg):
-        gt_inliers = int(np.count_nonzero(dist[reg.source, reg.target] < threshold))
-        row["gt_wins"] = gt_inliers > len(stages["inliers"] or ())
+    right = right_targets(*samples_args, tol_m=0.05 * diameter_m)
+    pairs = {name: np.stack([c.source, c.target], axis=1) for name, c in stages.items() if c is not None}
+    row = {name: (None if name not in pairs or not len(pairs[name])
+                  else stage_precision(right, pairs[name]).precision) for name in stages}
+    row["chance"] = float(right.mean())
+    row["ceiling"] = covisibility_ceiling(right)
+    if len(pairs.get("reg_input", ())):
+        gt_inliers = stage_precision(right_targets(*samples_args, tol_m=threshold_m), pairs["reg_input"])
+        row["gt_wins"] = gt_inliers.precision * gt_inliers.matches > len(stages["inliers"] or ())
     return row
 
 
@@ -176,9 +157,9 @@ def pair_results(est, entry, gt_ids, obs, model, config, vsd, scene_id, im_id, m
         row = {"scene_id": scene_id, "im_id": im_id, "gt_id": pair["gt_id"], "inst_count": len(gt_ids),
                "difficulty": pair["difficulty"]}
         if j in d.samples and anchor in d.samples:
-            dist = true_distances(d.samples[anchor], d.samples[j], obs.poses[entry["anchor"]],
-                                  obs.poses[pair["gt_id"]], model.eval_model.symmetries)
-            row.update(pair_stages(est, j, dist, 0.05 * model.diameter_m, config.ransac_threshold))
+            samples_args = (d.samples[anchor], d.samples[j], obs.poses[entry["anchor"]], obs.poses[pair["gt_id"]],
+                            model.eval_model.symmetries)
+            row.update(pair_stages(est, j, samples_args, model.diameter_m, config.ransac_threshold))
         pose = est.pose(j) if any(p.instance == j for p in est.poses) else None
         errors = pair_errors(pose, obs, entry["anchor"], pair["gt_id"], model, vsd=vsd)
         row["re_deg"] = errors.re_deg if errors.estimated else None

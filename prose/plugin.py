@@ -64,13 +64,15 @@ def stage_matches(diagnostics: Any) -> dict[int, dict[str, np.ndarray]]:
 
     Stages in pipeline order, each present only when the configuration ran it: ``appearance``
     and ``geometry`` (single-modality nearest neighbours, fused mode), ``coarse`` (Pi^0),
-    ``sync`` (Pi), ``ransac_inliers`` (inliers of the final pose).
+    ``sync`` (Pi), ``registration_input`` (what registration received: Pi or Pi^0, with late
+    fusion joined by the single-modality matches), ``ransac_inliers`` (inliers of the final pose).
     """
     found: list[tuple[str, dict]] = [
         (modality, {j: by[modality] for j, by in diagnostics.modality_matches.items() if modality in by})
         for modality in ("appearance", "geometry")
     ]
     found += [("coarse", diagnostics.coarse), ("sync", diagnostics.refined),
+              ("registration_input", diagnostics.registration_input),
               ("ransac_inliers", diagnostics.registration_inliers)]
     out: dict[int, dict[str, np.ndarray]] = {}
     for stage, by_instance in found:
