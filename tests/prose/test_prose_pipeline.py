@@ -230,7 +230,7 @@ def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
             assert len(reg) == len(d.coarse[j]) * config.match_candidates
         if config.match_union:
             pairs = set(zip(reg.source.tolist(), reg.target.tolist()))
-            for corr in (d.coarse[j], *d.modality_matches[j].values()):
+            for corr in (d.refined[j] if config.sync else d.coarse[j], *d.modality_matches[j].values()):
                 assert set(zip(corr.source.tolist(), corr.target.tolist())) <= pairs
     assert d.crop_angles_rad[a.anchor] == 0.0
     assert set(d.crop_angles_rad.values()) <= {2 * np.pi * r / config.appearance_rotations for r in range(8)}

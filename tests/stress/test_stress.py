@@ -48,8 +48,8 @@ def test_correspondence_precision_per_stage_is_pooled_per_instance_count(tiny_ru
     assert set(by_count) == {"prose-coarse", "prose"}
     # pipeline order; prose-coarse runs no synchronisation
     stages = lambda method: [f["stage"] for f in by_count[method]["3"]["stages"]]  # noqa: E731
-    assert stages("prose") == ["appearance", "geometry", "coarse", "sync", "ransac_inliers"]
-    assert stages("prose-coarse") == ["appearance", "geometry", "coarse", "ransac_inliers"]
+    assert stages("prose") == ["appearance", "geometry", "coarse", "sync", "registration_input", "ransac_inliers"]
+    assert stages("prose-coarse") == ["appearance", "geometry", "coarse", "registration_input", "ransac_inliers"]
     for figures in by_count["prose"]["3"]["stages"]:
         assert figures["pairs"] == 4 and 0.0 <= figures["chance"] <= 1.0 and 0.0 <= figures["precision"] <= 1.0
     assert 0.0 < by_count["prose"]["3"]["covisibility"] <= 1.0
