@@ -1,7 +1,8 @@
-# The README's main job: a short sweep (a few minutes on 2 cores) — textured juice cartons of
-# scenarios/quick.yaml at 3 and 5 instances, two scenes each, PROSE with the paper's settings
-# against its coarse-only variant (no synchronisation). Prints the results table and writes
-# report.html with the plots and qualitative figures.
+# The README's main job: a short sweep (a few minutes on 2 cores) — busy-label juice cartons of
+# scenarios/quick.yaml at 3 and 5 instances, two scenes each: PROSE with its measured defaults,
+# its coarse-only variant (no synchronisation) and the paper-faithful configuration side by side
+# (docs/prose_accuracy.md). Prints the results table and writes report.html with the plots and
+# qualitative figures.
 name: demo
 base: quick.yaml
 seed: 0
@@ -12,5 +13,6 @@ axes:
 methods:
   - name: prose-coarse
   - name: prose
+  - name: prose-paper
 qualitative: {pairs: 3}
 gain: {before: prose-coarse, after: prose}   # sync gain: AR(prose) - AR(prose-coarse) per pair
