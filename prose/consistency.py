@@ -61,7 +61,9 @@ def triangle_scores(graph: np.ndarray) -> np.ndarray:
     return np.einsum("ij,ij->i", adjacency @ adjacency, adjacency, dtype=np.float64)
 
 
-def grow_clique(graph: np.ndarray, seed: int, max_size: int) -> np.ndarray:
+def grow_clique(
+    graph: np.ndarray, seed: int, max_size: int, *, scores: np.ndarray | None = None, max_candidates: int = 256
+) -> np.ndarray:
     """Greedy clique containing ``seed``: repeatedly add the candidate with most compatible candidates.
 
     The candidates are the vertices compatible with every member so far; the one with the
@@ -76,6 +78,11 @@ def grow_clique(graph: np.ndarray, seed: int, max_size: int) -> np.ndarray:
         Start vertex.
     max_size : int
         Largest clique returned.
+    scores : (m,) float64, optional
+        Priority of the vertices (:func:`triangle_scores`); with it only the ``max_candidates``
+        best-scored neighbours of the seed are considered, which bounds the cost on the dense
+        graphs of compact parts (each step is quadratic in the candidates).
+    max_candidates : int, optional
 
     Returns
     -------
@@ -84,6 +91,9 @@ def grow_clique(graph: np.ndarray, seed: int, max_size: int) -> np.ndarray:
     """
     members = [seed]
     candidates = np.flatnonzero(graph[seed])
+    if scores is not None and candidates.size > max_candidates:
+        keep = np.argsort(-scores[candidates], kind="stable")[:max_candidates]
+        candidates = np.sort(candidates[keep])
     while candidates.size and len(members) < max_size:
         degree = graph[np.ix_(candidates, candidates)].sum(axis=1)
         best = int(candidates[int(np.argmax(degree))])
@@ -125,10 +135,11 @@ def consistent_registration(
     if m < 3:
         raise ValueError(f"consistent_registration needs at least 3 correspondences; got {m}")
     graph = compatibility(src, dst, tolerance)
-    seeds = np.argsort(-triangle_scores(graph), kind="stable")[: min(n_seeds, m)]
+    scores = triangle_scores(graph)
+    seeds = np.argsort(-scores, kind="stable")[: min(n_seeds, m)]
     best_T, best_count, tried = np.eye(4), -1, 0
     for seed in seeds:
-        clique = grow_clique(graph, int(seed), max_clique)
+        clique = grow_clique(graph, int(seed), max_clique, scores=scores)
         if clique.shape[0] < 3:
             continue
         T = kabsch(src[clique], dst[clique])

@@ -53,6 +53,10 @@ def test_grow_clique_returns_mutually_compatible_members():
     assert clique[0] == 5 and len(set(clique.tolist())) == len(clique)
     sub = graph[np.ix_(clique, clique)]
     assert sub[~np.eye(len(clique), dtype=bool)].all()
+    scores = np.arange(60, dtype=float)  # prefer high indices
+    bounded = grow_clique(graph, 5, 10, scores=scores, max_candidates=4)
+    neighbours = np.flatnonzero(graph[5])
+    assert set(bounded[1:].tolist()) <= set(neighbours[-4:].tolist())
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
