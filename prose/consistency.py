@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .registration import RansacResult, kabsch, refit_on_inliers
+from .registration import RansacResult, inlier_mask, kabsch, refit_on_inliers
 
 
 def compatibility(src: np.ndarray, dst: np.ndarray, tolerance: float) -> np.ndarray:
@@ -143,8 +143,7 @@ def consistent_registration(
         if clique.shape[0] < 3:
             continue
         T = kabsch(src[clique], dst[clique])
-        residual = src @ T[:3, :3].T + T[:3, 3] - dst
-        count = int(np.count_nonzero(np.einsum("ij,ij->i", residual, residual) < threshold**2))
+        count = int(np.count_nonzero(inlier_mask(T, src, dst, threshold)))
         tried += 1
         if count > best_count:
             best_T, best_count = T, count

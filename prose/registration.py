@@ -200,10 +200,10 @@ def refit_on_inliers(T: np.ndarray, src: np.ndarray, dst: np.ndarray, threshold:
     T : (4, 4) float64
     inliers : (m,) bool
     """
-    inliers = _inliers(T, src, dst, threshold)
+    inliers = inlier_mask(T, src, dst, threshold)
     if np.count_nonzero(inliers) >= 3:
         refit = kabsch(src[inliers], dst[inliers])
-        refit_inliers = _inliers(refit, src, dst, threshold)
+        refit_inliers = inlier_mask(refit, src, dst, threshold)
         if np.count_nonzero(refit_inliers) >= np.count_nonzero(inliers):
             T, inliers = refit, refit_inliers
     return T, inliers
@@ -227,7 +227,7 @@ def _squared_residuals(point_terms: np.ndarray, R: np.ndarray, t: np.ndarray) ->
     return point_terms @ hyp.T
 
 
-def _inliers(T: np.ndarray, src: np.ndarray, dst: np.ndarray, threshold: float) -> np.ndarray:
+def inlier_mask(T: np.ndarray, src: np.ndarray, dst: np.ndarray, threshold: float) -> np.ndarray:
     """Correspondences with ``||T src - dst|| < threshold``, (m,) bool."""
     residual = src @ T[:3, :3].T + T[:3, 3] - dst
     return np.einsum("ij,ij->i", residual, residual) < threshold**2
@@ -283,7 +283,7 @@ def ransac_open3d(
         reg.RANSACConvergenceCriteria(max_iterations, confidence),
     )
     T = np.asarray(result.transformation, dtype=np.float64).copy()
-    return RansacResult(T=T, inliers=_inliers(T, src, dst, threshold), iterations=max_iterations)
+    return RansacResult(T=T, inliers=inlier_mask(T, src, dst, threshold), iterations=max_iterations)
 
 
 def icp(
