@@ -23,7 +23,6 @@ from assets_procedural.geometry import (
     revolve,
     sector_angles,
     sector_cell,
-    transformed,
 )
 from assets_procedural.materials import metal_material
 from assets_procedural.params import ParamSpec

@@ -38,7 +38,6 @@ from assets_procedural.geometry import (
     rotational_symmetries,
     sector_angles,
     sector_cell,
-    transformed,
 )
 from assets_procedural.materials import metal_material
 from assets_procedural.params import ParamSpec
