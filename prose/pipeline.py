@@ -499,9 +499,22 @@ class ProseEstimator:
         Returns
         -------
         Estimate
+
+        Raises
+        ------
+        ValueError
+            When ``config`` differs from this estimator's in a feature setting
+            (:data:`prose.config.FEATURE_FIELDS`): the features would not be the ones it describes.
         """
+        config = config or self.config
+        mine, theirs = self.config.feature_settings(), config.feature_settings()
+        differing = sorted(k for k in mine if mine[k] != theirs[k])
+        if differing:
+            raise ValueError(
+                f"config must share the feature settings the frame was computed with; differs in {differing}"
+            )
         result = relative_poses(
-            frame.samples, frame.features, frame.anchor, config or self.config, clouds=frame.clouds,
+            frame.samples, frame.features, frame.anchor, config, clouds=frame.clouds,
             modality_features=frame.modality_features,
         )
         timings = {**frame.timings, **result.timings}

@@ -264,3 +264,17 @@ def test_icp_option_runs_on_the_full_clouds(synth):
     for p in est.poses:
         re, te = synth.pose_error(p.T, poses[0], poses[p.instance])
         assert re < 1.0 and te < 0.001
+
+
+def test_estimate_from_features_reuses_features_and_refuses_other_feature_settings(synth, tiny_vit_path):
+    _, obs = _scene(synth, n=3, seed=2)
+    config = _fast_config(tiny_vit_path, sync=False)
+    estimator = prose.ProseEstimator(config)
+    frame = estimator.frame_features(obs)
+    other = _fast_config(tiny_vit_path, sync=False, match_candidates=3)
+    direct = prose.ProseEstimator(other).estimate(obs)
+    reused = estimator.estimate_from_features(frame, other)
+    for a, b in zip(direct.poses, reused.poses):
+        np.testing.assert_array_equal(a.T, b.T)
+    with pytest.raises(ValueError, match=r"differs in \['appearance_rotations'\]"):
+        estimator.estimate_from_features(frame, _fast_config(tiny_vit_path, appearance_rotations=2))
