@@ -60,14 +60,12 @@ VARIANTS = {
     "+consistent-coarse": {**PAPER, "sync": False, "registration": "consistent"},
     "default-coarse": {"sync": False},
     "default": {},
-    "default-top5-coarse": {"sync": False, "match_candidates": 5},
     "default-geometry-coarse": {"sync": False, "features": "geometry"},
     "default-appearance-coarse": {"sync": False, "features": "appearance"},
     "default-consistent-coarse": {"sync": False, "registration": "consistent"},
     "default-consistent5mm-coarse": {"sync": False, "registration": "consistent", "consistency_tolerance": 0.005},
     "default-top3-consistent5mm-coarse": {"sync": False, "match_candidates": 3, "registration": "consistent",
                                           "consistency_tolerance": 0.005},
-    "default-top3-coarse": {"sync": False, "match_candidates": 3},
     "default-union-coarse": {"sync": False, "match_union": True},
     "default-rot4-coarse": {"sync": False, "appearance_rotations": 4},
     "default-union-block6-coarse": {"sync": False, "match_union": True, "vit_block": 6},
@@ -82,8 +80,6 @@ VARIANTS = {
     "default-union-sync-threshold": {"match_union": True, "sync_readout": "threshold"},
     "default-sync-top": {"sync_readout": "top"},
     "default-sync-threshold": {"sync_readout": "threshold"},
-    "default-sync-top-consistent5mm": {"sync_readout": "top", "registration": "consistent",
-                                       "consistency_tolerance": 0.005},
 }
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")

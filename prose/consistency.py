@@ -7,9 +7,10 @@ they are a few per cent of all matches — the regime where 3-point RANSAC canno
 (it needs w^3 of its samples to be clean). The search here follows the seed-and-grow idea of
 spectral / second-order consistency methods (Leordeanu & Hebert 2005; SC^2-PCR, Chen et al.
 2022; TEASER++'s maximum clique, Yang et al. 2020): the correspondences that close most
-triangles of the compatibility graph are taken as seeds, each grows greedily into a clique of mutually compatible matches, every
-clique gives one Kabsch hypothesis, and the hypothesis with most inliers over all matches
-wins (then a least-squares refit on its inliers, as in :func:`prose.registration.ransac`).
+triangles of the compatibility graph are taken as seeds, each grows greedily into a clique of
+mutually compatible matches, every clique gives one Kabsch hypothesis, and the hypothesis with
+most inliers over all matches wins (then a least-squares refit on its inliers, as in
+:func:`prose.registration.ransac`).
 """
 
 from __future__ import annotations

@@ -35,6 +35,10 @@ class Correspondences:
     def __len__(self) -> int:
         return self.source.shape[0]
 
+    def subset(self, keep: np.ndarray) -> "Correspondences":
+        """The matches selected by ``keep`` ((m,) bool or int indices), in their order."""
+        return Correspondences(self.source[keep], self.target[keep], self.score[keep])
+
 
 def block_offsets(sizes: Sequence[int]) -> np.ndarray:
     """Start row of every instance block in the stacked matrices, plus the total.
@@ -174,7 +178,9 @@ def top_k_candidates(features_i: np.ndarray, features_j: np.ndarray, k: int) -> 
 READOUTS = ("argmax", "threshold", "top")
 
 
-def read_out(block: np.ndarray, rule: str = "argmax", *, threshold: float = 0.5, fraction: float = 0.25) -> Correspondences:
+def read_out(
+    block: np.ndarray, rule: str = "argmax", *, threshold: float = 0.5, fraction: float = 0.25
+) -> Correspondences:
     """Correspondences from a synchronised block C*_ij.
 
     Parameters
@@ -205,7 +211,7 @@ def read_out(block: np.ndarray, rule: str = "argmax", *, threshold: float = 0.5,
         count = min(len(best), max(3, int(np.ceil(fraction * block.shape[0]))))
         keep = np.zeros(len(best), dtype=bool)
         keep[np.argsort(-best.score, kind="stable")[:count]] = True
-    return Correspondences(best.source[keep], best.target[keep], best.score[keep])
+    return best.subset(keep)
 
 
 def union(*sets: Correspondences) -> Correspondences:

@@ -24,7 +24,6 @@ from .features.geometry import FpfhParams, OnnxPointDescriptor, fpfh, object_siz
 from .features.vit_model import default_vit
 from .lift import InstanceCloud, lift_instance
 from .matching import (
-    Correspondences,
     block_offsets,
     nearest_neighbours,
     read_out,
@@ -301,7 +300,7 @@ def relative_poses(
         if config.icp:
             T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance, max_iterations=config.icp_iterations)
         iterations[j] = result.iterations
-        inliers[j] = Correspondences(corr.source[result.inliers], corr.target[result.inliers], corr.score[result.inliers])
+        inliers[j] = corr.subset(result.inliers)
         poses.append(RelativePose(j, T, result.n_inliers, len(corr), result.inlier_ratio))
     timings["registration"] = time.perf_counter() - t0
 
@@ -555,9 +554,13 @@ class ProseEstimator:
         c = self.config
         angles_rad = tuple(2.0 * np.pi * r / c.appearance_rotations for r in range(c.appearance_rotations))
         vit = self.appearance_model()
-        rotated = dict(zip(ids, vit(obs.image, [obs.masks[i] for i in ids], [pixels[i] for i in ids], angles_rad)))
-        best = {i: 0 if i == anchor else best_rotation(rotated[anchor][0], rotated[i]) for i in ids}
-        return {i: rotated[i][best[i]] for i in ids}, {i: angles_rad[best[i]] for i in ids}
+        reference = vit(obs.image, [obs.masks[anchor]], [pixels[anchor]])[0][0]  # the anchor stays upright
+        others = [i for i in ids if i != anchor]
+        crops = vit(obs.image, [obs.masks[i] for i in others], [pixels[i] for i in others], angles_rad)
+        rotated = dict(zip(others, crops))
+        best = {i: best_rotation(reference, rotated[i]) for i in others}
+        features = {i: reference if i == anchor else rotated[i][best[i]] for i in ids}
+        return features, {i: 0.0 if i == anchor else angles_rad[best[i]] for i in ids}
 
     def _geometry(self, clouds: Mapping[int, InstanceCloud]) -> dict[int, np.ndarray]:
         """Geometric descriptors of every point of every instance, (n_i, G) float32 each."""

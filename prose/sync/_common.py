@@ -30,3 +30,12 @@ def ridge_inverse(gram: np.ndarray, ridge: float) -> np.ndarray:
         raise np.linalg.LinAlgError(f"ridge Gram matrix is not positive definite (LAPACK info {info})")
     upper = np.triu(inverse)
     return (upper + np.triu(upper, 1).T).astype(np.float32)
+
+
+def adapt_penalty(mu: float, primal_residual: float, dual_residual: float) -> float:
+    """MatchALS's penalty rule: double mu when r_p > 10 r_d, halve it when r_d > 10 r_p."""
+    if primal_residual > 10 * dual_residual:
+        return 2.0 * mu
+    if dual_residual > 10 * primal_residual:
+        return mu / 2.0
+    return mu

@@ -43,7 +43,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..matching import Correspondences, row_argmax
-from ._common import ridge_inverse, symmetrised
+from ._common import adapt_penalty, ridge_inverse, symmetrised
 
 
 @dataclass(frozen=True)
@@ -203,10 +203,7 @@ def synchronise_dense(
         if r_p < tol and r_d < tol:
             converged = True
             break
-        if r_p > 10 * r_d:
-            mu *= 2.0
-        elif r_d > 10 * r_p:
-            mu /= 2.0
+        mu = adapt_penalty(mu, r_p, r_d)
 
     return DenseSyncResult(
         A=A,

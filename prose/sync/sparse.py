@@ -30,7 +30,7 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from . import _kernels
-from ._common import ridge_inverse, symmetrised
+from ._common import adapt_penalty, ridge_inverse, symmetrised
 from .candidates import DIAGONAL, OTHER_BLOCK, OWN_BLOCK, candidate_pattern
 from ..matching import Correspondences, row_argmax
 
@@ -157,10 +157,7 @@ def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng
         if r_p < tol and r_d < tol:
             converged = True
             break
-        if r_p > 10 * r_d:
-            mu *= 2.0
-        elif r_d > 10 * r_p:
-            mu /= 2.0
+        mu = adapt_penalty(mu, r_p, r_d)
 
     c = np.clip(0.5 * (x_prev + x_prev[transpose]), 0.0, 1.0)
     keep = pattern.kind == OTHER_BLOCK

@@ -203,7 +203,7 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     assert (paper.sync_readout, paper.registration) == ("argmax", "ransac")
     assert prose.ProseConfig.paper(n_samples=50).n_samples == 50
     changed = {k for k, v in c.to_dict().items() if paper.to_dict()[k] != v}
-    assert changed == set(PAPER_SETTINGS) - {k for k, v in PAPER_SETTINGS.items() if getattr(c, k) == v}
+    assert changed == {"fusion", "appearance_rotations", "match_union", "vit_block"} and changed <= set(PAPER_SETTINGS)
 
 
 @pytest.mark.parametrize("options", [
