@@ -14,6 +14,7 @@ from .sync import SOLVERS as SYNC_SOLVERS
 GEOMETRY_DESCRIPTORS = ("fpfh", "onnx")
 RANSAC_BACKENDS = ("numpy", "open3d")
 REGISTRATIONS = ("ransac", "consistent")
+VERIFICATIONS = ("inliers", "view")
 
 #: The fields that :meth:`prose.pipeline.ProseEstimator.frame_features` reads: two configs
 #: equal on them give the same features, so matching and registration options can be
@@ -154,6 +155,19 @@ class ProseConfig:
         ``ransac_iterations`` hypotheses.
     ransac_batch_size : int
         Hypotheses per vectorised batch (numpy backend).
+    ransac_local_refits : int
+        Best hypotheses per batch polished by iterated least squares on their inliers
+        (LO-RANSAC, :func:`prose.registration.local_optimisation`; numpy backend); 0 = the
+        paper's plain RANSAC.
+    verification : {"inliers", "view"}
+        How the pose is chosen among RANSAC's hypotheses: most feature inliers (the paper),
+        or best agreement with the frame's depth and masks
+        (:func:`prose.verification.pair_agreement`) among the ``verification_hypotheses``
+        most-supported distinct poses (numpy RANSAC only).
+    verification_hypotheses : int
+        Distinct hypotheses kept for verification.
+    verification_tolerance : float
+        Depth agreement band of the verification, metres.
     icp : bool
         Refine each pose with point-to-point ICP on the full clouds (off = paper).
     icp_max_distance : float
@@ -208,6 +222,10 @@ class ProseConfig:
     ransac_iterations: int = 100_000
     ransac_confidence: float = 0.999
     ransac_batch_size: int = 1000
+    ransac_local_refits: int = 0
+    verification: str = "inliers"
+    verification_hypotheses: int = 32
+    verification_tolerance: float = 0.01
     icp: bool = False
     icp_max_distance: float = 0.005
     icp_iterations: int = 30
@@ -275,6 +293,15 @@ class ProseConfig:
         if self.ransac_confidence > 1:
             raise ValueError(f"{p}ransac_confidence must be in (0, 1]; got {self.ransac_confidence!r}")
         check_int(p + "ransac_batch_size", self.ransac_batch_size, minimum=1)
+        check_int(p + "ransac_local_refits", self.ransac_local_refits, minimum=0)
+        check_choice(p + "verification", self.verification, VERIFICATIONS)
+        check_int(p + "verification_hypotheses", self.verification_hypotheses, minimum=1)
+        check_positive(p + "verification_tolerance", self.verification_tolerance)
+        if self.verification == "view" and (self.registration, self.ransac_backend) != ("ransac", "numpy"):
+            raise ValueError(
+                f"{p}verification='view' needs registration='ransac' with ransac_backend='numpy'; got "
+                f"registration={self.registration!r}, ransac_backend={self.ransac_backend!r}"
+            )
         check_positive(p + "icp_max_distance", self.icp_max_distance)
         check_int(p + "icp_iterations", self.icp_iterations, minimum=1)
         check_int(p + "seed", self.seed, minimum=0)

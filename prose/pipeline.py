@@ -9,6 +9,7 @@ camera frame, ``X_j ≈ T X_a`` (4x4 float64, metres).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,9 +33,10 @@ from .matching import (
     union,
 )
 from .observation import Observation, choose_anchor
-from .registration import icp, ransac, ransac_open3d
+from .registration import RansacResult, icp, ransac, ransac_open3d
 from .sampling import farthest_point_sampling
 from .sync import SyncResult, synchronise
+from .verification import FrameView, pair_agreement, verified_ransac
 
 
 @dataclass(frozen=True)
@@ -141,6 +143,8 @@ class FrameFeatures:
         Each modality alone (fused mode only; for diagnostics).
     crop_angles_rad : dict of int -> float
         Crop rotation chosen per instance.
+    view : FrameView
+        Depth, K and instance labels of the frame (for ``verification = "view"``).
     failed : tuple of Failure
         Instances without enough depth.
     timings : dict of str -> float
@@ -154,6 +158,7 @@ class FrameFeatures:
     features: dict
     modality_features: dict
     crop_angles_rad: dict
+    view: FrameView
     failed: tuple
     timings: dict
 
@@ -213,6 +218,7 @@ def relative_poses(
     *,
     clouds: Mapping[int, np.ndarray] | None = None,
     modality_features: Mapping[str, Mapping[int, np.ndarray]] | None = None,
+    view: FrameView | None = None,
 ) -> Estimate:
     """Correspondences, synchronisation and registration for sampled, featured instances.
 
@@ -229,8 +235,11 @@ def relative_poses(
     clouds : dict of int -> (n_i, 3) float64, optional
         Full instance clouds for ICP (required when ``config.icp``).
     modality_features : dict of str -> dict of int -> (W_i, D) float32, optional
-        Single-modality features (e.g. "appearance", "geometry"), only for the
-        per-modality matches of the diagnostics.
+        Single-modality features (e.g. "appearance", "geometry"): their matches for the
+        diagnostics and, with ``match_union``, for registration.
+    view : FrameView, optional
+        The frame, required when ``config.verification == "view"`` (instance indices = the
+        keys of ``samples``).
 
     Returns
     -------
@@ -240,6 +249,8 @@ def relative_poses(
     _check_solver_inputs(samples, features, anchor)
     if config.icp and (clouds is None or not set(samples) <= set(clouds)):
         raise ValueError("clouds must hold the full cloud of every instance when config.icp is True")
+    if config.verification == "view" and view is None:
+        raise ValueError("view must be given when config.verification is 'view'")
     instances = tuple(sorted(samples))
     others = [j for j in instances if j != anchor]
     timings: dict[str, float] = {}
@@ -295,7 +306,13 @@ def relative_poses(
         if len(corr) < 3:
             failed.append(Failure(j, f"too few correspondences with the anchor for RANSAC: {len(corr)} < 3"))
             continue
-        result = _register(samples[anchor][corr.source], samples[j][corr.target], j, config)
+        verify = None
+        if config.verification == "view":
+            verify = functools.partial(
+                pair_agreement, source_points=samples[anchor], target_points=samples[j], source=anchor, target=j,
+                view=view, tolerance_m=config.verification_tolerance,
+            )
+        result = _register(samples[anchor][corr.source], samples[j][corr.target], j, config, verify)
         T = result.T
         if config.icp:
             T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance, max_iterations=config.icp_iterations)
@@ -335,8 +352,12 @@ def _check_solver_inputs(samples, features, anchor) -> None:
             raise ValueError(f"features[{i}] must have shape ({pts.shape[0]}, F); got {feats.shape}")
 
 
-def _register(src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConfig):
-    """The configured registration; the numpy RANSAC is seeded per (seed, instance)."""
+def _register(src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConfig, verify=None) -> RansacResult:
+    """The configured registration; the numpy RANSAC is seeded per (seed, instance).
+
+    ``verify`` (hypotheses (b, 4, 4) -> scores (b,)) picks the pose among RANSAC's result
+    and its pool of distinct hypotheses (ties: the RANSAC result).
+    """
     if config.registration == "consistent":
         return consistent_registration(
             src,
@@ -350,8 +371,11 @@ def _register(src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConf
     )
     if config.ransac_backend == "open3d":
         return ransac_open3d(src, dst, seed=config.seed, **options)
+    options.update(batch_size=config.ransac_batch_size, local_refits=config.ransac_local_refits)
     rng = np.random.default_rng([config.seed, 1, instance])
-    return ransac(src, dst, batch_size=config.ransac_batch_size, rng=rng, **options)
+    if verify is None:
+        return ransac(src, dst, rng=rng, **options)
+    return verified_ransac(src, dst, verify, hypotheses=config.verification_hypotheses, rng=rng, **options)
 
 
 class ProseEstimator:
@@ -481,6 +505,7 @@ class ProseEstimator:
             features=features,
             modality_features=modality_features,
             crop_angles_rad=angles,
+            view=FrameView.from_masks(obs.depth, obs.K, obs.masks),
             failed=tuple(failed),
             timings=timings,
         )
@@ -514,7 +539,7 @@ class ProseEstimator:
             )
         result = relative_poses(
             frame.samples, frame.features, frame.anchor, config, clouds=frame.clouds,
-            modality_features=frame.modality_features,
+            modality_features=frame.modality_features, view=frame.view,
         )
         timings = {**frame.timings, **result.timings}
         timings["total"] = timings.pop("features_total") + sum(result.timings.values())

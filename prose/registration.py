@@ -39,13 +39,18 @@ class RansacResult:
         return self.n_inliers / self.inliers.shape[0] if self.inliers.shape[0] else 0.0
 
 
-def kabsch_batch(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def kabsch_batch(
+    src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Least-squares rigid transforms for a batch of point sets (Kabsch / Umeyama, no scale).
 
     Parameters
     ----------
     src, dst : (b, m, 3) float64
         Corresponding points, m >= 3 (metres).
+    weights : (b, m) float64, optional
+        Non-negative weight per correspondence (e.g. a 0/1 inlier mask; at least 3 positive
+        per set); uniform when omitted.
 
     Returns
     -------
@@ -54,9 +59,15 @@ def kabsch_batch(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarr
     t : (b, 3) float64
         Translations, ``dst ≈ src @ R^T + t``.
     """
-    mu_s = src.mean(axis=1)
-    mu_d = dst.mean(axis=1)
-    H = np.einsum("bmi,bmj->bij", src - mu_s[:, None], dst - mu_d[:, None])
+    if weights is None:
+        mu_s = src.mean(axis=1)
+        mu_d = dst.mean(axis=1)
+        H = np.einsum("bmi,bmj->bij", src - mu_s[:, None], dst - mu_d[:, None])
+    else:
+        w = weights / weights.sum(axis=1, keepdims=True)
+        mu_s = np.einsum("bm,bmi->bi", w, src)
+        mu_d = np.einsum("bm,bmi->bi", w, dst)
+        H = np.einsum("bm,bmi,bmj->bij", w, src - mu_s[:, None], dst - mu_d[:, None])
     U, _, Vt = np.linalg.svd(H)
     sign = np.sign(np.linalg.det(np.einsum("bij,bjk->bik", U, Vt)))
     sign[sign == 0] = 1.0
@@ -126,6 +137,8 @@ def ransac(
     max_iterations: int = 100_000,
     confidence: float = 0.999,
     batch_size: int = 1000,
+    local_refits: int = 0,
+    pool: "HypothesisPool | None" = None,
     rng: np.random.Generator,
 ) -> RansacResult:
     """Correspondence RANSAC with batched 3-point Kabsch hypotheses.
@@ -133,12 +146,15 @@ def ransac(
     Hypotheses are drawn in batches of ``batch_size`` triplets of distinct
     correspondences, solved with :func:`kabsch_batch` and scored by the number of
     correspondences with ``||R src + t - dst|| < threshold``; the best (first on ties)
-    is kept. After each batch the run stops early once the iterations done reach
-    :func:`required_iterations` for the best inlier ratio so far and ``confidence``
-    (as Open3D does); ``confidence = 1.0`` runs exactly ``max_iterations`` hypotheses,
-    the paper's fixed 100k. Finally the pose is refitted by least squares on the
-    inliers of the best hypothesis, kept if it has at least as many inliers.
-    Same inputs and same ``rng`` state -> identical output.
+    is kept. With ``local_refits`` = L > 0, the L best hypotheses of every batch are
+    first polished by :func:`local_optimisation` (LO-RANSAC): a pose from three noisy
+    right matches often explains only part of the true inliers, and the refit on its
+    inliers is what reaches the right pose's count. After each batch the run stops early
+    once the iterations done reach :func:`required_iterations` for the best inlier ratio
+    so far and ``confidence`` (as Open3D does); ``confidence = 1.0`` runs exactly
+    ``max_iterations`` hypotheses, the paper's fixed 100k. Finally the pose is refitted
+    by least squares on the inliers of the best hypothesis, kept if it has at least as
+    many inliers. Same inputs and same ``rng`` state -> identical output.
 
     Parameters
     ----------
@@ -152,6 +168,12 @@ def ransac(
         Early-stop confidence in (0, 1]; 1.0 disables early stopping.
     batch_size : int, optional
         Hypotheses per vectorised batch.
+    local_refits : int, optional
+        Hypotheses per batch polished by :func:`local_optimisation` (0 = plain RANSAC,
+        the paper's).
+    pool : HypothesisPool, optional
+        Receives the :data:`POOL_OFFERS_PER_BATCH` most-supported hypotheses of every batch
+        (after the local refits), for verification by other evidence than inliers.
     rng : numpy.random.Generator
         Source of the samples.
 
@@ -173,6 +195,17 @@ def ransac(
         idx = _sample_triplets(m, count, rng)
         R, t = kabsch_batch(src_c[idx], dst_c[idx])
         scores = np.count_nonzero(_squared_residuals(point_terms, R, t) < threshold**2, axis=0)
+        if local_refits:
+            polish = np.sort(np.argsort(-scores, kind="stable")[:local_refits])
+            R[polish], t[polish], scores[polish] = local_optimisation(
+                R[polish], t[polish], point_terms, src_c, dst_c, threshold
+            )
+        if pool is not None:
+            offered = np.argsort(-scores, kind="stable")[:POOL_OFFERS_PER_BATCH]
+            T_batch = np.tile(np.eye(4), (len(offered), 1, 1))
+            T_batch[:, :3, :3] = R[offered]
+            T_batch[:, :3, 3] = t[offered] + dst_mean - R[offered] @ src_mean
+            pool.offer(T_batch, scores[offered])
         top = int(np.argmax(scores))
         if scores[top] > best_count:
             best_count, best_R, best_t = int(scores[top]), R[top], t[top]
@@ -181,6 +214,123 @@ def ransac(
             break
     T, inliers = refit_on_inliers(to_matrix(best_R, best_t + dst_mean - best_R @ src_mean), src, dst, threshold)
     return RansacResult(T=T, inliers=inliers, iterations=done)
+
+
+#: Most-supported hypotheses per RANSAC batch offered to a :class:`HypothesisPool`.
+POOL_OFFERS_PER_BATCH = 256
+
+
+class HypothesisPool:
+    """The best mutually distinct poses met during a registration, by inlier count.
+
+    Two poses are the same hypothesis when they move the source centroid to within
+    ``separation_m`` of each other and differ by less than ``separation_deg`` in rotation;
+    the one with more inliers is kept (the first met on ties).
+
+    Parameters
+    ----------
+    size : int
+        Poses kept.
+    centre : (3,) float64
+        Source centroid, metres.
+    separation_m : float
+        Translation separation at the centroid, metres.
+    separation_deg : float, optional
+        Rotation separation, degrees.
+    """
+
+    def __init__(self, size: int, centre: np.ndarray, separation_m: float, separation_deg: float = 10.0):
+        self.size = size
+        self.centre = np.asarray(centre, dtype=np.float64)
+        self.separation_m = separation_m
+        self.min_cos = np.cos(np.radians(separation_deg))
+        self._T = np.zeros((0, 4, 4))
+        self._counts = np.zeros(0, dtype=np.int64)
+
+    def offer(self, T: np.ndarray, inliers: np.ndarray) -> None:
+        """Add poses ``T`` (b, 4, 4) with their inlier counts (b,), most-supported first."""
+        for k in np.argsort(-np.asarray(inliers), kind="stable"):
+            count = int(inliers[k])
+            if len(self._counts) == self.size and count <= self._counts[-1]:
+                return  # the rest have no more inliers than the weakest kept pose
+            self._offer_one(T[k], count)
+
+    def _offer_one(self, T: np.ndarray, count: int) -> None:
+        moved = T[:3, :3] @ self.centre + T[:3, 3]
+        kept_moved = self._T[:, :3, :3] @ self.centre + self._T[:, :3, 3]
+        cos = (np.einsum("hij,ij->h", self._T[:, :3, :3], T[:3, :3]) - 1.0) / 2.0
+        same = np.flatnonzero((np.linalg.norm(kept_moved - moved, axis=1) < self.separation_m) & (cos > self.min_cos))
+        if same.size:
+            k = int(same[0])
+            if count > self._counts[k]:
+                self._T[k], self._counts[k] = T, count
+                self._sort()
+            return
+        self._T = np.concatenate([self._T, T[None]])
+        self._counts = np.append(self._counts, count)
+        self._sort()
+
+    def _sort(self) -> None:
+        order = np.argsort(-self._counts, kind="stable")[: self.size]
+        self._T, self._counts = self._T[order], self._counts[order]
+
+    def poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """The kept poses, most inliers first: (h, 4, 4) float64, and their inlier counts (h,) int64."""
+        return self._T.copy(), self._counts.copy()
+
+
+#: Inlier thresholds of the refits of :func:`local_optimisation`, in units of the threshold.
+LOCAL_REFIT_SCHEDULE = (3.0, 2.0, 1.5, 1.0, 1.0)
+
+
+def local_optimisation(
+    R: np.ndarray, t: np.ndarray, point_terms: np.ndarray, src: np.ndarray, dst: np.ndarray, threshold: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Iterated least-squares refits of hypotheses on their inliers (LO-RANSAC's inner step).
+
+    Each hypothesis is refitted on the correspondences within ``k x threshold`` of it for
+    k in :data:`LOCAL_REFIT_SCHEDULE` (a shrinking band, so that inliers the noisy
+    3-point pose just missed can join), and the refit is kept only when it has at least as
+    many inliers at ``threshold`` as the hypothesis it came from.
+
+    Parameters
+    ----------
+    R : (b, 3, 3) float64
+    t : (b, 3) float64
+        Hypotheses in the coordinates of ``src`` / ``dst``.
+    point_terms : (m, 17) float64
+        :func:`_point_terms` of ``src`` and ``dst``.
+    src, dst : (m, 3) float64
+        Correspondences, metres.
+    threshold : float
+        Inlier distance, metres.
+
+    Returns
+    -------
+    R : (b, 3, 3) float64
+    t : (b, 3) float64
+    counts : (b,) int64
+        Inliers at ``threshold`` of the returned poses.
+    """
+    def counts_of(R_, t_):
+        return np.count_nonzero(_squared_residuals(point_terms, R_, t_) < threshold**2, axis=0)
+
+    best_R, best_t, best_counts = R.copy(), t.copy(), counts_of(R, t)
+    cur_R, cur_t = R, t
+    for k in LOCAL_REFIT_SCHEDULE:
+        band = (_squared_residuals(point_terms, cur_R, cur_t) < (k * threshold) ** 2).T.astype(np.float64)  # (b, m)
+        usable = band.sum(axis=1) >= 3
+        if not usable.any():
+            break
+        new_R, new_t = cur_R.copy(), cur_t.copy()
+        src_b = np.broadcast_to(src, (int(usable.sum()), *src.shape))
+        dst_b = np.broadcast_to(dst, (int(usable.sum()), *dst.shape))
+        new_R[usable], new_t[usable] = kabsch_batch(src_b, dst_b, band[usable])
+        cur_R, cur_t = new_R, new_t
+        counts = counts_of(cur_R, cur_t)
+        better = counts >= best_counts
+        best_R[better], best_t[better], best_counts[better] = cur_R[better], cur_t[better], counts[better]
+    return best_R, best_t, best_counts
 
 
 def refit_on_inliers(T: np.ndarray, src: np.ndarray, dst: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:

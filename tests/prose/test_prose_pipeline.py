@@ -187,6 +187,9 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(sync_readout_fraction=1.5), r"ProseConfig.sync_readout_fraction must be in \(0, 1\]; got 1.5"),
         (dict(registration="icp"), "ProseConfig.registration must be one of"),
         (dict(fpfh_voxel=-0.01), "ProseConfig.fpfh_voxel must be a finite number >= 0; got -0.01"),
+        (dict(ransac_local_refits=-1), "ProseConfig.ransac_local_refits must be an integer >= 0; got -1"),
+        (dict(verification="depth"), "ProseConfig.verification must be one of"),
+        (dict(verification="view", registration="consistent"), "verification='view' needs registration='ransac'"),
     ],
 )
 def test_config_validation(kwargs, message):
@@ -212,6 +215,7 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     dict(sync=False, match_union=True),
     dict(sync_readout="top", registration="consistent"),
     dict(fusion="paper", sync_readout="threshold"),
+    dict(sync=False, ransac_local_refits=3, verification="view"),
 ])
 def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
     _, obs = _scene(synth, n=3, seed=1)
@@ -278,3 +282,9 @@ def test_estimate_from_features_reuses_features_and_refuses_other_feature_settin
         np.testing.assert_array_equal(a.T, b.T)
     with pytest.raises(ValueError, match=r"differs in \['appearance_rotations'\]"):
         estimator.estimate_from_features(frame, _fast_config(tiny_vit_path, appearance_rotations=2))
+
+
+def test_view_verification_needs_the_frame():
+    poses, samples, features = _featured_instances(n_inst=2)
+    with pytest.raises(ValueError, match="view must be given when config.verification is 'view'"):
+        prose.relative_poses(samples, features, 0, prose.ProseConfig(sync=False, verification="view"))

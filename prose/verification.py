@@ -1,0 +1,171 @@
+"""Pose verification against the frame: how well does a relative pose explain the depth image?
+
+Registration scores a hypothesis by its feature inliers, so a wrong pose that many wrong
+matches agree on (symmetric faces, repeated teeth, a label seen on two faces) beats the right
+one. The frame itself offers a check that no feature enters: move the anchor's observed
+points by the hypothesis into instance j; where the camera sees them, they must land on
+instance j's observed surface, and none may float in front of what the camera saw (free
+space). The same holds from j back to the anchor under the inverse pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .registration import HypothesisPool, RansacResult, ransac, refit_on_inliers
+
+
+@dataclass(frozen=True)
+class FrameView:
+    """What the camera saw, for verification.
+
+    Attributes
+    ----------
+    depth_m : (H, W) float32
+        Depth in metres, 0 = missing.
+    K : (3, 3) float64
+        Camera matrix.
+    labels : (H, W) int32
+        0-based instance index of every pixel, -1 where no instance mask is.
+    """
+
+    depth_m: np.ndarray
+    K: np.ndarray
+    labels: np.ndarray
+
+    @classmethod
+    def from_masks(cls, depth_m: np.ndarray, K: np.ndarray, masks: np.ndarray) -> "FrameView":
+        """Build from an (N, H, W) bool mask stack (the first mask wins where two overlap)."""
+        labels = np.full(depth_m.shape, -1, dtype=np.int32)
+        covered = masks.any(axis=0)
+        labels[covered] = np.argmax(masks, axis=0)[covered]
+        return cls(depth_m=depth_m, K=K, labels=labels)
+
+
+def surface_agreement(
+    T: np.ndarray, points: np.ndarray, target: int, view: FrameView, tolerance_m: float
+) -> np.ndarray:
+    """Share of moved points that the frame confirms, minus the share it contradicts.
+
+    A point ``p`` of one instance is moved to ``q = R p + t`` and projected. It is
+    confirmed when it falls on a pixel of instance ``target`` whose depth is within
+    ``tolerance_m`` of ``q_z``; contradicted when it lies more than ``tolerance_m`` in front
+    of the measured depth of its pixel (the camera saw through where it would be). Points
+    behind the measured surface (occluded, or on the far side of the object), off the image
+    or on pixels without depth are neither.
+
+    Parameters
+    ----------
+    T : (b, 4, 4) float64
+        Hypotheses mapping ``points`` onto instance ``target``, metres.
+    points : (n, 3) float64
+        Observed points of the source instance, camera frame, metres.
+    target : int
+        Instance index the points should land on.
+    view : FrameView
+    tolerance_m : float
+        Depth agreement band, metres.
+
+    Returns
+    -------
+    (b,) float64
+        (confirmed - contradicted) / n, in [-1, 1].
+    """
+    moved = np.einsum("bij,nj->bni", T[:, :3, :3], points) + T[:, None, :3, 3]
+    z = moved[..., 2]
+    height, width = view.depth_m.shape
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pix = np.einsum("ij,bnj->bni", view.K, moved)
+        u = np.rint(pix[..., 0] / z)
+        v = np.rint(pix[..., 1] / z)
+    inside = (z > 0) & (u >= 0) & (u < width) & (v >= 0) & (v < height)
+    ui = np.where(inside, u, 0).astype(np.int64)
+    vi = np.where(inside, v, 0).astype(np.int64)
+    measured = np.where(inside, view.depth_m[vi, ui], 0.0)
+    seen = inside & (measured > 0)
+    confirmed = seen & (view.labels[vi, ui] == target) & (np.abs(z - measured) < tolerance_m)
+    contradicted = seen & (z < measured - tolerance_m)
+    return (confirmed.sum(axis=1) - contradicted.sum(axis=1)) / max(points.shape[0], 1)
+
+
+def pair_agreement(
+    T: np.ndarray, source_points: np.ndarray, target_points: np.ndarray, source: int, target: int,
+    view: FrameView, tolerance_m: float,
+) -> np.ndarray:
+    """:func:`surface_agreement` of both directions, summed: source -> target under T and back under T^-1.
+
+    Parameters
+    ----------
+    T : (b, 4, 4) float64
+        Hypotheses ``X_target ≈ T X_source``.
+    source_points, target_points : (n, 3), (m, 3) float64
+        Observed points of the two instances, metres.
+    source, target : int
+        Their instance indices.
+    view : FrameView
+    tolerance_m : float
+
+    Returns
+    -------
+    (b,) float64
+        In [-2, 2]; higher = better explained.
+    """
+    return surface_agreement(T, source_points, target, view, tolerance_m) + surface_agreement(
+        np.linalg.inv(T), target_points, source, view, tolerance_m
+    )
+
+
+#: Inliers a pooled hypothesis needs, as a share of RANSAC's best, to be verified.
+MIN_SUPPORT_RATIO = 0.25
+
+
+def verified_ransac(
+    src: np.ndarray,
+    dst: np.ndarray,
+    verify: Callable[[np.ndarray], np.ndarray],
+    *,
+    hypotheses: int = 32,
+    threshold: float = 0.005,
+    rng: np.random.Generator,
+    **ransac_options,
+) -> RansacResult:
+    """RANSAC whose pose is chosen by ``verify`` among its most-supported distinct hypotheses.
+
+    :func:`prose.registration.ransac` runs as usual and fills a
+    :class:`~prose.registration.HypothesisPool` of ``hypotheses`` poses; the pose is the one
+    of the pool's poses with at least :data:`MIN_SUPPORT_RATIO` of RANSAC's inliers (and
+    RANSAC's own result, which wins ties) that ``verify`` scores highest, e.g.
+    :func:`pair_agreement` with the frame. The support floor keeps poses from three chance
+    matches out: verification picks among what the correspondences support.
+
+    Parameters
+    ----------
+    src, dst : (m, 3) float64
+        Correspondences, metres.
+    verify : callable
+        Hypotheses (b, 4, 4) -> scores (b,), higher = better.
+    hypotheses : int, optional
+        Pool size.
+    threshold : float, optional
+        Inlier distance, metres.
+    rng : numpy.random.Generator
+    **ransac_options
+        Passed to :func:`prose.registration.ransac` (max_iterations, confidence, batch_size,
+        local_refits).
+
+    Returns
+    -------
+    RansacResult
+        The chosen pose (refitted on its inliers as RANSAC's is), its inliers at
+        ``threshold`` and RANSAC's iteration count.
+    """
+    pool = HypothesisPool(hypotheses, src.mean(axis=0), 2.0 * threshold)
+    result = ransac(src, dst, threshold=threshold, pool=pool, rng=rng, **ransac_options)
+    poses, counts = pool.poses()
+    supported = poses[counts >= MIN_SUPPORT_RATIO * result.n_inliers]
+    candidates = np.concatenate([result.T[None], supported])
+    T, inliers = refit_on_inliers(candidates[int(np.argmax(verify(candidates)))], src, dst, threshold)
+    return RansacResult(T=T, inliers=inliers, iterations=result.iterations)

@@ -1,0 +1,91 @@
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from prose.lift import lift_mask
+from prose.registration import HypothesisPool, ransac, to_matrix
+from prose.verification import FrameView, pair_agreement, surface_agreement, verified_ransac
+
+
+@pytest.fixture(scope="module")
+def two_boxes(synth):
+    poses = synth.random_poses(2, np.random.default_rng(3))
+    scene = synth.render(poses)
+    masks = np.stack([scene.ids == 1, scene.ids == 2])
+    view = FrameView.from_masks(scene.depth, scene.K, masks)
+    clouds = [lift_mask(scene.depth, scene.K, m).points[::7] for m in masks]
+    return view, clouds, synth.relative(poses[0], poses[1]), poses
+
+
+def test_frame_view_labels_are_the_mask_indices(two_boxes):
+    view, _, _, _ = two_boxes
+    assert set(np.unique(view.labels)) == {-1, 0, 1} and view.labels.dtype == np.int32
+
+
+def _turned(T_true, anchor_pose, anchor_points):
+    """T_true after a 90 deg turn about the anchor box's own z axis: a different silhouette."""
+    box_axes = anchor_pose[:3, :3]
+    turn = np.eye(4)
+    turn[:3, :3] = box_axes @ Rotation.from_euler("z", 90, degrees=True).as_matrix() @ box_axes.T
+    centre = anchor_points.mean(axis=0)
+    return T_true @ to_matrix(np.eye(3), centre) @ turn @ to_matrix(np.eye(3), -centre)
+
+
+def _apply(T, x):
+    return x @ T[:3, :3].T + T[:3, 3]
+
+
+def test_the_true_pose_is_explained_best(two_boxes):
+    view, (a, b), T_true, poses = two_boxes
+    shifted = to_matrix(np.eye(3), [0.0, 0.0, -0.02]) @ T_true  # 2 cm towards the camera
+    hypotheses = np.stack([T_true, _turned(T_true, poses[0], a), shifted, to_matrix(np.eye(3), [0.015, 0, 0]) @ T_true])
+    scores = pair_agreement(hypotheses, a, b, 0, 1, view, tolerance_m=0.004)
+    # Only the faces both instances show can be confirmed: well below 2 even for the true pose.
+    assert scores[0] > 0.3 and np.argmax(scores) == 0 and scores[1:].max() < scores[0] - 0.2, scores
+    # Moved 2 cm towards the camera, the points float in free space: contradicted.
+    assert surface_agreement(shifted[None], a, 1, view, 0.004)[0] < 0
+
+
+def test_points_off_the_image_count_neither_way(two_boxes):
+    view, (a, _), _, _ = two_boxes
+    far = to_matrix(np.eye(3), [5.0, 0.0, 0.0])[None]
+    assert surface_agreement(far, a, 1, view, 0.004)[0] == 0.0
+
+
+def test_hypothesis_pool_keeps_distinct_poses_with_most_inliers():
+    pool = HypothesisPool(2, centre=np.zeros(3), separation_m=0.01)
+    near = to_matrix(Rotation.from_euler("z", 3, degrees=True).as_matrix(), [0.002, 0, 0])
+    far = to_matrix(np.eye(3), [0.05, 0, 0])
+    turned = to_matrix(Rotation.from_euler("z", 90, degrees=True).as_matrix(), [0, 0, 0])
+    pool.offer(np.eye(4)[None], np.array([10]))
+    pool.offer(near[None], np.array([12]))  # the same hypothesis with more inliers replaces it
+    pool.offer(np.stack([far, turned]), np.array([5, 8]))  # turned comes first; far does not fit
+    kept, counts = pool.poses()
+    assert kept.shape == (2, 4, 4) and counts.tolist() == [12, 8]
+    np.testing.assert_array_equal(kept[0], near)
+    np.testing.assert_array_equal(kept[1], turned)
+
+
+def test_verified_ransac_prefers_the_explained_pose_over_the_best_supported(two_boxes):
+    view, (a, b), T_true, poses = two_boxes
+    T_wrong = _turned(T_true, poses[0], a)
+    rng = np.random.default_rng(0)
+    src = a[rng.permutation(len(a))[:200]]
+    dst = np.concatenate([
+        _apply(T_true, src[:45]),  # right matches
+        _apply(T_wrong, src[45:135]),  # a structured competitor with twice the support
+        b[rng.integers(0, len(b), size=65)],  # random targets
+    ]) + rng.normal(scale=0.0005, size=(200, 3))
+
+    def verify(T):
+        return pair_agreement(T, a, b, 0, 1, view, tolerance_m=0.004)
+
+    plain = ransac(src, dst, rng=np.random.default_rng(1))
+    chosen = verified_ransac(src, dst, verify, rng=np.random.default_rng(1))
+    assert _offset_m(plain.T, T_wrong, a) < 0.005 and plain.n_inliers >= 85
+    assert _offset_m(chosen.T, T_true, a) < 0.005 < _offset_m(T_wrong, T_true, a) / 4 and 40 <= chosen.n_inliers <= 55
+
+
+def _offset_m(T, T_ref, points):
+    """Largest distance between the points moved by T and by T_ref, metres."""
+    return np.linalg.norm(_apply(T, points) - _apply(T_ref, points), axis=1).max()
