@@ -16,8 +16,9 @@ masks, and for every anchor -> instance pair, with ground truth:
 - "chance": the expected precision of a uniformly random target;
 - "ceiling": the fraction of anchor samples that have any sample of j within 0.05 d of their
   true counterpart (co-visibility: no matcher can be right on the others);
-- "gt_wins": whether the GT pose has more inliers (5 mm) among the registration input than the
-  estimate had (registration, not matching, lost the pair);
+- "gt_wins": whether the best single GT-equivalent pose (``best_pose_support``: one symmetry
+  at a time) has more inliers (5 mm) among the registration input than the estimate had
+  (registration, not matching, lost the pair);
 - the BOP errors of the pose: AR (without VSD unless ``--vsd``), ADD(S) < 0.1 d, RE, TE.
 
 Prints one Markdown table (dataset x variant) and writes every figure to ``--out``.
@@ -36,7 +37,7 @@ import numpy as np
 
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
-from binsim.eval.correspondences import covisibility_ceiling, right_targets, stage_precision
+from binsim.eval.correspondences import best_pose_support, covisibility_ceiling, right_targets, stage_precision
 from binsim.eval.target_errors import TargetErrors
 from binsim.eval.scoring import summarize
 from binsim.runner.pair_errors import pair_errors
@@ -80,6 +81,16 @@ VARIANTS = {
     "default-union-sync-threshold": {"match_union": True, "sync_readout": "threshold"},
     "default-sync-top": {"sync_readout": "top"},
     "default-sync-threshold": {"sync_readout": "threshold"},
+    "default-icp-coarse": {"sync": False, "icp": True},
+    "default-icp10-coarse": {"sync": False, "icp": True, "icp_max_distance": 0.01},
+    "default-lo-coarse": {"sync": False, "ransac_local_refits": 5},
+    "default-lo-conf5-coarse": {"sync": False, "ransac_local_refits": 5, "ransac_confidence": 0.99999},
+    "default-view-coarse": {"sync": False, "verification": "view"},
+    "default-lo-view-coarse": {"sync": False, "ransac_local_refits": 5, "verification": "view"},
+    "default-lo-view5mm-coarse": {"sync": False, "ransac_local_refits": 5, "verification": "view",
+                                  "verification_tolerance": 0.005},
+    "default-lo-view-conf5-coarse": {"sync": False, "ransac_local_refits": 5, "verification": "view",
+                                     "ransac_confidence": 0.99999},
 }
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")
@@ -104,8 +115,9 @@ def pair_stages(est, j, samples_args, diameter_m, threshold_m):
     row["chance"] = float(right.mean())
     row["ceiling"] = covisibility_ceiling(right)
     if len(pairs.get("reg_input", ())):
-        gt_inliers = stage_precision(right_targets(*samples_args, tol_m=threshold_m), pairs["reg_input"])
-        row["gt_wins"] = gt_inliers.precision * gt_inliers.matches > len(stages["inliers"] or ())
+        gt_support = best_pose_support(samples_args[0], samples_args[1], pairs["reg_input"], *samples_args[2:],
+                                       tol_m=threshold_m)
+        row["gt_wins"] = gt_support > len(stages["inliers"] or ())
     return row
 
 

@@ -121,3 +121,34 @@ def pair_precision(samples_anchor_m, samples_j_m, stages: Mapping[str, np.ndarra
     """
     right = right_targets(samples_anchor_m, samples_j_m, pose_anchor, pose_j, symmetries, tol_m=tol_m)
     return {stage: stage_precision(right, pairs) for stage, pairs in stages.items()}, covisibility_ceiling(right)
+
+
+def best_pose_support(samples_anchor_m, samples_j_m, pairs, pose_anchor, pose_j, symmetries, *, tol_m) -> int:
+    """Inliers the best single GT-equivalent pose has among ``pairs``.
+
+    :func:`right_targets` accepts a match when *some* symmetry explains it, so for a
+    symmetric object its count over a set of matches can exceed what any one pose explains.
+    This is the count a registration could reach: ``max_S`` over the symmetries of the
+    matches within ``tol_m`` of the pose ``T_j S inv(T_a)``.
+
+    Parameters
+    ----------
+    samples_anchor_m, samples_j_m, pose_anchor, pose_j, symmetries, tol_m
+        As in :func:`right_targets`.
+    pairs : (M, 2) int
+        Matches (anchor sample row, instance sample row).
+
+    Returns
+    -------
+    int
+    """
+    pairs = as_array(pairs, "pairs", (None, 2), dtype=np.int64)
+    src = as_points(samples_anchor_m, "samples_anchor_m")[pairs[:, 0]]
+    dst = as_points(samples_j_m, "samples_j_m")[pairs[:, 1]]
+    syms = as_symmetries(symmetries)
+    tol_m = as_positive(tol_m, "tol_m")
+    model_src = transform_points(src, np.linalg.inv(as_pose(pose_anchor, "pose_anchor")))
+    model_dst = transform_points(dst, np.linalg.inv(as_pose(pose_j, "pose_j")))
+    moved = model_src[None] @ np.swapaxes(syms[:, :3, :3], 1, 2) + syms[:, None, :3, 3]  # (k, M, 3)
+    within = np.linalg.norm(moved - model_dst[None], axis=2) < tol_m
+    return int(within.sum(axis=1).max()) if len(pairs) else 0

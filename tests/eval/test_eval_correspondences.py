@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from binsim.eval.correspondences import covisibility_ceiling, pair_precision, right_targets, stage_precision
+from binsim.eval.correspondences import (
+    best_pose_support, covisibility_ceiling, pair_precision, right_targets, stage_precision,
+)
 
 
 def _pose(rotvec, t):
@@ -108,3 +110,18 @@ def test_right_targets_equal_the_brute_force_minimum_over_symmetries():
     for rel in pose_j @ syms @ np.linalg.inv(pose_a):
         brute |= np.linalg.norm((a @ rel[:3, :3].T + rel[:3, 3])[:, None] - j[None], axis=2) < 0.02
     assert 20 < brute.sum() < brute.size / 2 and np.array_equal(right, brute)
+
+
+def test_best_pose_support_counts_one_symmetry_at_a_time():
+    # four points; a 180 deg turn about z swaps 0 <-> 1 and 2 <-> 3
+    model_pts = np.array([[0.05, 0.0, 0.0], [-0.05, 0.0, 0.0], [0.0, 0.03, 0.0], [0.0, -0.03, 0.0]])
+    pose_a, pose_j = _pose([0, 0, 0], [0, 0, 0.5]), _pose([0.3, 0, 0.7], [0.2, 0, 0.5])
+    a = model_pts @ pose_a[:3, :3].T + pose_a[:3, 3]
+    j = model_pts @ pose_j[:3, :3].T + pose_j[:3, 3]
+    syms = np.stack([np.eye(4), _pose([0, 0, np.pi], [0, 0, 0])])
+    # two matches under the identity, one under the turn: every one is "right", but one pose explains 2
+    pairs = np.array([[0, 0], [2, 2], [1, 0]])
+    right = right_targets(a, j, pose_a, pose_j, syms, tol_m=1e-3)
+    assert stage_precision(right, pairs).precision == 1.0
+    assert best_pose_support(a, j, pairs, pose_a, pose_j, syms, tol_m=1e-3) == 2
+    assert best_pose_support(a, j, pairs[:0], pose_a, pose_j, syms, tol_m=1e-3) == 0
