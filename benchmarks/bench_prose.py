@@ -111,7 +111,7 @@ def measure(n: int, solver: str, iterations: int, repeats: int, rank: int | None
     if result["projected"]:
         # a second solve of twice the iterations separates the set-up (candidate set, state) from an iteration
         d = est.diagnostics
-        longer = dataclasses.replace(config, sync_iterations=2 * iterations)
+        longer = dataclasses.replace(config, sync_iterations=2 * iterations, verification="inliers")  # sync time only
         twice = prose.relative_poses(d.samples, d.features, est.anchor, longer).timings["sync"]
         result["per_iteration"] = max(twice - result["sync"], 0.0) / iterations
         setup = max(result["sync"] - iterations * result["per_iteration"], 0.0)

@@ -49,6 +49,8 @@ from prose.pipeline import ProseEstimator
 
 PAPER = dict(PAPER_SETTINGS)
 SHIPPED_FPFH = dict(fpfh_normal_max_nn=30, fpfh_feature_max_nn=100, fpfh_voxel=0.0)
+#: The registration of the defaults before LO and view verification (stop 17).
+PREVIOUS_REGISTRATION = dict(ransac_local_refits=0, verification="inliers")
 
 #: Variant name -> ProseConfig overrides.
 VARIANTS = {
@@ -60,37 +62,43 @@ VARIANTS = {
     "+top5-coarse": {**PAPER, "sync": False, "match_candidates": 5},
     "+consistent-coarse": {**PAPER, "sync": False, "registration": "consistent"},
     "default-coarse": {"sync": False},
+    "prev-default-coarse": {**PREVIOUS_REGISTRATION, "sync": False},
+    "prev-default": {**PREVIOUS_REGISTRATION},
     "default": {},
     "default-geometry-coarse": {"sync": False, "features": "geometry"},
     "default-appearance-coarse": {"sync": False, "features": "appearance"},
-    "default-consistent-coarse": {"sync": False, "registration": "consistent"},
-    "default-consistent5mm-coarse": {"sync": False, "registration": "consistent", "consistency_tolerance": 0.005},
-    "default-top3-consistent5mm-coarse": {"sync": False, "match_candidates": 3, "registration": "consistent",
+    "default-consistent-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "registration": "consistent"},
+    "default-consistent5mm-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "registration": "consistent",
+                                     "consistency_tolerance": 0.005},
+    "default-top3-consistent5mm-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "match_candidates": 3,
+                                          "registration": "consistent",
                                           "consistency_tolerance": 0.005},
     "default-union-coarse": {"sync": False, "match_union": True},
     "default-rot4-coarse": {"sync": False, "appearance_rotations": 4},
     "default-union-block6-coarse": {"sync": False, "match_union": True, "vit_block": 6},
     "default-union-block8-coarse": {"sync": False, "match_union": True, "vit_block": 8},
     "default-union-crop336-coarse": {"sync": False, "match_union": True, "crop_size": 336},
-    "default-union-consistent5mm-coarse": {"sync": False, "match_union": True, "registration": "consistent",
+    "default-union-consistent5mm-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "match_union": True,
+                                           "registration": "consistent",
                                            "consistency_tolerance": 0.005},
-    "default-geometry-consistent5mm-coarse": {"sync": False, "features": "geometry", "registration": "consistent",
+    "default-geometry-consistent5mm-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "features": "geometry",
+                                              "registration": "consistent",
                                               "consistency_tolerance": 0.005},
     "default-union": {"match_union": True},
     "default-union-sync-top": {"match_union": True, "sync_readout": "top"},
     "default-union-sync-threshold": {"match_union": True, "sync_readout": "threshold"},
     "default-sync-top": {"sync_readout": "top"},
     "default-sync-threshold": {"sync_readout": "threshold"},
-    "default-icp-coarse": {"sync": False, "icp": True},
-    "default-icp10-coarse": {"sync": False, "icp": True, "icp_max_distance": 0.01},
-    "default-lo-coarse": {"sync": False, "ransac_local_refits": 5},
-    "default-lo-conf5-coarse": {"sync": False, "ransac_local_refits": 5, "ransac_confidence": 0.99999},
-    "default-view-coarse": {"sync": False, "verification": "view"},
-    "default-lo-view-coarse": {"sync": False, "ransac_local_refits": 5, "verification": "view"},
-    "default-lo-view5mm-coarse": {"sync": False, "ransac_local_refits": 5, "verification": "view",
-                                  "verification_tolerance": 0.005},
-    "default-lo-view-conf5-coarse": {"sync": False, "ransac_local_refits": 5, "verification": "view",
-                                     "ransac_confidence": 0.99999},
+    # registration options, measured against the previous defaults (feature inliers, no LO)
+    "prev-default-icp-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "icp": True},
+    "prev-default-lo-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "ransac_local_refits": 5},
+    "prev-default-view10mm-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "verification": "view",
+                                     "verification_tolerance": 0.01},
+    "default-view10mm-coarse": {"sync": False, "verification_tolerance": 0.01},
+    **{f"default-view{tol}mm-margin{margin}-conf5-coarse": {
+        "sync": False, "ransac_confidence": 0.99999, "verification_tolerance": tol / 1000,
+        "verification_margin": margin / 100}
+       for tol in (5, 10) for margin in (0, 10, 25, 50)},
 }
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")

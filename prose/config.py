@@ -36,6 +36,8 @@ PAPER_SETTINGS = {
     "vit_block": 4,
     "sync_readout": "argmax",
     "registration": "ransac",
+    "ransac_local_refits": 0,
+    "verification": "inliers",
 }
 
 
@@ -168,6 +170,9 @@ class ProseConfig:
         Distinct hypotheses kept for verification.
     verification_tolerance : float
         Depth agreement band of the verification, metres.
+    verification_margin : float
+        Agreement scores within this of the best are equal; the most inliers decides among
+        them (poses related by a symmetry of the shape explain the depth alike).
     icp : bool
         Refine each pose with point-to-point ICP on the full clouds (off = paper).
     icp_max_distance : float
@@ -222,10 +227,11 @@ class ProseConfig:
     ransac_iterations: int = 100_000
     ransac_confidence: float = 0.999
     ransac_batch_size: int = 1000
-    ransac_local_refits: int = 0
-    verification: str = "inliers"
+    ransac_local_refits: int = 5
+    verification: str = "view"
     verification_hypotheses: int = 32
-    verification_tolerance: float = 0.01
+    verification_tolerance: float = 0.005
+    verification_margin: float = 0.0
     icp: bool = False
     icp_max_distance: float = 0.005
     icp_iterations: int = 30
@@ -297,10 +303,12 @@ class ProseConfig:
         check_choice(p + "verification", self.verification, VERIFICATIONS)
         check_int(p + "verification_hypotheses", self.verification_hypotheses, minimum=1)
         check_positive(p + "verification_tolerance", self.verification_tolerance)
+        check_positive(p + "verification_margin", self.verification_margin, allow_zero=True)
         if self.verification == "view" and (self.registration, self.ransac_backend) != ("ransac", "numpy"):
             raise ValueError(
                 f"{p}verification='view' needs registration='ransac' with ransac_backend='numpy'; got "
-                f"registration={self.registration!r}, ransac_backend={self.ransac_backend!r}"
+                f"registration={self.registration!r}, ransac_backend={self.ransac_backend!r} "
+                "(pass verification='inliers' with these)"
             )
         check_positive(p + "icp_max_distance", self.icp_max_distance)
         check_int(p + "icp_iterations", self.icp_iterations, minimum=1)

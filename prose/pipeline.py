@@ -250,7 +250,10 @@ def relative_poses(
     if config.icp and (clouds is None or not set(samples) <= set(clouds)):
         raise ValueError("clouds must hold the full cloud of every instance when config.icp is True")
     if config.verification == "view" and view is None:
-        raise ValueError("view must be given when config.verification is 'view'")
+        raise ValueError(
+            "view must be given when config.verification is 'view' (the default): pass "
+            "view=FrameView.from_masks(depth, K, masks), or config verification='inliers'"
+        )
     instances = tuple(sorted(samples))
     others = [j for j in instances if j != anchor]
     timings: dict[str, float] = {}
@@ -375,7 +378,10 @@ def _register(src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConf
     rng = np.random.default_rng([config.seed, 1, instance])
     if verify is None:
         return ransac(src, dst, rng=rng, **options)
-    return verified_ransac(src, dst, verify, hypotheses=config.verification_hypotheses, rng=rng, **options)
+    return verified_ransac(
+        src, dst, verify, hypotheses=config.verification_hypotheses, margin=config.verification_margin, rng=rng,
+        **options,
+    )
 
 
 class ProseEstimator:

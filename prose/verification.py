@@ -128,6 +128,7 @@ def verified_ransac(
     verify: Callable[[np.ndarray], np.ndarray],
     *,
     hypotheses: int = 32,
+    margin: float = 0.0,
     threshold: float = 0.005,
     rng: np.random.Generator,
     **ransac_options,
@@ -137,7 +138,8 @@ def verified_ransac(
     :func:`prose.registration.ransac` runs as usual and fills a
     :class:`~prose.registration.HypothesisPool` of ``hypotheses`` poses; the pose is the one
     of the pool's poses with at least :data:`MIN_SUPPORT_RATIO` of RANSAC's inliers (and
-    RANSAC's own result, which wins ties) that ``verify`` scores highest, e.g.
+    RANSAC's own result) that ``verify`` scores highest (up to ``margin``; ties go to
+    the most inliers), e.g.
     :func:`pair_agreement` with the frame. The support floor keeps poses from three chance
     matches out: verification picks among what the correspondences support.
 
@@ -149,6 +151,10 @@ def verified_ransac(
         Hypotheses (b, 4, 4) -> scores (b,), higher = better.
     hypotheses : int, optional
         Pool size.
+    margin : float, optional
+        Scores within ``margin`` of the best count as equal, and among them the pose with
+        the most inliers wins: the frame cannot tell poses related by a symmetry of the
+        shape apart (a box turned over explains the depth as well), the features can.
     threshold : float, optional
         Inlier distance, metres.
     rng : numpy.random.Generator
@@ -166,6 +172,8 @@ def verified_ransac(
     result = ransac(src, dst, threshold=threshold, pool=pool, rng=rng, **ransac_options)
     poses, counts = pool.poses()
     supported = poses[counts >= MIN_SUPPORT_RATIO * result.n_inliers]
-    candidates = np.concatenate([result.T[None], supported])
-    T, inliers = refit_on_inliers(candidates[int(np.argmax(verify(candidates)))], src, dst, threshold)
+    candidates = np.concatenate([result.T[None], supported])  # most inliers first
+    scores = verify(candidates)
+    chosen = int(np.flatnonzero(scores >= scores.max() - margin)[0])
+    T, inliers = refit_on_inliers(candidates[chosen], src, dst, threshold)
     return RansacResult(T=T, inliers=inliers, iterations=result.iterations)

@@ -50,7 +50,7 @@ def _featured_instances(n_inst=4, *, seed=0, W=300, point_noise=0.0002, feature_
 @pytest.mark.parametrize("sync", [True, False])
 def test_relative_poses_recovered_within_1deg_1mm(sync, synth):
     poses, samples, features = _featured_instances()
-    config = prose.ProseConfig(sync=sync, n_samples=300, sync_rank=600)
+    config = prose.ProseConfig(sync=sync, n_samples=300, sync_rank=600, verification="inliers")
     est = prose.relative_poses(samples, features, 0, config)
     assert est.anchor == 0 and [p.instance for p in est.poses] == [1, 2, 3] and not est.failed
     for p in est.poses:
@@ -206,14 +206,16 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     assert (paper.sync_readout, paper.registration) == ("argmax", "ransac")
     assert prose.ProseConfig.paper(n_samples=50).n_samples == 50
     changed = {k for k, v in c.to_dict().items() if paper.to_dict()[k] != v}
-    assert changed == {"fusion", "appearance_rotations", "match_union", "vit_block"} and changed <= set(PAPER_SETTINGS)
+    assert changed == {
+        "fusion", "appearance_rotations", "match_union", "vit_block", "ransac_local_refits", "verification"
+    } and changed <= set(PAPER_SETTINGS)
 
 
 @pytest.mark.parametrize("options", [
     dict(appearance_rotations=4),
-    dict(sync=False, match_candidates=4, registration="consistent"),
+    dict(sync=False, match_candidates=4, registration="consistent", verification="inliers"),
     dict(sync=False, match_union=True),
-    dict(sync_readout="top", registration="consistent"),
+    dict(sync_readout="top", registration="consistent", verification="inliers"),
     dict(fusion="paper", sync_readout="threshold"),
     dict(sync=False, ransac_local_refits=3, verification="view"),
 ])
@@ -258,12 +260,12 @@ def test_relative_poses_input_errors():
     with pytest.raises(ValueError, match="same instance keys"):
         prose.relative_poses(pts, {0: feats[0]}, 0)
     with pytest.raises(ValueError, match="clouds must hold the full cloud"):
-        prose.relative_poses(pts, {0: feats[0], 1: feats[0]}, 0, prose.ProseConfig(icp=True))
+        prose.relative_poses(pts, {0: feats[0], 1: feats[0]}, 0, prose.ProseConfig(icp=True, verification="inliers"))
 
 
 def test_icp_option_runs_on_the_full_clouds(synth):
     poses, samples, features = _featured_instances(n_inst=3)
-    config = prose.ProseConfig(n_samples=300, sync_rank=240, icp=True)
+    config = prose.ProseConfig(n_samples=300, sync_rank=240, icp=True, verification="inliers")
     est = prose.relative_poses(samples, features, 0, config, clouds=samples)
     for p in est.poses:
         re, te = synth.pose_error(p.T, poses[0], poses[p.instance])

@@ -89,3 +89,29 @@ def test_verified_ransac_prefers_the_explained_pose_over_the_best_supported(two_
 def _offset_m(T, T_ref, points):
     """Largest distance between the points moved by T and by T_ref, metres."""
     return np.linalg.norm(_apply(T, points) - _apply(T_ref, points), axis=1).max()
+
+
+def test_margin_lets_the_inliers_choose_among_poses_the_frame_explains_alike(two_boxes):
+    view, (a, b), T_true, poses = two_boxes
+    box_axes = poses[0][:3, :3]
+    flip = np.eye(4)  # 180 deg about the anchor box's own x axis through its centre: the same shape
+    flip[:3, :3] = box_axes @ Rotation.from_euler("x", 180, degrees=True).as_matrix() @ box_axes.T
+    centre = poses[0][:3, 3]  # the box is centred on its model origin
+    T_flip = T_true @ to_matrix(np.eye(3), centre) @ flip @ to_matrix(np.eye(3), -centre)
+    # The turned-over box puts the anchor's visible faces onto j's visible faces: the frame
+    # prefers it, although (texture aside) both are the box.
+    scores = pair_agreement(np.stack([T_true, T_flip]), a, b, 0, 1, view, tolerance_m=0.004)
+    assert scores[1] > scores[0] + 1.0, scores
+    rng = np.random.default_rng(2)
+    src = a[rng.permutation(len(a))[:200]]
+    dst = np.concatenate([
+        _apply(T_true, src[:70]), _apply(T_flip, src[70:110]), b[rng.integers(0, len(b), size=90)],
+    ]) + rng.normal(scale=0.0005, size=(200, 3))
+
+    def verify(T):
+        return pair_agreement(T, a, b, 0, 1, view, tolerance_m=0.004)
+
+    by_frame = verified_ransac(src, dst, verify, margin=0.0, rng=np.random.default_rng(1))
+    by_inliers = verified_ransac(src, dst, verify, margin=2.0, rng=np.random.default_rng(1))
+    assert _offset_m(by_frame.T, T_flip, a) < 0.005 and 35 <= by_frame.n_inliers <= 50
+    assert _offset_m(by_inliers.T, T_true, a) < 0.005 and by_inliers.n_inliers >= 65
