@@ -1,12 +1,21 @@
-"""Drop instances into a container with MuJoCo and let them settle.
+"""Drop instances into a container with MuJoCo and let them come to rest.
 
-The model is built with ``mujoco.MjSpec``: the container as static boxes, and one free body
-per instance whose collision geoms are the asset's convex pieces (MuJoCo collides meshes
-through their convex hulls, which is exact for convex pieces). Instances start from
-non-overlapping poses on a grid of layers above the container, with uniformly random
-orientations; the simulation runs until every body has stayed below the speed thresholds for
-the settle window, or the time cap is reached. A pile is rejected (and the caller retries from
-a derived seed) on NaN state, a body outside the container, deep penetration, or no settling.
+The model is built with ``mujoco.MjSpec``: the container as static boxes (the side walls exactly
+as rendered; the floor thicker, downwards), and one free body per instance whose collision geoms
+are the asset's convex pieces (MuJoCo collides meshes through their convex hulls, which is
+exact for convex pieces). Contacts are stiff (time constant two timesteps, impedance near 1)
+and speculative, so heavy thin parts neither sink into each other nor tunnel through the walls.
+
+Instances are released in batches, each instance with a uniformly random orientation into the
+lowest of a few random spots just above the pile (:mod:`binsim.release_plan`); the next batch
+follows once the pile has calmed down. While batches fall, invisible guard walls extend the
+side walls upwards so that nothing bounces out. The simulated time allowed grows with the
+number of batches. Once
+every body is slow, the guards are removed and the pile must pass a real rest check: over
+``pile_checks.REST_WINDOW_S`` of further simulation no instance may move or turn more than the
+thresholds of :mod:`binsim.pile_checks`. A pile is rejected (and the caller retries from a
+derived seed) on NaN state, an instance outside the container or on its rim, penetration
+deeper than ``pile_checks.MAX_PENETRATION_M``, or no rest within the allowed time.
 """
 
 from __future__ import annotations
@@ -20,24 +29,46 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from assets_procedural import ObjectAsset
+from binsim import pile_checks
 from binsim.config import PhysicsConfig
+from binsim.release_plan import ReleaseError, ReleasePlan, make_release_plan, place
 from binsim.scene import Container, InstanceState, SceneState
 
 #: Mass density of the parts, kg/m^3 (metal parts are steel-like, textured goods are light).
 DENSITY_METAL = 7800.0
 DENSITY_TEXTURED = 400.0
-#: Penetration deeper than this (metres) marks a pile as broken.
-MAX_PENETRATION_M = 0.004
-#: A body counts as inside a bin when its origin lies within the walls plus this margin.
-INSIDE_MARGIN_M = 0.01
-#: Floor and walls are at least this thick in the physics model (against tunnelling), metres.
-COLLISION_WALL_M = 0.05
+#: The floor is at least this thick in the physics model (it grows downwards, out of sight), metres.
+FLOOR_THICKNESS_M = 0.05
+#: Contact stiffness: the solref time constant is this many timesteps (MuJoCo's stable minimum
+#: is 2) with critical damping; solimp puts the impedance near 1 from the first 0.1 mm.
+SOLREF_TIMESTEPS = 2.0
+SOLIMP = (0.95, 0.99, 0.0001, 0.5, 2.0)
+#: Friction is enforced this much harder than normal contact (elliptic cones), and a few noslip
+#: iterations remove the slow creep of soft contacts, so that a pile that looks still stays still.
+IMPRATIO = 10.0
+NOSLIP_ITERATIONS = 5
+#: MuJoCo's arena (contacts and solver scratch) for a pile, bytes: dense piles of many-piece
+#: parts (60 gears of 34 pieces: ~3000 contacts) overflow the default.
+ARENA_BASE_BYTES = 64 * 2**20
+ARENA_BYTES_PER_GEOM = 128 * 2**10
+#: Friction (sliding, torsional, rolling) of container and instance geoms.
+CONTAINER_FRICTION = (0.6, 0.005, 0.0001)
+INSTANCE_FRICTION = (0.5, 0.005, 0.0001)
+#: Guard walls reach this many largest-instance diameters above the rim while batches fall.
+GUARD_DIAMETERS = 3.0
 #: Simulated time between settle checks.
 CHECK_INTERVAL_S = 0.05
-#: The next layer is released when every released body is slower than this (m/s) ...
+#: The next batch is released when every released body is slower than this (m/s) ...
 RELEASE_SPEED_MPS = 0.3
 #: ... or this long (simulated s) after the previous release.
 RELEASE_AFTER_S = 0.5
+#: Times the instances that came to rest on the rim or outside are dropped in again (the way a
+#: person tidies a tote) before the attempt fails.
+REDROPS = 5
+#: ... into spots within this fraction of the floor about its centre (away from the walls).
+REDROP_REACH = 0.5
+#: Rest checks allowed after the pile first calms down (each one ``pile_checks.REST_WINDOW_S``).
+REST_CHECKS = 4
 
 
 class PileError(RuntimeError):
@@ -65,25 +96,77 @@ class DropResult:
     failure: str
 
 
+@dataclass(frozen=True)
+class PhysicsModel:
+    """A compiled pile model and the ids the drop needs.
+
+    Attributes
+    ----------
+    model : mujoco.MjModel
+        Body k (1-based) is instance k - 1.
+    wall_geoms : (W,) int
+        Geom ids of the side walls (empty on a table).
+    guard_geoms : (G,) int
+        Geom ids of the guard walls above the rim (collide only while batches fall).
+    radii_m : (N,) float64
+        Bounding-sphere radius of each instance about its origin, metres.
+    """
+
+    model: mujoco.MjModel
+    wall_geoms: np.ndarray
+    guard_geoms: np.ndarray
+    radii_m: np.ndarray
+
+
+def _guard_boxes(container: Container, height_m: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(centre, half-size) of the side walls continued from the rim up by ``height_m``, metres."""
+    lift = np.array([0.0, 0.0, 0.5 * height_m + container.wall_height_m])
+    out = []
+    for centre, half in container.wall_boxes()[1:]:
+        out.append((np.array([centre[0], centre[1], 0.0]) + lift, np.array([half[0], half[1], 0.5 * height_m])))
+    return out
+
+
+def _add_box(spec: mujoco.MjSpec, name: str, centre: np.ndarray, half: np.ndarray) -> None:
+    geom = spec.worldbody.add_geom()
+    geom.name = name
+    geom.type = mujoco.mjtGeom.mjGEOM_BOX
+    geom.size = half.tolist()
+    geom.pos = centre.tolist()
+    geom.friction = list(CONTAINER_FRICTION)
+
+
 def build_physics_model(
     assets: Mapping[int, ObjectAsset],
     obj_ids: Sequence[int],
     container: Container,
     *,
     config: PhysicsConfig,
-) -> mujoco.MjModel:
-    """Compile a MuJoCo model: the container plus one free body per entry of ``obj_ids``."""
+) -> PhysicsModel:
+    """Compile a MuJoCo model: the container, its guard walls and one free body per entry of ``obj_ids``."""
     spec = mujoco.MjSpec()
     spec.option.timestep = config.timestep_s
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = IMPRATIO
+    spec.option.noslip_iterations = NOSLIP_ITERATIONS
     spec.option.gravity = [0.0, 0.0, -9.81]
-    for index, (centre, half) in enumerate(container.wall_boxes(min_thickness_m=COLLISION_WALL_M)):
-        geom = spec.worldbody.add_geom()
-        geom.name = f"container_{index}"
-        geom.type = mujoco.mjtGeom.mjGEOM_BOX
-        geom.size = half.tolist()
-        geom.pos = centre.tolist()
-        geom.friction = [0.6, 0.005, 0.0001]
+    spec.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SPECULATIVE
+    spec.memory = ARENA_BYTES_PER_GEOM * sum(len(assets[o].collision_pieces) for o in obj_ids) + ARENA_BASE_BYTES
+    spec.default.geom.solref = [SOLREF_TIMESTEPS * config.timestep_s, 1.0]
+    spec.default.geom.solimp = list(SOLIMP)
+    boxes = container.wall_boxes()
+    floor_centre, floor_half = boxes[0]
+    thickness = max(2.0 * floor_half[2], FLOOR_THICKNESS_M)
+    _add_box(spec, "container_floor", np.array([0.0, 0.0, -0.5 * thickness]),
+             np.array([floor_half[0], floor_half[1], 0.5 * thickness]))
+    for index, (centre, half) in enumerate(boxes[1:]):
+        _add_box(spec, f"container_wall_{index}", centre, half)
+    _add_box(spec, "ground", *container.ground_box())  # where an escaped instance lands
+    diameters = np.array([assets[o].diameter_m for o in obj_ids])
+    if container.mode == "bin" and container.wall_height_m > 0:
+        for index, (centre, half) in enumerate(_guard_boxes(container, GUARD_DIAMETERS * float(diameters.max()))):
+            _add_box(spec, f"container_guard_{index}", centre, half)
     for obj_id in sorted(set(obj_ids)):
         for k, piece in enumerate(assets[obj_id].collision_pieces):
             mesh = spec.add_mesh()
@@ -100,91 +183,33 @@ def build_physics_model(
             geom.type = mujoco.mjtGeom.mjGEOM_MESH
             geom.meshname = f"obj{obj_id}_piece{k}"
             geom.density = density
-            geom.friction = [0.5, 0.005, 0.0001]
+            geom.friction = list(INSTANCE_FRICTION)
             geom.condim = 3
     try:
-        return spec.compile()
+        model = spec.compile()
     except ValueError as err:
         raise PileError(f"MuJoCo could not compile the pile model: {err}") from err
+    names = [model.geom(g).name for g in range(model.ngeom)]
+    radii = np.array([
+        max(float(np.linalg.norm(np.asarray(p), axis=1).max()) for p in assets[o].collision_pieces) for o in obj_ids
+    ])
+    return PhysicsModel(
+        model,
+        np.array([g for g, n in enumerate(names) if n.startswith("container_wall_")], dtype=int),
+        np.array([g for g, n in enumerate(names) if n.startswith("container_guard_")], dtype=int),
+        radii,
+    )
 
 
-def layer_plan(
-    radii_m: np.ndarray, container: Container, *, rng: np.random.Generator
-) -> tuple[np.ndarray, np.ndarray]:
-    """Split the instances into layers of non-overlapping start poses on a grid.
-
-    Parameters
-    ----------
-    radii_m : (N,) float64
-        Bounding-sphere radius of each instance (half its diameter), metres.
-
-    Returns
-    -------
-    poses : (N, 4, 4) float64
-        Model-to-world start poses with random orientations; z is the height above the drop
-        level of the instance's layer (the layer is lifted to just above the pile when released).
-    layer : (N,) int
-        Layer index of each instance (0 is released first).
-    """
-    cell = 2.0 * float(radii_m.max()) * 1.05
-    lx, ly = container.inner_size_m
-    if cell > min(lx, ly):
-        raise PileError(
-            f"an object of diameter {2 * radii_m.max():.3f} m does not fit the container of inner size "
-            f"{lx:.3f} x {ly:.3f} m"
-        )
-    nx, ny = max(1, int(lx // cell)), max(1, int(ly // cell))
-    per_layer = nx * ny
-    order = rng.permutation(per_layer * (len(radii_m) // per_layer + 1))[: len(radii_m)]
-    poses = np.zeros((len(radii_m), 4, 4))
-    layer = np.zeros(len(radii_m), dtype=int)
-    slack_x, slack_y = (lx - nx * cell) / 2.0, (ly - ny * cell) / 2.0
-    for i, slot in enumerate(np.sort(order)):
-        layer[i], rest = divmod(int(slot), per_layer)
-        ix, iy = divmod(rest, ny)
-        jitter = rng.uniform(-0.5, 0.5, 2) * (cell - 2 * radii_m[i]) * 0.9
-        poses[i, :3, :3] = Rotation.random(random_state=rng).as_matrix()
-        poses[i, :3, 3] = [
-            -lx / 2 + slack_x + (ix + 0.5) * cell + jitter[0],
-            -ly / 2 + slack_y + (iy + 0.5) * cell + jitter[1],
-            0.5 * cell,
-        ]
-        poses[i, 3, 3] = 1.0
-    return poses, layer
+def simulated_time_cap_s(plan: ReleasePlan, config: PhysicsConfig) -> float:
+    """Simulated seconds one drop may take: a release interval per batch, the settle allowance
+    ``config.max_time_s`` after the last one, and the rest checks."""
+    rest = REST_CHECKS * pile_checks.REST_WINDOW_S
+    return (plan.batches - 1 + REDROPS) * RELEASE_AFTER_S + config.max_time_s + rest
 
 
-def _poses_from_data(data: mujoco.MjData, n: int) -> np.ndarray:
-    poses = np.zeros((n, 4, 4))
-    for i in range(n):
-        body = i + 1
-        poses[i, :3, :3] = data.xmat[body].reshape(3, 3)
-        poses[i, :3, 3] = data.xpos[body]
-        poses[i, 3, 3] = 1.0
-    return poses
-
-
-def _failure(model: mujoco.MjModel, data: mujoco.MjData, poses: np.ndarray, container: Container) -> str:
-    if not np.all(np.isfinite(data.qpos)) or not np.all(np.isfinite(data.qvel)):
-        return "the simulation diverged (NaN state)"
-    lx, ly = (0.5 * s for s in container.inner_size_m)
-    xyz = poses[:, :3, 3]
-    if container.mode == "bin":
-        outside = (np.abs(xyz[:, 0]) > lx + INSIDE_MARGIN_M) | (np.abs(xyz[:, 1]) > ly + INSIDE_MARGIN_M)
-    else:
-        outside = (np.abs(xyz[:, 0]) > 3 * lx) | (np.abs(xyz[:, 1]) > 3 * ly)
-    outside |= xyz[:, 2] < -INSIDE_MARGIN_M
-    if container.mode == "bin":
-        outside |= xyz[:, 2] > container.wall_height_m + 2.0 * np.ptp(xyz[:, 2]) + 1.0
-    if outside.any():
-        return f"instances {np.flatnonzero(outside).tolist()} left the container"
-    if data.ncon:
-        depth = -min(data.contact[i].dist for i in range(data.ncon))
-        if depth > MAX_PENETRATION_M:
-            return f"penetration of {depth * 1000:.1f} mm exceeds {MAX_PENETRATION_M * 1000:.1f} mm"
-    return ""
-
-
-def _set_pose(data: mujoco.MjData, index: int, pose: np.ndarray) -> None:
+def set_pose(data: mujoco.MjData, index: int, pose: np.ndarray) -> None:
+    """Place instance ``index`` at ``pose`` ((4, 4) model-to-world, metres), at rest."""
     data.qpos[7 * index : 7 * index + 3] = pose[:3, 3]
     data.qpos[7 * index + 3 : 7 * index + 7] = Rotation.from_matrix(pose[:3, :3]).as_quat(scalar_first=True)
     data.qvel[6 * index : 6 * index + 6] = 0.0
@@ -197,65 +222,138 @@ def _parking_pose(index: int) -> np.ndarray:
     return pose
 
 
+def set_guards(physics: PhysicsModel, on: bool) -> None:
+    """Let the guard walls above the rim collide (``on``) or not."""
+    for g in physics.guard_geoms:
+        physics.model.geom_contype[g] = physics.model.geom_conaffinity[g] = 1 if on else 0
+
+
+def _invalid(physics: PhysicsModel, data: mujoco.MjData, container: Container) -> str:
+    """Why the pile in ``data`` (after ``mj_forward``) is invalid, or ``""``."""
+    if not np.all(np.isfinite(data.qpos)) or not np.all(np.isfinite(data.qvel)):
+        return "the simulation diverged (NaN state)"
+    n = len(physics.radii_m)
+    out = pile_checks.escaped(pile_checks.body_poses(data, n), container)
+    if len(out):
+        return f"instances {out.tolist()} left the container"
+    rim = pile_checks.on_rim(physics.model, data, physics.wall_geoms, container.wall_height_m)
+    if container.mode == "bin" and len(rim):
+        return f"instances {rim.tolist()} rest on the rim of the container"
+    depth = pile_checks.penetration_m(physics.model, data)
+    if depth > pile_checks.MAX_PENETRATION_M:
+        return f"penetration of {depth * 1000:.1f} mm exceeds {pile_checks.MAX_PENETRATION_M * 1000:.1f} mm"
+    return ""
+
+
+def _step(model: mujoco.MjModel, data: mujoco.MjData, steps: int) -> str:
+    """Advance ``steps`` timesteps; returns why MuJoCo gave up, or ``""``."""
+    try:
+        mujoco.mj_step(model, data, nstep=steps)
+    except mujoco.FatalError as err:
+        return f"MuJoCo stopped: {str(err).splitlines()[0]}"
+    return ""
+
+
+def _calm(data: mujoco.MjData, n: int, config: PhysicsConfig) -> bool:
+    qvel = data.qvel.reshape(n, 6)
+    return bool(
+        np.linalg.norm(qvel[:, :3], axis=1).max() < config.settle_linear_mps
+        and np.linalg.norm(qvel[:, 3:], axis=1).max() < config.settle_angular_radps
+    )
+
+
 def drop_once(
-    model: mujoco.MjModel,
-    plan: tuple[np.ndarray, np.ndarray],
+    physics: PhysicsModel,
+    plan: ReleasePlan,
     container: Container,
     *,
     config: PhysicsConfig,
 ) -> DropResult:
-    """Simulate one drop of the layered plan (see :func:`layer_plan`) until settled or the cap.
+    """Simulate one drop of ``plan`` (:mod:`binsim.release_plan`) until at rest or the cap.
 
-    Layer k is released (lifted to just above the current pile) once the released instances
-    move slower than ``RELEASE_SPEED_MPS`` or ``RELEASE_AFTER_S`` has passed; unreleased
-    instances wait, frozen, far from the scene.
+    Batch k is released into the lowest spots over the pile once the released instances move
+    slower than ``RELEASE_SPEED_MPS`` or ``RELEASE_AFTER_S`` has passed; unreleased instances
+    wait, frozen, far from the scene. When every body has stayed slow for
+    ``config.settle_window_s``, the guards go and rest checks run until one passes.
     """
     start = time.perf_counter()
-    poses, layer = plan
+    model, radii = physics.model, physics.radii_m
+    n = len(radii)
     data = mujoco.MjData(model)
-    n = len(poses)
-    floor = container.wall_height_m if container.mode == "bin" else 0.0
+    set_guards(physics, True)
+    ceiling = container.wall_height_m + GUARD_DIAMETERS * 2.0 * float(radii.max())
     for i in range(n):
-        _set_pose(data, i, _parking_pose(i))
+        set_pose(data, i, _parking_pose(i))
     steps_per_check = max(1, int(round(CHECK_INTERVAL_S / model.opt.timestep)))
     calm_needed = int(np.ceil(config.settle_window_s / (steps_per_check * model.opt.timestep)))
-    calm, settled, next_layer, released_at = 0, False, 0, -np.inf
+    rest_steps = max(1, int(round(pile_checks.REST_WINDOW_S / model.opt.timestep)))
+    cap = simulated_time_cap_s(plan, config)
+    calm, next_batch, released_at, rest_checks, redrops = 0, 0, -np.inf, 0, 0
     released = np.zeros(n, dtype=bool)
-    while data.time < config.max_time_s:
-        qvel = data.qvel.reshape(n, 6)
-        speed = np.linalg.norm(qvel[:, :3], axis=1)
-        if next_layer <= layer.max() and (
-            not released.any()
-            or speed[released].max() < RELEASE_SPEED_MPS
-            or data.time - released_at > RELEASE_AFTER_S
+    failure = ""
+    while True:
+        if data.time >= cap:
+            failure = f"the pile did not come to rest within {cap:.1f} s of simulated time"
+            break
+        speed = np.linalg.norm(data.qvel.reshape(n, 6)[:, :3], axis=1)
+        if next_batch < plan.batches and (
+            not released.any() or speed[released].max() < RELEASE_SPEED_MPS or data.time - released_at > RELEASE_AFTER_S
         ):
             mujoco.mj_forward(model, data)
-            top = max(floor, float(data.xpos[1:][released, 2].max()) if released.any() else 0.0)
-            for i in np.flatnonzero(layer == next_layer):
-                pose = poses[i].copy()
-                pose[2, 3] += top + 0.01
-                _set_pose(data, i, pose)
-                released[i] = True
-            next_layer, released_at = next_layer + 1, data.time
+            members = np.flatnonzero(plan.batch == next_batch)
+            starts = place(plan, members, radii, container, data.xpos[1 : n + 1][released], radii[released])
+            if container.mode == "bin" and float((starts[:, 2, 3] + radii[members]).max()) > ceiling:
+                failure = "the pile rises too far above the rim: the container is too full for these instances"
+                break
+            for i, pose in zip(members, starts):
+                set_pose(data, i, pose)
+            released[members] = True
+            next_batch, released_at = next_batch + 1, data.time
         for i in np.flatnonzero(~released):
-            _set_pose(data, i, _parking_pose(i))
-        mujoco.mj_step(model, data, nstep=steps_per_check)
+            set_pose(data, i, _parking_pose(i))
+        failure = _step(model, data, steps_per_check)
+        if failure:
+            break
         if not np.all(np.isfinite(data.qvel)):
+            failure = "the simulation diverged (NaN state)"
             break
-        qvel = data.qvel.reshape(n, 6)
-        linear = np.linalg.norm(qvel[:, :3], axis=1).max()
-        angular = np.linalg.norm(qvel[:, 3:], axis=1).max()
-        quiet = linear < config.settle_linear_mps and angular < config.settle_angular_radps
-        calm = calm + 1 if (quiet and released.all()) else 0
-        if calm >= calm_needed:
-            settled = True
+        calm = calm + 1 if (released.all() and _calm(data, n, config)) else 0
+        if calm < calm_needed:
+            continue
+        # At rest by speed: the guards go; strays on the rim or outside are dropped in again.
+        set_guards(physics, False)
+        mujoco.mj_forward(model, data)
+        stray = np.union1d(pile_checks.escaped(pile_checks.body_poses(data, n), container),
+                           pile_checks.on_rim(model, data, physics.wall_geoms, container.wall_height_m))
+        if container.mode == "bin" and len(stray) and redrops < REDROPS:
+            keep = released.copy()
+            keep[stray] = False
+            for i, pose in zip(stray, place(plan, stray, radii, container, data.xpos[1 : n + 1][keep], radii[keep],
+                                                reach=REDROP_REACH)):
+                set_pose(data, i, pose)
+            set_guards(physics, True)
+            redrops, calm = redrops + 1, 0
+            continue
+        before = pile_checks.body_poses(data, n)
+        qpos = data.qpos.copy()
+        failure = _step(model, data, rest_steps)
+        if failure:
             break
+        mujoco.mj_forward(model, data)
+        rest_checks += 1
+        if pile_checks.still(before, pile_checks.body_poses(data, n)):
+            data.qpos[:] = qpos
+            data.qvel[:] = 0.0
+            mujoco.mj_forward(model, data)
+            failure = _invalid(physics, data, container)
+            break
+        if rest_checks >= REST_CHECKS:
+            failure = _invalid(physics, data, container) or f"the pile was still moving after {rest_checks} rest checks"
+            break
+        calm = 0
     mujoco.mj_forward(model, data)
-    final = _poses_from_data(data, n)
-    failure = _failure(model, data, final, container)
-    if not failure and not settled:
-        failure = f"the pile did not settle within {config.max_time_s} s of simulated time"
-    return DropResult(final, settled, float(data.time), time.perf_counter() - start, failure)
+    return DropResult(pile_checks.body_poses(data, n), not failure, float(data.time), time.perf_counter() - start,
+                      failure)
 
 
 def settle_pile(
@@ -277,12 +375,15 @@ def settle_pile(
     """
     if not obj_ids:
         raise PileError("a scene needs at least one instance")
-    model = build_physics_model(assets, obj_ids, container, config=config)
-    radii = np.array([0.5 * assets[o].diameter_m for o in obj_ids])
+    physics = build_physics_model(assets, obj_ids, container, config=config)
     failures, wall = [], 0.0
     for attempt, child in enumerate(seed_sequence.spawn(config.max_attempts), start=1):
         rng = np.random.default_rng(child)
-        result = drop_once(model, layer_plan(radii, container, rng=rng), container, config=config)
+        try:
+            plan = make_release_plan(physics.radii_m, container, rng=rng)
+        except ReleaseError as err:
+            raise PileError(str(err)) from None
+        result = drop_once(physics, plan, container, config=config)
         wall += result.wall_s
         if not result.failure:
             instances = tuple(

@@ -46,7 +46,8 @@ class Container:
 
     def ground_box(self) -> tuple[np.ndarray, np.ndarray]:
         """(centre, half-size) of the floor the container stands on (4 m square, top at the
-        container floor's underside); rendered so that views have a background, not physics."""
+        container floor's underside): rendered so that views have a background, and in physics the
+        place where an escaped instance lands (so it comes to rest and can be dropped in again)."""
         t = self.wall_thickness_m
         return np.array([0.0, 0.0, -t - 0.025]), np.array([2.0, 2.0, 0.025])
 

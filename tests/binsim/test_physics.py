@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
+from binsim import pile_checks
 from binsim.config import PhysicsConfig
-from binsim.physics import PileError, settle_pile
+from binsim.physics import PileError, build_physics_model, settle_pile
+from binsim.physics_bar import bar_asset, bar_cases, run_case
+from binsim.pile_audit import audit_pile
+from binsim.release_plan import make_release_plan, place
 from binsim.scene import Container
 
 BIN = Container("bin", (0.34, 0.26), 0.12, 0.01)
@@ -51,6 +56,86 @@ def test_zero_instances_is_an_error(nut_asset):
 
 
 def test_a_pile_that_cannot_settle_is_refused_after_retries(nut_asset):
-    config = PhysicsConfig(max_time_s=0.1, max_attempts=2)
-    with pytest.raises(PileError, match=r"no valid pile after 2 attempts: attempt 1: .*did not settle"):
+    # speeds that no pile reaches for a window longer than the time allowed
+    config = PhysicsConfig(max_time_s=0.2, settle_linear_mps=1e-5, settle_window_s=10.0, max_attempts=2)
+    with pytest.raises(PileError, match=r"no valid pile after 2 attempts: attempt 1: the pile did not come to rest within"):
         settle_pile({1: nut_asset}, [1] * 4, [True] * 4, BIN, config=config, seed_sequence=np.random.SeedSequence(0))
+
+
+def test_physics_walls_are_the_rendered_walls(nut_asset):
+    physics = build_physics_model({1: nut_asset}, [1], BIN, config=PhysicsConfig())
+    rendered = BIN.wall_boxes()[1:]  # what the renderers draw, floor excluded
+    assert len(physics.wall_geoms) == len(rendered) == 4
+    for geom, (centre, half) in zip(physics.wall_geoms, rendered):
+        np.testing.assert_allclose(physics.model.geom_pos[geom], centre)
+        np.testing.assert_allclose(physics.model.geom_size[geom], half)
+    floor = physics.model.geom("container_floor")
+    assert floor.pos[2] + floor.size[2] == pytest.approx(0.0)  # the floor's top is the rendered floor's
+
+
+@pytest.mark.parametrize(
+    "family, count, container",
+    [
+        ("l_bracket", 14, BIN),
+        ("juice_carton", 8, Container("bin", (0.34, 0.26), 0.1, 0.01)),  # a low rim: the guards matter
+        ("coffee_cup", 6, BIN),
+    ],
+)
+def test_small_piles_are_at_rest_shallow_inside_and_off_the_rim(family, count, container):
+    asset = bar_asset(family)
+    scene, _ = settle_pile({1: asset}, [1] * count, [True] * count, container, config=PhysicsConfig(),
+                           seed_sequence=np.random.SeedSequence(3))
+    audit = audit_pile({1: asset}, scene, config=PhysicsConfig())
+    assert (audit.escaped, audit.on_rim, audit.moving) == (0, 0, 0), audit
+    assert audit.penetration_m < pile_checks.MAX_PENETRATION_M
+
+
+def test_release_spots_clear_the_pile_and_each_other():
+    radii = np.full(12, 0.03)
+    plan = make_release_plan(radii, BIN, rng=np.random.default_rng(0))
+    pile = np.array([[0.0, 0.0, 0.03], [0.07, 0.02, 0.03]])
+    members = np.arange(12)
+    poses = place(plan, members, radii, BIN, pile, np.full(2, 0.03))
+    centres = np.vstack([pile, poses[:, :3, 3]])
+    gaps = np.linalg.norm(centres[:, None] - centres[None], axis=2) + np.eye(len(centres))
+    assert gaps.min() >= 0.06  # no two bounding spheres overlap
+    assert np.all(poses[:, 2, 3] >= 0.03)  # nor the floor
+    assert np.all(np.abs(poses[:, 0, 3]) <= 0.17 - 0.03) and np.all(np.abs(poses[:, 1, 3]) <= 0.13 - 0.03)
+    again = place(make_release_plan(radii, BIN, rng=np.random.default_rng(0)), members, radii, BIN, pile,
+                  np.full(2, 0.03))
+    np.testing.assert_array_equal(poses, again)
+
+
+def test_motion_measures_displacement_and_turn():
+    before = np.stack([np.eye(4)] * 2)
+    after = before.copy()
+    after[0, :3, 3] = [0.003, 0.004, 0.0]
+    after[1, :3, :3] = [[np.cos(0.1), -np.sin(0.1), 0], [np.sin(0.1), np.cos(0.1), 0], [0, 0, 1]]
+    move, turn = pile_checks.motion(before, after)
+    np.testing.assert_allclose(move, [0.005, 0.0])
+    np.testing.assert_allclose(turn, [0.0, 0.1], atol=1e-9)
+    assert not pile_checks.still(before, after)
+
+
+def test_an_instance_on_the_rim_is_found(nut_asset):
+    physics = build_physics_model({1: nut_asset}, [1], BIN, config=PhysicsConfig())
+    data = mujoco.MjData(physics.model)
+    data.qpos[:3] = [0.17 + 0.005, 0.0, 0.12 + 0.009]  # on the +x wall's top face (the nut is ~24 mm thick)
+    mujoco.mj_forward(physics.model, data)
+    assert pile_checks.on_rim(physics.model, data, physics.wall_geoms, BIN.wall_height_m).tolist() == [0]
+    data.qpos[:3] = [0.0, 0.0, 0.012]
+    mujoco.mj_forward(physics.model, data)
+    assert pile_checks.on_rim(physics.model, data, physics.wall_geoms, BIN.wall_height_m).tolist() == []
+
+
+@pytest.mark.slow
+def test_physics_bar_every_realistic_pile_is_valid_on_its_own_seed():
+    """Issue 15's bar: 60 piles of six families in a 600 x 400 x 200 mm tote (benchmarks/bench_physics.py)."""
+    assets = {}
+    for case in bar_cases(10):
+        asset = assets.setdefault(case.family, bar_asset(case.family))
+        result = run_case(case, asset)
+        assert not result.failure, (case, result.failure)
+        audit = result.audit
+        assert (audit.escaped, audit.on_rim, audit.moving) == (0, 0, 0), (case, audit)
+        assert audit.penetration_m < pile_checks.MAX_PENETRATION_M, (case, audit)

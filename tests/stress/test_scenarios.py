@@ -18,7 +18,7 @@ from binsim.study.spec import load_sweep
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 FILES = sorted(SCENARIOS.glob("*.yaml"))
-#: binsim.physics.layer_plan: a grid cell is 1.05 diameters and must fit the container's short side.
+#: binsim.release_plan.make_release_plan: 1.05 bounding-sphere diameters must fit the container's short side.
 CELL_FACTOR = 1.05
 
 
