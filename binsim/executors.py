@@ -9,6 +9,8 @@ from __future__ import annotations
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from multiprocessing import get_context
 
+from binsim.worker_watchdog import exit_with_parent
+
 
 class InlineExecutor(Executor):
     """Runs each submitted call immediately in the calling process (one worker, no pickling)."""
@@ -35,4 +37,4 @@ def make_executor(workers: int, scheduler: str | None = None) -> Executor:
     if workers <= 1:
         return InlineExecutor()
     # spawn, not fork: a forked child must not inherit the parent's OpenGL state.
-    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=exit_with_parent)
