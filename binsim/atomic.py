@@ -9,6 +9,9 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
+#: Name prefix of the probe file :func:`check_writable_folder` creates and deletes.
+PROBE_PREFIX = ".write-probe-"
+
 
 def _umask() -> int:
     current = os.umask(0)
@@ -58,12 +61,33 @@ def staged_folder(final: Path) -> Iterator[Path]:
             shutil.rmtree(staging)
 
 
+def remove_staging_leftovers(folder: Path) -> list[str]:
+    """Delete what a killed :func:`write_bytes_atomic` or :func:`staged_folder` left in ``folder``.
+
+    Their temporary names are hidden (``.NAME.XXXX.tmp`` files and folders, ``.NAME.XXXX.old``
+    folders, ``.write-probe-XXXX`` files of :func:`check_writable_folder`); nothing else is touched. Call it only when no other writer works in ``folder``.
+    Returns the names removed.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    removed = []
+    for path in sorted(folder.iterdir()):
+        if path.name.startswith(PROBE_PREFIX) or (path.name.startswith(".") and path.name.endswith((".tmp", ".old"))):
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path)
+            else:
+                path.unlink()
+            removed.append(path.name)
+    return removed
+
+
 def check_writable_folder(path: Path) -> Path:
     """Create ``path`` if needed and check it can be written; raise naming the path otherwise."""
     path = Path(path)
     try:
         path.mkdir(parents=True, exist_ok=True)
-        probe = tempfile.NamedTemporaryFile(dir=path, prefix=".write-probe-", delete=True)
+        probe = tempfile.NamedTemporaryFile(dir=path, prefix=PROBE_PREFIX, delete=True)
         probe.close()
     except OSError as err:
         raise PermissionError(f"output folder {path} is not writable: {err.strerror or err}") from None

@@ -134,13 +134,16 @@ class PhysicsConfig:
     ----------
     timestep_s : float
     max_time_s : float
-        Simulated time cap; a pile that has not settled by then counts as a failure and the
-        scene is retried from a derived seed.
+        Simulated settle allowance after the last batch is released; a drop's cap adds one
+        release interval per batch and the rest checks (``binsim.physics.simulated_time_cap_s``).
+        A pile not at rest by then counts as a failure and is retried from a derived seed.
     settle_linear_mps, settle_angular_radps : float
-        Speed thresholds below which every body must stay for ``settle_window_s``.
+        Speed thresholds below which every body must stay for ``settle_window_s`` before the
+        rest check (``binsim.pile_checks``).
     settle_window_s : float
     max_attempts : int
-        Attempts per scene before generation fails with an error.
+        Attempts per seed before the scene is replaced by a re-seeded stand-in
+        (``binsim.generate.settle_scene``).
     """
 
     timestep_s: float = setting(0.004, low=1e-4, high=0.01, unit="s")

@@ -13,7 +13,7 @@ import json
 import time
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, partial
 from importlib import metadata
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -23,22 +23,24 @@ import numpy as np
 import assets_procedural as ap
 from assets_procedural.export import json_bytes
 from binsim import seeding
-from binsim.atomic import check_writable_folder, write_bytes_atomic
+from binsim.atomic import check_writable_folder, remove_staging_leftovers, write_bytes_atomic
 from binsim.bop.layout import MANIFEST, SCENE_MARKER, TARGETS_FILE, scene_dir
 from binsim.bop.writer import SceneRecord, ViewRecord, write_scene
 from binsim.camera import Camera, intrinsic_matrix, sample_camera
 from binsim.config import CameraConfig, Scenario, scenario_from_dict
 from binsim.executors import make_executor
 from binsim.models import write_models_folder
-from binsim.physics import settle_pile
+from binsim.physics import PileError, settle_pile
 from binsim.bop.prench_entries import annotate_image, model_samples
 from binsim.render import open_renderer
 from binsim.lighting import sample_lighting
-from binsim.scene import Container
+from binsim.scene import Container, SceneState
 from binsim.sensors import get_sensor
 from binsim.sensors.pipeline import simulate
 
 SPLIT = "test"
+#: A scene whose pile fails all its attempts is replaced by up to this many re-seeded stand-ins.
+RESEEDS = 3
 #: Packages whose versions the manifest records.
 RECORDED_PACKAGES = ("numpy", "mujoco", "trimesh", "manifold3d", "coacd", "open3d-cpu", "opencv-python-headless")
 
@@ -113,6 +115,38 @@ def container_of(scenario: Scenario) -> Container:
     return Container(p.mode, p.inner_size_m, p.wall_height_m, p.wall_thickness_m)
 
 
+def settle_scene(
+    scenario: Scenario, assets: Mapping[int, ap.ObjectAsset], scene_index: int
+) -> tuple[SceneState, int, list[dict[str, Any]], float]:
+    """The pile of scene ``scene_index``, re-seeded (up to ``RESEEDS`` times) when it cannot be made valid.
+
+    Returns
+    -------
+    state : SceneState
+    replacement : int
+        0 for the scene's own seed, k for its k-th re-seeded stand-in (``seeding.scene_stream``).
+    reseeds : list of {"replacement": int, "reason": str}
+        Why each earlier seed was given up.
+    wall_s : float
+        Wall-clock seconds of physics, all seeds.
+    """
+    reseeds, start = [], time.perf_counter()
+    for replacement in range(RESEEDS + 1):
+        stream = partial(seeding.scene_stream, scenario.seed, scene_index, replacement=replacement)
+        obj_ids, targets = compose_scene(scenario, rng=np.random.default_rng(stream(seeding.COMPOSITION)))
+        try:
+            state, _ = settle_pile(assets, obj_ids, targets, container_of(scenario), config=scenario.physics,
+                                   seed_sequence=stream(seeding.PHYSICS))
+        except PileError as err:
+            reseeds.append({"replacement": replacement, "reason": str(err)})
+            continue
+        return state, replacement, reseeds, time.perf_counter() - start
+    raise PileError(
+        f"{scenario.source}: scene {scene_index} has no valid pile from its seed or {RESEEDS} re-seeded ones "
+        f"(last: {reseeds[-1]['reason']}); fewer or smaller instances, or a larger container, would fit"
+    )
+
+
 def build_scene(
     scenario: Scenario, assets: Mapping[int, ap.ObjectAsset], scene_index: int, options: GenerateOptions
 ) -> tuple[SceneRecord, dict[str, float]]:
@@ -122,17 +156,11 @@ def build_scene(
     the wall-clock timings of physics and rendering, seconds.
     """
     timings: dict[str, float] = {}
-    composition_rng = np.random.default_rng(seeding.scene_stream(scenario.seed, scene_index, seeding.COMPOSITION))
-    obj_ids, targets = compose_scene(scenario, rng=composition_rng)
-    container = container_of(scenario)
-    state, timings["physics_s"] = settle_pile(
-        assets, obj_ids, targets, container,
-        config=scenario.physics,
-        seed_sequence=seeding.scene_stream(scenario.seed, scene_index, seeding.PHYSICS),
-    )
+    state, replacement, reseeds, timings["physics_s"] = settle_scene(scenario, assets, scene_index)
+    stream = partial(seeding.scene_stream, scenario.seed, scene_index, replacement=replacement)
     sensor = get_sensor(scenario.sensor)
-    view_rng = np.random.default_rng(seeding.scene_stream(scenario.seed, scene_index, seeding.VIEWS))
-    sensor_rng = np.random.default_rng(seeding.scene_stream(scenario.seed, scene_index, seeding.SENSOR))
+    view_rng = np.random.default_rng(stream(seeding.VIEWS))
+    sensor_rng = np.random.default_rng(stream(seeding.SENSOR))
     width, height = scenario.camera.resolution
     start = time.perf_counter()
     views = []
@@ -156,11 +184,13 @@ def build_scene(
     timings["render_s"] = time.perf_counter() - start
     info = {
         "scene_index": scene_index,
-        "instances": len(obj_ids),
-        "targets": int(sum(targets)),
+        "instances": len(state.instances),
+        "targets": sum(inst.target for inst in state.instances),
         "attempts": state.attempts,
         "settle_time_sim_s": state.settle_time_s,
     }
+    if reseeds:  # the scene stands in for one whose pile failed: say so, and why
+        info.update(replacement=replacement, reseeds=reseeds)
     return SceneRecord(scene_id=scene_index, state=state, views=views, info=info), timings
 
 
@@ -226,38 +256,60 @@ def complete_scenes(root: Path) -> list[int]:
     return sorted(int(p.name) for p in split.iterdir() if p.name.isdigit() and (p / SCENE_MARKER).is_file())
 
 
-def prepare_dataset(scenario: Scenario, root: Path) -> dict[str, Any]:
-    """Check or create the dataset folder: refuse another scenario's data, write models/ once."""
+def prepare_dataset(scenario: Scenario, root: Path, *, renderer: str = GenerateOptions.renderer) -> dict[str, Any]:
+    """Check or create the dataset folder: refuse another scenario's data or another renderer's,
+    clear what a killed run left half-written, and write ``models/`` (again, if a kill cut it short).
+
+    The manifest is written before ``models/``, so a folder killed during the models write is
+    resumed (the models are written again) instead of refused as foreign.
+    """
     root = check_writable_folder(root)
+    remove_staging_leftovers(root)
+    remove_staging_leftovers(root / SPLIT)
     manifest_path = root / MANIFEST
     if manifest_path.exists():
-        try:
-            manifest = json.loads(manifest_path.read_text())
-            fingerprint = manifest["scenario_fingerprint"]
-        except (ValueError, KeyError) as err:
-            raise DatasetMismatchError(f"{manifest_path} is not a binsim manifest ({err}); use an empty folder") from None
-        if fingerprint != scenario.fingerprint():
-            raise DatasetMismatchError(
-                f"{root} holds a dataset of scenario {manifest.get('scenario', {}).get('name')!r} "
-                f"(fingerprint {fingerprint}); this scenario ({scenario.name!r}, seed {scenario.seed}) has "
-                f"fingerprint {scenario.fingerprint()}. Use another --out folder."
-            )
-        if (root / "models" / "models_info.json").exists():
-            return manifest
+        manifest = _matching_manifest(manifest_path, scenario, renderer)
     elif any(root.iterdir()):
         names = sorted(p.name for p in root.iterdir())[:5]
         raise DatasetMismatchError(f"{root} is not empty and holds no binsim dataset (found {names}); use an empty folder")
-    manifest = {
-        "scenario": scenario.to_dict(),
-        "scenario_fingerprint": scenario.fingerprint(),
-        "seed": scenario.seed,
-        "binsim_version": metadata.version("binsim-prose"),
-        "packages": package_versions(),
-        "split": SPLIT,
-        "scenes": {},
-    }
-    write_models_folder(root / "models", dataset_assets(scenario))
-    write_bytes_atomic(manifest_path, json_bytes(manifest))
+    else:
+        manifest = {
+            "scenario": scenario.to_dict(),
+            "scenario_fingerprint": scenario.fingerprint(),
+            "seed": scenario.seed,
+            "renderer": renderer,
+            "binsim_version": metadata.version("binsim-prose"),
+            "packages": package_versions(),
+            "split": SPLIT,
+            "scenes": {},
+        }
+        write_bytes_atomic(manifest_path, json_bytes(manifest))
+    if not (root / "models" / "models_info.json").exists():
+        write_models_folder(root / "models", dataset_assets(scenario))
+    return manifest
+
+
+def _matching_manifest(path: Path, scenario: Scenario, renderer: str) -> dict[str, Any]:
+    """The manifest at ``path`` if it records this scenario and renderer; raises otherwise."""
+    root = path.parent
+    try:
+        manifest = json.loads(path.read_text())
+        fingerprint = manifest["scenario_fingerprint"]
+    except (ValueError, KeyError, TypeError) as err:
+        raise DatasetMismatchError(f"{path} is not a binsim manifest ({err}); use an empty folder") from None
+    if fingerprint != scenario.fingerprint():
+        raise DatasetMismatchError(
+            f"{root} holds a dataset of scenario {manifest.get('scenario', {}).get('name')!r} "
+            f"(fingerprint {fingerprint}); this scenario ({scenario.name!r}, seed {scenario.seed}) has "
+            f"fingerprint {scenario.fingerprint()}. Use another --out folder."
+        )
+    recorded = manifest.get("renderer")
+    if recorded != renderer:
+        fix = f"pass --renderer {recorded}" if recorded else "its renderer is not recorded (an older binsim made it)"
+        raise DatasetMismatchError(
+            f"{root} was rendered with --renderer {recorded}; resuming with --renderer {renderer} would mix "
+            f"renderers in one dataset: {fix}, or use another --out folder."
+        )
     return manifest
 
 
@@ -302,7 +354,7 @@ def generate_dataset(
     if scenes < 1:
         raise ValueError(f"scenes must be >= 1; got {scenes}")
     root = Path(root)
-    manifest = prepare_dataset(scenario, root)
+    manifest = prepare_dataset(scenario, root, renderer=options.renderer)
     done = set(complete_scenes(root))
     for index in done:  # complete on disk but killed before the manifest recorded it
         manifest["scenes"].setdefault(

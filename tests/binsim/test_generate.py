@@ -218,3 +218,71 @@ def test_ideal_depth_exr_round_trips_and_matches_the_png(tmp_path, tiny_scenario
     png_mm = cv2.imread(str(scene / "depth" / "000000.png"), cv2.IMREAD_UNCHANGED) * 0.1
     # the ideal sensor writes the ideal depth, quantised to 0.1 mm in the PNG
     assert np.abs(png_mm / 1000.0 - ideal).max() <= 0.5e-4 + 1e-7
+
+
+def test_the_manifest_records_the_renderer_and_resume_refuses_another(dataset, tiny_scenario):
+    from binsim.generate import GenerateOptions
+
+    assert json.loads((dataset / "binsim_manifest.json").read_text())["renderer"] == "mujoco"
+    with pytest.raises(DatasetMismatchError, match=r"rendered with --renderer mujoco; resuming with --renderer pyrender"):
+        generate_dataset(tiny_scenario(images_per_scene=2), dataset, scenes=3, options=GenerateOptions(renderer="pyrender"))
+    assert sorted(os.listdir(dataset / "test")) == ["000000", "000001"]
+
+
+def test_a_scene_whose_pile_fails_is_replaced_by_a_reseeded_one(tmp_path, monkeypatch, tiny_scenario):
+    real = generate.settle_pile
+    own_seed = generate.seeding.scene_stream(0, 1, generate.seeding.PHYSICS).entropy
+
+    def scene_1_fails_on_its_own_seed(*args, seed_sequence, **kwargs):
+        if seed_sequence.entropy == own_seed:
+            raise generate.PileError("no valid pile after 4 attempts: attempt 1: made up")
+        return real(*args, seed_sequence=seed_sequence, **kwargs)
+
+    monkeypatch.setattr(generate, "settle_pile", scene_1_fails_on_its_own_seed)
+    manifest = generate_dataset(tiny_scenario(), tmp_path, scenes=2)
+    assert sorted(os.listdir(tmp_path / "test")) == ["000000", "000001"]
+    assert "reseeds" not in manifest["scenes"]["000000"]
+    stand_in = manifest["scenes"]["000001"]
+    assert stand_in["replacement"] == 1
+    assert stand_in["reseeds"] == [{"replacement": 0, "reason": "no valid pile after 4 attempts: attempt 1: made up"}]
+    marker = json.loads((tmp_path / "test" / "000001" / "binsim_scene.json").read_text())
+    assert marker["reseeds"] == stand_in["reseeds"]
+
+
+def test_a_scene_that_fails_on_every_seed_stops_generation_clearly(tmp_path, monkeypatch, tiny_scenario):
+    def always_fails(*args, **kwargs):
+        raise generate.PileError("no valid pile after 4 attempts: attempt 1: made up")
+
+    monkeypatch.setattr(generate, "settle_pile", always_fails)
+    with pytest.raises(generate.PileError, match=rf"tiny.yaml: scene 0 has no valid pile from its seed or {generate.RESEEDS} re-seeded"):
+        generate_dataset(tiny_scenario(), tmp_path, scenes=1)
+
+
+def test_resume_clears_staging_left_by_a_kill(tmp_path, tiny_scenario):
+    generate_dataset(tiny_scenario(), tmp_path, scenes=1)
+    leftovers = [tmp_path / "test" / ".000001.k2j4.tmp", tmp_path / ".models.x1.tmp", tmp_path / ".models.x2.old"]
+    for folder in leftovers:
+        folder.mkdir()
+        (folder / "half-written.png").write_bytes(b"\x89PNG")
+    (tmp_path / ".binsim_manifest.json.q9.tmp").write_text("{")
+    generate_dataset(tiny_scenario(), tmp_path, scenes=2)
+    assert sorted(os.listdir(tmp_path / "test")) == ["000000", "000001"]
+    assert not [p for p in tmp_path.rglob(".*") if p.name.endswith((".tmp", ".old"))]
+
+
+def test_a_kill_during_the_models_write_is_resumable(tmp_path, monkeypatch, tiny_scenario):
+    real = generate.write_models_folder
+
+    def killed_half_way(models_dir, assets):
+        staging = models_dir.parent / ".models.k1ll.tmp"  # what staged_folder leaves after kill -9
+        staging.mkdir()
+        (staging / "obj_000001.ply").write_bytes(b"ply\n")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(generate, "write_models_folder", killed_half_way)
+    with pytest.raises(KeyboardInterrupt):
+        generate_dataset(tiny_scenario(), tmp_path, scenes=1)
+    monkeypatch.setattr(generate, "write_models_folder", real)
+    generate_dataset(tiny_scenario(), tmp_path, scenes=1)
+    assert (tmp_path / "models" / "models_info.json").is_file() and (tmp_path / "test" / "000000").is_dir()
+    assert not (tmp_path / ".models.k1ll.tmp").exists()
