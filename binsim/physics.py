@@ -163,9 +163,11 @@ def build_physics_model(
     for index, (centre, half) in enumerate(boxes[1:]):
         _add_box(spec, f"container_wall_{index}", centre, half)
     _add_box(spec, "ground", *container.ground_box())  # where an escaped instance lands
-    diameters = np.array([assets[o].diameter_m for o in obj_ids])
+    radii = np.array([
+        max(float(np.linalg.norm(np.asarray(p), axis=1).max()) for p in assets[o].collision_pieces) for o in obj_ids
+    ])
     if container.mode == "bin" and container.wall_height_m > 0:
-        for index, (centre, half) in enumerate(_guard_boxes(container, GUARD_DIAMETERS * float(diameters.max()))):
+        for index, (centre, half) in enumerate(_guard_boxes(container, GUARD_DIAMETERS * 2.0 * float(radii.max()))):
             _add_box(spec, f"container_guard_{index}", centre, half)
     for obj_id in sorted(set(obj_ids)):
         for k, piece in enumerate(assets[obj_id].collision_pieces):
@@ -190,9 +192,6 @@ def build_physics_model(
     except ValueError as err:
         raise PileError(f"MuJoCo could not compile the pile model: {err}") from err
     names = [model.geom(g).name for g in range(model.ngeom)]
-    radii = np.array([
-        max(float(np.linalg.norm(np.asarray(p), axis=1).max()) for p in assets[o].collision_pieces) for o in obj_ids
-    ])
     return PhysicsModel(
         model,
         np.array([g for g, n in enumerate(names) if n.startswith("container_wall_")], dtype=int),
@@ -245,6 +244,31 @@ def _invalid(physics: PhysicsModel, data: mujoco.MjData, container: Container) -
     return ""
 
 
+def _drop_in(
+    physics: PhysicsModel,
+    data: mujoco.MjData,
+    plan: ReleasePlan,
+    members: np.ndarray,
+    released: np.ndarray,
+    container: Container,
+    *,
+    ceiling_m: float = np.inf,
+    reach: float = 1.0,
+) -> bool:
+    """Place ``members`` over the ``released`` instances (:func:`binsim.release_plan.place`) and
+    mark them released; False (nothing moved) when a start would reach above ``ceiling_m``."""
+    mujoco.mj_forward(physics.model, data)
+    radii = physics.radii_m
+    pile = data.xpos[1 : len(radii) + 1][released]
+    starts = place(plan, members, radii, container, pile, radii[released], reach=reach)
+    if float((starts[:, 2, 3] + radii[members]).max()) > ceiling_m:
+        return False
+    for i, pose in zip(members, starts):
+        set_pose(data, i, pose)
+    released[members] = True
+    return True
+
+
 def _step(model: mujoco.MjModel, data: mujoco.MjData, steps: int) -> str:
     """Advance ``steps`` timesteps; returns why MuJoCo gave up, or ``""``."""
     try:
@@ -281,7 +305,7 @@ def drop_once(
     n = len(radii)
     data = mujoco.MjData(model)
     set_guards(physics, True)
-    ceiling = container.wall_height_m + GUARD_DIAMETERS * 2.0 * float(radii.max())
+    ceiling = container.wall_height_m + GUARD_DIAMETERS * 2.0 * float(radii.max()) if container.mode == "bin" else np.inf
     for i in range(n):
         set_pose(data, i, _parking_pose(i))
     steps_per_check = max(1, int(round(CHECK_INTERVAL_S / model.opt.timestep)))
@@ -299,15 +323,10 @@ def drop_once(
         if next_batch < plan.batches and (
             not released.any() or speed[released].max() < RELEASE_SPEED_MPS or data.time - released_at > RELEASE_AFTER_S
         ):
-            mujoco.mj_forward(model, data)
             members = np.flatnonzero(plan.batch == next_batch)
-            starts = place(plan, members, radii, container, data.xpos[1 : n + 1][released], radii[released])
-            if container.mode == "bin" and float((starts[:, 2, 3] + radii[members]).max()) > ceiling:
+            if not _drop_in(physics, data, plan, members, released, container, ceiling_m=ceiling):
                 failure = "the pile rises too far above the rim: the container is too full for these instances"
                 break
-            for i, pose in zip(members, starts):
-                set_pose(data, i, pose)
-            released[members] = True
             next_batch, released_at = next_batch + 1, data.time
         for i in np.flatnonzero(~released):
             set_pose(data, i, _parking_pose(i))
@@ -326,11 +345,8 @@ def drop_once(
         stray = np.union1d(pile_checks.escaped(pile_checks.body_poses(data, n), container),
                            pile_checks.on_rim(model, data, physics.wall_geoms, container.wall_height_m))
         if container.mode == "bin" and len(stray) and redrops < REDROPS:
-            keep = released.copy()
-            keep[stray] = False
-            for i, pose in zip(stray, place(plan, stray, radii, container, data.xpos[1 : n + 1][keep], radii[keep],
-                                                reach=REDROP_REACH)):
-                set_pose(data, i, pose)
+            released[stray] = False
+            _drop_in(physics, data, plan, stray, released, container, reach=REDROP_REACH)
             set_guards(physics, True)
             redrops, calm = redrops + 1, 0
             continue
