@@ -6,7 +6,7 @@ contacts, interpenetration and motion over one more second. A case that needs it
 re-seeded (no valid pile after all attempts) counts as a failure. Prints one line per case as
 it finishes, then the table per family.
 
-Usage: .venv/bin/python benchmarks/bench_physics.py [--per-family 10] [--families hex_nut ...]
+Usage: .venv/bin/python benchmarks/bench_physics.py [--per-family 10] [--families hex_nut ...] [--sampled K]
 """
 
 from __future__ import annotations
@@ -27,11 +27,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--per-family", type=int, default=10, help="cases per family (default 10: 60 in all)")
     parser.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
+    parser.add_argument("--sampled", type=int, default=None, metavar="K",
+                        help="use the K-th parameter draw of each family instead of its defaults (outside the bar)")
     args = parser.parse_args()
     print(describe_machine(("numpy", "mujoco")))
     print(f"tote {TOTE.inner_size_m[0] * 1000:.0f} x {TOTE.inner_size_m[1] * 1000:.0f} x "
           f"{TOTE.wall_height_m * 1000:.0f} mm; {args.per_family} cases per family", flush=True)
-    assets = {family: bar_asset(family) for family in args.families}
+    assets = {family: bar_asset(family, sampled=args.sampled) for family in args.families}
+    for family, asset in assets.items():
+        print(f"{family}: diameter {asset.diameter_m * 1000:.0f} mm, {len(asset.collision_pieces)} convex pieces")
     results = []
     for case in bar_cases(args.per_family):
         if case.family not in assets:

@@ -43,10 +43,10 @@ FLOOR_THICKNESS_M = 0.05
 #: is 2) with critical damping; solimp puts the impedance near 1 from the first 0.1 mm.
 SOLREF_TIMESTEPS = 2.0
 SOLIMP = (0.95, 0.99, 0.0001, 0.5, 2.0)
-#: Friction is enforced this much harder than normal contact (elliptic cones), and a few noslip
-#: iterations remove the slow creep of soft contacts, so that a pile that looks still stays still.
+#: Friction is enforced this much harder than normal contact (elliptic cones): no slow creep of
+#: soft contacts, so a pile that looks still stays still. (MuJoCo's noslip iterations do the same
+#: at up to 15x the cost for piles of many-piece parts.)
 IMPRATIO = 10.0
-NOSLIP_ITERATIONS = 5
 #: MuJoCo's arena (contacts and solver scratch) for a pile, bytes: dense piles of many-piece
 #: parts (60 gears of 34 pieces: ~3000 contacts) overflow the default.
 ARENA_BASE_BYTES = 64 * 2**20
@@ -149,7 +149,6 @@ def build_physics_model(
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = IMPRATIO
-    spec.option.noslip_iterations = NOSLIP_ITERATIONS
     spec.option.gravity = [0.0, 0.0, -9.81]
     spec.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SPECULATIVE
     spec.memory = ARENA_BYTES_PER_GEOM * sum(len(assets[o].collision_pieces) for o in obj_ids) + ARENA_BASE_BYTES

@@ -72,9 +72,14 @@ def bar_cases(per_family: int) -> list[BarCase]:
     return cases
 
 
-def bar_asset(family: str) -> ap.ObjectAsset:
-    """The bar's object of ``family`` (default parameters plus the fixed ones of ``FAMILIES``)."""
-    return ap.recipe(family).build(FAMILIES[family][2], np.random.default_rng(BAR_SEED))
+def bar_asset(family: str, *, sampled: int | None = None) -> ap.ObjectAsset:
+    """The bar's object of ``family``: default parameters plus the fixed ones of ``FAMILIES``,
+    or, with ``sampled`` = k, the k-th draw from the family's ranges (fixed ones kept)."""
+    recipe, fixed = ap.recipe(family), FAMILIES[family][2]
+    if sampled is None:
+        return recipe.build(fixed, np.random.default_rng(BAR_SEED))
+    rng = np.random.default_rng([BAR_SEED, sampled])
+    return recipe.build(recipe.sample_params(rng, fixed=fixed), rng)
 
 
 def run_case(case: BarCase, asset: ap.ObjectAsset, *, config: PhysicsConfig = PhysicsConfig()) -> BarResult:
