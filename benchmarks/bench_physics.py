@@ -49,7 +49,8 @@ def main() -> None:
                   f"{np.rad2deg(a.max_turn_rad):.2f} deg")
         print(f"{case.family:12s} n={case.count:2d} seed={case.seed:10d} {result.wall_s:6.1f} s  {detail}", flush=True)
     print()
-    header = ("family", "scenes", "failures", "escapes", "on rim", "moving", "max pen mm", "mean s", "max s", "attempts")
+    header = ("family", "scenes", "failures", "escapes", "on rim", "moving", "max pen mm", "mean s", "max s",
+              "attempts")
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for family in args.families:

@@ -304,7 +304,9 @@ def drop_once(
     n = len(radii)
     data = mujoco.MjData(model)
     set_guards(physics, True)
-    ceiling = container.wall_height_m + GUARD_DIAMETERS * 2.0 * float(radii.max()) if container.mode == "bin" else np.inf
+    ceiling_m = np.inf
+    if container.mode == "bin":
+        ceiling_m = container.wall_height_m + GUARD_DIAMETERS * 2.0 * float(radii.max())
     for i in range(n):
         set_pose(data, i, _parking_pose(i))
     steps_per_check = max(1, int(round(CHECK_INTERVAL_S / model.opt.timestep)))
@@ -323,7 +325,7 @@ def drop_once(
             not released.any() or speed[released].max() < RELEASE_SPEED_MPS or data.time - released_at > RELEASE_AFTER_S
         ):
             members = np.flatnonzero(plan.batch == next_batch)
-            if not _drop_in(physics, data, plan, members, released, container, ceiling_m=ceiling):
+            if not _drop_in(physics, data, plan, members, released, container, ceiling_m=ceiling_m):
                 failure = "the pile rises too far above the rim: the container is too full for these instances"
                 break
             next_batch, released_at = next_batch + 1, data.time

@@ -169,6 +169,9 @@ def test_cli_generate_resume_and_preview(tmp_path, capsys, cache_env, tiny_scena
     assert cv2.imread(str(tmp_path / "p.png")).std() > 10
     assert binsim_main(["generate", str(scenario), "--out", str(out), "--scenes", "1", "--seed", "9"]) == 2
     assert "Use another --out folder" in capsys.readouterr().err
+    assert binsim_main(["generate", str(scenario), "--out", str(out), "--scenes", "2", "--renderer", "pyrender"]) == 2
+    err = capsys.readouterr().err
+    assert "rendered with --renderer mujoco" in err and len(err.strip().splitlines()) == 1
 
 
 def test_prench_metadata_names_the_most_visible_anchor_and_bins_every_pair(dataset):
@@ -224,8 +227,9 @@ def test_the_manifest_records_the_renderer_and_resume_refuses_another(dataset, t
     from binsim.generate import GenerateOptions
 
     assert json.loads((dataset / "binsim_manifest.json").read_text())["renderer"] == "mujoco"
+    other = GenerateOptions(renderer="pyrender")
     with pytest.raises(DatasetMismatchError, match=r"rendered with --renderer mujoco; resuming with --renderer pyrender"):
-        generate_dataset(tiny_scenario(images_per_scene=2), dataset, scenes=3, options=GenerateOptions(renderer="pyrender"))
+        generate_dataset(tiny_scenario(images_per_scene=2), dataset, scenes=3, options=other)
     assert sorted(os.listdir(dataset / "test")) == ["000000", "000001"]
 
 
@@ -254,7 +258,8 @@ def test_a_scene_that_fails_on_every_seed_stops_generation_clearly(tmp_path, mon
         raise generate.PileError("no valid pile after 4 attempts: attempt 1: made up")
 
     monkeypatch.setattr(generate, "settle_pile", always_fails)
-    with pytest.raises(generate.PileError, match=rf"tiny.yaml: scene 0 has no valid pile from its seed or {generate.RESEEDS} re-seeded"):
+    message = rf"tiny.yaml: scene 0 has no valid pile from its seed or {generate.RESEEDS} re-seeded"
+    with pytest.raises(generate.PileError, match=message):
         generate_dataset(tiny_scenario(), tmp_path, scenes=1)
 
 

@@ -58,7 +58,8 @@ def test_zero_instances_is_an_error(nut_asset):
 def test_a_pile_that_cannot_settle_is_refused_after_retries(nut_asset):
     # speeds that no pile reaches for a window longer than the time allowed
     config = PhysicsConfig(max_time_s=0.2, settle_linear_mps=1e-5, settle_window_s=10.0, max_attempts=2)
-    with pytest.raises(PileError, match=r"no valid pile after 2 attempts: attempt 1: the pile did not come to rest within"):
+    message = r"no valid pile after 2 attempts: attempt 1: the pile did not come to rest within"
+    with pytest.raises(PileError, match=message):
         settle_pile({1: nut_asset}, [1] * 4, [True] * 4, BIN, config=config, seed_sequence=np.random.SeedSequence(0))
 
 
