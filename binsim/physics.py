@@ -10,10 +10,10 @@ Instances are released in batches, each instance with a uniformly random orienta
 lowest of a few random spots just above the pile (:mod:`binsim.release_plan`); the next batch
 follows once the pile has calmed down. While batches fall, invisible guard walls extend the
 side walls upwards so that nothing bounces out. The simulated time allowed grows with the
-number of batches. Once
-every body is slow, the guards are removed and the pile must pass a real rest check: over
+number of batches. Once every body is slow, the guards are removed; instances then on the rim
+or outside are dropped in again, and the pile must pass a real rest check: over
 ``pile_checks.REST_WINDOW_S`` of further simulation no instance may move or turn more than the
-thresholds of :mod:`binsim.pile_checks`. A pile is rejected (and the caller retries from a
+thresholds of :mod:`binsim.pile_checks`. See ``docs/physics.md``. A pile is rejected (and the caller retries from a
 derived seed) on NaN state, an instance outside the container or on its rim, penetration
 deeper than ``pile_checks.MAX_PENETRATION_M``, or no rest within the allowed time.
 """
