@@ -6,8 +6,9 @@ A Dask cluster plugs in through ``distributed.Client(address).get_executor()``; 
 
 from __future__ import annotations
 
-from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from multiprocessing import get_context
+from typing import Any, Callable, Iterable, Iterator
 
 
 class InlineExecutor(Executor):
@@ -36,3 +37,25 @@ def make_executor(workers: int, scheduler: str | None = None) -> Executor:
         return InlineExecutor()
     # spawn, not fork: a forked child must not inherit the parent's OpenGL state.
     return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+
+
+def results_in_window(pool: Executor, calls: Iterable[tuple[Any, Callable, tuple]], *, window: int) -> Iterator[tuple[Any, Any]]:
+    """Submit ``(key, fn, args)`` calls keeping at most ``window`` in flight; yield ``(key, result)``
+    as each finishes (completion order), so the caller can record every result at once.
+
+    With :class:`InlineExecutor` and ``window=1`` each call runs, and is yielded, before the next
+    is submitted: a kill loses only the call in flight.
+    """
+    pending: dict[Future, Any] = {}
+    for key, fn, args in calls:
+        pending[pool.submit(fn, *args)] = key
+        yield from _collect(pending, keep=window - 1)
+    yield from _collect(pending, keep=0)
+
+
+def _collect(pending: dict[Future, Any], *, keep: int) -> Iterator[tuple[Any, Any]]:
+    """Wait until at most ``keep`` futures of ``pending`` are left, yielding the finished ones."""
+    while len(pending) > keep:
+        finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+        for future in finished:
+            yield pending.pop(future), future.result()

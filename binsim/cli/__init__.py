@@ -18,11 +18,13 @@ from binsim.generate import DatasetMismatchError
 from binsim.bop.reader import BopFormatError
 from binsim.methods.registry import UnknownMethodError
 from binsim.physics import PileError
+from binsim.runner.run_folder import RunMismatchError
 from binsim.sensors import UnknownSensorError
 
 #: Errors caused by user input: printed as one line, exit status 2, no traceback.
 USER_ERRORS = (
     BopFormatError, UnknownMethodError, ParamError, UnknownFamilyError, UnknownSensorError, ConfigError, DatasetMismatchError, PileError,
+    RunMismatchError,
     PermissionError, FileNotFoundError, NotADirectoryError,
 )
 

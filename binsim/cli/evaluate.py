@@ -19,6 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--sensor", default=None, help="BOP sensor suffix of file names, e.g. xyz for XYZ-IBD")
     parser.add_argument("--no-vsd", action="store_true", help="skip VSD (faster; AR is then (MSSD+MSPD)/2)")
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--force", action="store_true",
+                        help="discard OUT's records when they come from another dataset, options or code version")
     parser.set_defaults(run=run_eval)
 
 
@@ -38,7 +40,8 @@ def run_eval(args: argparse.Namespace) -> int:
     total = len(args.scenes) if args.scenes else len(scene_ids(args.dataset, args.split))
     with progress_bar(total, "eval") as bar:
         records = evaluate_dataset(
-            args.dataset, args.methods, out, options=options, scenes=args.scenes, workers=args.workers, progress=bar.update
+            args.dataset, args.methods, out, options=options, scenes=args.scenes, workers=args.workers, progress=bar.update,
+            force=args.force,
         )
     summaries = method_summaries(records)
     write_bytes_atomic(out / "metrics.json", json_bytes(summaries))

@@ -18,6 +18,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     stress.add_argument("--data", type=Path, default=None,
                         help="folder of the per-point datasets, shared between runs (default: OUT/datasets)")
     stress.add_argument("--workers", type=int, default=1, help="processes for generation and evaluation")
+    stress.add_argument("--force", action="store_true",
+                        help="discard evaluation records of OUT that come from other options or code versions")
     stress.add_argument("--compare", type=Path, default=None, metavar="BASELINE_RESULTS.json",
                         help="fail (exit 1) naming the points whose AR dropped below this baseline")
     stress.add_argument("--tolerance", type=float, default=0.02,
@@ -49,7 +51,7 @@ def run_stress(args: argparse.Namespace) -> int:
             raise SweepError(f"--compare {args.compare}: not a binsim stress results.json (no 'points')")
     out = check_writable_folder(args.out)
     log = lambda line: print(line, file=sys.stderr)  # noqa: E731
-    runs = run_points(sweep, out, data_dir=args.data, workers=args.workers, log=log)
+    runs = run_points(sweep, out, data_dir=args.data, workers=args.workers, log=log, force=args.force)
     results = write_outputs(sweep, runs, out, log=log)
     print(results_markdown(results))
     print(f"report: {out / 'report.html'}")

@@ -17,12 +17,13 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
-from binsim.executors import make_executor
+from binsim.executors import make_executor, results_in_window
 from binsim.methods.base import MethodInput, MethodOutput, as_output
 from binsim.methods.registry import get_method
 from binsim.records import RECORDS_FILE, PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
 from binsim.runner.pair_errors import pair_correspondences, pair_errors
 from binsim.runner.problems import image_problems
+from binsim.runner.run_folder import eval_fingerprint, open_run_folder
 
 
 @dataclass(frozen=True)
@@ -39,8 +40,8 @@ class EvalOptions:
         BOP scores without VSD.
     method_options : mapping method name -> mapping option -> value
         Factory keyword options per method (``get_method(name, **options)``), e.g. a smaller
-        ``n_samples`` for ``prose``; a method not listed gets its defaults. Records do not
-        store the options: keep runs with different options in different output folders.
+        ``n_samples`` for ``prose``; a method not listed gets its defaults. The run folder's
+        fingerprint records them: a rerun with other options is refused.
     """
 
     split: str = "test"
@@ -111,27 +112,35 @@ def evaluate_dataset(
     scenes: Iterable[int] | None = None,
     workers: int = 1,
     progress: Callable[[int], Any] | None = None,
+    force: bool = False,
 ) -> list[PairRecord]:
-    """Evaluate methods on (a subset of) the scenes of a dataset; resumable. Returns all records."""
+    """Evaluate methods on (a subset of) the scenes of a dataset; resumable. Returns all records.
+
+    ``out_dir`` resumes only records of the same dataset, options and code
+    (:mod:`binsim.runner.run_folder`); ``force`` discards those of another run instead of refusing.
+    Each scene's records are appended as soon as it is scored, with one worker too."""
     for name in method_names:
         get_method(name, **options.method_options.get(name, {}))  # fail before any work on a bad name or option
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     records_path = out_dir / RECORDS_FILE
+    fingerprint = eval_fingerprint(dataset, {m: options.method_options.get(m, {}) for m in method_names},
+                                   split=options.split, sensor=options.sensor, vsd=options.vsd)
+    open_run_folder(out_dir, fingerprint, RECORDS_FILE, force=force)
     drop_torn_tail(records_path)
     done = complete_batches(records_path)
     wanted = sorted(scenes) if scenes is not None else scene_ids(Path(dataset), options.split)
     pool = make_executor(workers)
     try:
-        futures = []
+        calls = []
         for scene_id in wanted:
             todo = [m for m in method_names if (scene_id, m) not in done]
             if todo:
-                futures.append((pool.submit(evaluate_scene, str(dataset), scene_id, todo, options), scene_id, todo))
+                calls.append(((scene_id, todo), evaluate_scene, (str(dataset), scene_id, todo, options)))
             elif progress:
                 progress(1)
-        for future, scene_id, todo in futures:
-            append_batch(records_path, future.result(), scene_id=scene_id, methods=todo)
+        for (scene_id, todo), records in results_in_window(pool, calls, window=2 * workers if workers > 1 else 1):
+            append_batch(records_path, records, scene_id=scene_id, methods=todo)
             if progress:
                 progress(1)
     finally:

@@ -6,8 +6,9 @@ Folders of a run (``RUN_DIR``):
   scenario; generation resumes, so a re-run (or another run sharing ``data_dir``) generates
   nothing new.
 - ``eval/<scenario fingerprint>/<method>-<options hash>[-novsd]/records.jsonl``: evaluation
-  records per point and method configuration, resumable. They do not know the code version:
-  evaluate a changed method into a new ``RUN_DIR`` (share ``data_dir`` to keep the data).
+  records per point and method configuration, resumable. Each folder carries a fingerprint
+  (:mod:`binsim.runner.run_folder`): records of another code version are refused, or discarded
+  with ``force``; evaluate a changed method into a new ``RUN_DIR`` to keep the old records.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ def eval_folder(run_dir: Path, point: SweepPoint, tag: str, vsd: bool) -> Path:
 
 def run_points(
     sweep: Sweep, run_dir: Path, *, data_dir: Path | None = None, workers: int = 1,
-    log: Callable[[str], Any] | None = None,
+    log: Callable[[str], Any] | None = None, force: bool = False,
 ) -> list[PointRun]:
     """Generate (or reuse) and evaluate every point of the sweep.
 
@@ -60,6 +61,8 @@ def run_points(
         Processes for generation and evaluation.
     log : callable, optional
         Called with one line of progress per step.
+    force : bool
+        Discard evaluation records of another code version instead of refusing them.
     """
     data_dir = Path(run_dir) / "datasets" if data_dir is None else Path(data_dir)
     runs = []
@@ -73,7 +76,7 @@ def run_points(
             options = EvalOptions(vsd=sweep.vsd, method_options={spec.name: spec.options})
             records += evaluate_dataset(
                 dataset, [spec.name], eval_folder(run_dir, point, spec.tag, sweep.vsd), options=options,
-                scenes=range(point.scenes), workers=workers,
+                scenes=range(point.scenes), workers=workers, force=force,
             )
             if log:
                 log(f"[{point.point_id}] evaluated {spec.name}")

@@ -1,0 +1,100 @@
+"""``binsim eval`` run folders: the fingerprint that guards resuming, and per-scene appending."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+
+import pytest
+
+from binsim.cli import main as binsim_main
+from binsim.generate import generate_dataset
+from binsim.records import RECORDS_FILE, complete_batches, read_records
+from binsim.runner.evaluate import EvalOptions, evaluate_dataset
+from binsim.runner.run_folder import FINGERPRINT_FILE, RunMismatchError
+
+#: Runs ``binsim`` with an oracle that sleeps in each call, so that a test can kill it mid-run.
+_SLOW_BINSIM = """
+import sys, time
+import binsim.methods.sanity as sanity
+
+class Slow(sanity.Oracle):
+    def estimate(self, problem):
+        time.sleep(1.0)
+        return super().estimate(problem)
+
+sanity.make_oracle = lambda **options: Slow()
+from binsim.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory, tiny_scenario):
+    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
+    root = tmp_path_factory.mktemp("run-folder-ds")
+    generate_dataset(tiny_scenario(instances=[3, 3]), root, scenes=4)
+    return root
+
+
+def _keys(records):
+    return Counter((r.method, *r.key) for r in records)
+
+
+def test_a_rerun_with_other_options_is_refused_and_force_starts_fresh(dataset, tmp_path):
+    first = evaluate_dataset(dataset, ["identity"], tmp_path, scenes=[0], options=EvalOptions(vsd=False))
+    fingerprint = json.loads((tmp_path / FINGERPRINT_FILE).read_text())
+    assert fingerprint["vsd"] is False and set(fingerprint["methods"]) == {"identity"}
+    assert fingerprint["dataset"]["name"] == dataset.name and fingerprint["methods"]["identity"]["code_sha256"]
+    with pytest.raises(RunMismatchError, match=r"holds records of another run \(vsd: False here, True now\).*--force"):
+        evaluate_dataset(dataset, ["identity"], tmp_path, scenes=[0])
+    again = evaluate_dataset(dataset, ["identity"], tmp_path, scenes=[0], force=True)
+    assert _keys(again) == _keys(first) and all(r.errors.vsd is not None for r in again)
+    assert json.loads((tmp_path / FINGERPRINT_FILE).read_text())["vsd"] is True
+
+
+def test_a_new_method_joins_the_run_and_another_dataset_is_refused(dataset, tmp_path, tiny_scenario):
+    options = EvalOptions(vsd=False)
+    evaluate_dataset(dataset, ["identity"], tmp_path, scenes=[0], options=options)
+    both = evaluate_dataset(dataset, ["identity", "oracle"], tmp_path, scenes=[0], options=options)
+    assert {r.method for r in both} == {"identity", "oracle"}
+    assert set(json.loads((tmp_path / FINGERPRINT_FILE).read_text())["methods"]) == {"identity", "oracle"}
+    other = tmp_path.parent / f"{tmp_path.name}-other-ds"
+    generate_dataset(tiny_scenario(instances=[3, 3], seed=5), other, scenes=1)
+    with pytest.raises(RunMismatchError, match=r"dataset\.name: .*dataset\.scenario_fingerprint"):
+        evaluate_dataset(other, ["identity"], tmp_path, scenes=[0], options=options)
+
+
+def test_records_without_a_fingerprint_are_refused_by_the_cli(dataset, tmp_path, capsys):
+    (tmp_path / RECORDS_FILE).write_text('{"done": true, "scene_id": 0, "method": "identity"}\n')
+    assert binsim_main(["eval", str(dataset), "--method", "identity", "--out", str(tmp_path), "--scenes", "0",
+                        "--no-vsd"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"has no {FINGERPRINT_FILE}" in err and "Traceback" not in err
+
+
+def test_a_killed_eval_resumes_with_every_record_once(dataset, tmp_path):
+    """Kill -9 a one-worker ``binsim eval`` after its first scene, rerun: the records equal an
+    uninterrupted run's, none twice."""
+    run = tmp_path / "run"
+    command = [sys.executable, "-c", _SLOW_BINSIM, "eval", str(dataset), "--method", "oracle", "--out", str(run),
+               "--no-vsd"]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 300
+        while not complete_batches(run / RECORDS_FILE) and time.monotonic() < deadline and process.poll() is None:
+            time.sleep(0.05)
+        process.send_signal(signal.SIGKILL)
+    finally:
+        process.wait()
+    done_at_kill = complete_batches(run / RECORDS_FILE)
+    assert 1 <= len(done_at_kill) < 4, process.stderr.read().decode()[-2000:]
+    resumed = evaluate_dataset(dataset, ["oracle"], run, options=EvalOptions(vsd=False))
+    reference = evaluate_dataset(dataset, ["oracle"], tmp_path / "reference", options=EvalOptions(vsd=False))
+    assert max(_keys(read_records(run / RECORDS_FILE)).values()) == 1
+    assert _keys(resumed) == _keys(reference) and {r.scene_id for r in resumed} == {0, 1, 2, 3}
