@@ -34,6 +34,7 @@ import assets_procedural as ap
 from assets_procedural.params import resolve_params
 from binsim.lighting import LIGHTING_KEYS, LightingConfig, read_lighting
 from binsim.config_reader import ConfigError, KeyReader, field_default, one_of, read_settings, setting, span
+from binsim.messages import shorten
 from binsim.sensors import SensorChoice, SensorParameterError, UnknownSensorError, get_sensor
 from binsim.yaml_io import read_yaml
 
@@ -217,7 +218,7 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
     top = KeyReader(data, source, "", _TOP_KEYS)
     name = top.raw("name")
     if not isinstance(name, str) or not name:
-        raise top.error("name", f"must be a non-empty string; got {name!r}")
+        raise top.error("name", f"must be a non-empty string; got {shorten(name)}")
     objects = _objects(top)
     targets = top.range("targets_per_scene", list(field_default(Scenario, "targets_per_scene")), low=1,
                         high=len(objects), integer=True)
@@ -239,13 +240,13 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
 def _objects(top: KeyReader) -> tuple[ObjectConfig, ...]:
     raw = top.raw("objects")
     if not isinstance(raw, list) or not raw:
-        raise top.error("objects", f"must be a non-empty list of {{family, params}} mappings; got {raw!r}")
+        raise top.error("objects", f"must be a non-empty list of {{family, params}} mappings; got {shorten(raw)}")
     out = []
     for i, item in enumerate(raw):
         reader = KeyReader(item, top.source, f"objects[{i}]", ("family", "params"))
         family = reader.raw("family")
         if family not in ap.FAMILIES:
-            raise reader.error("family", f"= {family!r} is not a known family; allowed: {list(ap.FAMILIES)}")
+            raise reader.error("family", f"= {shorten(family)} is not a known family; allowed: {list(ap.FAMILIES)}")
         params = reader.raw("params", {}) or {}
         try:
             resolve_params(family, ap.recipe(family).params, params, None)
@@ -259,11 +260,11 @@ def _placement(top: KeyReader, objects: tuple[ObjectConfig, ...]) -> PlacementCo
     r = top.child("placement", tuple(f.name for f in fields(PlacementConfig)))
     size = r.raw("inner_size_m", list(field_default(PlacementConfig, "inner_size_m")))
     if not (isinstance(size, (list, tuple)) and len(size) == 2 and all(isinstance(s, (int, float)) and 0.05 <= s <= 3.0 for s in size)):
-        raise r.error("inner_size_m", f"must be [length, width] in metres within [0.05, 3.0]; got {size!r}")
+        raise r.error("inner_size_m", f"must be [length, width] in metres within [0.05, 3.0]; got {shorten(size)}")
     families = tuple(r.raw("distractor_families", []) or [])
     for fam in families:
         if fam not in ap.FAMILIES:
-            raise r.error("distractor_families", f"contains {fam!r}, not a known family; allowed: {list(ap.FAMILIES)}")
+            raise r.error("distractor_families", f"contains {shorten(fam)}, not a known family; allowed: {list(ap.FAMILIES)}")
     settings = read_settings(r, PlacementConfig)
     if settings["distractors"][1] > 0 and not families:
         families = tuple(f for f in ap.FAMILIES if f not in {o.family for o in objects})
@@ -279,7 +280,7 @@ def _camera(top: KeyReader, sensor: SensorChoice) -> CameraConfig:
     native = get_sensor(sensor).intrinsics
     res = r.raw("resolution", [native.width, native.height])
     if not (isinstance(res, (list, tuple)) and len(res) == 2 and all(isinstance(v, int) and 16 <= v <= 8192 for v in res)):
-        raise r.error("resolution", f"must be [width, height] integers in [16, 8192]; got {res!r}")
+        raise r.error("resolution", f"must be [width, height] integers in [16, 8192]; got {shorten(res)}")
     preset = native.scaled_to(int(res[0]), int(res[1]))
     return CameraConfig(
         resolution=(int(res[0]), int(res[1])),
@@ -300,14 +301,14 @@ def _sensor(top: KeyReader) -> SensorChoice:
     if isinstance(value, str):
         choice = SensorChoice(value)
     elif not isinstance(value, Mapping):
-        raise top.error("sensor", f"must be a preset name or a {{name, overrides}} mapping; got {value!r}")
+        raise top.error("sensor", f"must be a preset name or a {{name, overrides}} mapping; got {shorten(value)}")
     else:
         r = top.child("sensor", ("name", "overrides"))
         name, overrides = r.raw("name"), r.raw("overrides", {}) or {}
         if not isinstance(name, str):
-            raise r.error("name", f"must be a sensor preset name; got {name!r}")
+            raise r.error("name", f"must be a sensor preset name; got {shorten(name)}")
         if not isinstance(overrides, Mapping):
-            raise r.error("overrides", f"must be a mapping parameter -> value; got {overrides!r}")
+            raise r.error("overrides", f"must be a mapping parameter -> value; got {shorten(overrides)}")
         choice = SensorChoice(name, dict(sorted((str(k), v) for k, v in overrides.items())))
     try:
         get_sensor(choice)

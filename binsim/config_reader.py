@@ -9,8 +9,11 @@ defaults and checks, so a default is written in one place only.
 
 from __future__ import annotations
 
+import math
 from dataclasses import field, fields
 from typing import Any, Mapping
+
+from binsim.messages import shorten
 
 
 class ConfigError(ValueError):
@@ -30,7 +33,7 @@ class KeyReader:
         unknown = sorted(set(map(str, data)) - set(allowed))
         if unknown:
             raise ConfigError(
-                f"{_where(source, path)}: unknown key(s) {unknown}; allowed keys: {sorted(allowed)}"
+                f"{_where(source, path)}: unknown key(s) {shorten(unknown)}; allowed keys: {sorted(allowed)}"
             )
         self.data, self.source, self.path = data, source, path
 
@@ -50,19 +53,19 @@ class KeyReader:
         value = self.data.get(name, default)
         if value is None:
             raise self.error(name, "is required")
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(name, f"must be a number; got {value!r}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise self.error(name, f"must be a finite number; got {shorten(value)}")
         value = float(value)
         if (low is not None and value < low) or (high is not None and value > high):
-            raise self.error(name, f"= {value!r} is outside the allowed range [{low}, {high}]")
+            raise self.error(name, f"= {shorten(value)} is outside the allowed range [{low}, {high}]")
         return value
 
     def integer(self, name: str, default: int | None, *, low: int | None = None, high: int | None = None) -> int:
         value = self.data.get(name, default)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(name, f"must be an integer; got {value!r}")
+            raise self.error(name, f"must be an integer; got {shorten(value)}")
         if (low is not None and value < low) or (high is not None and value > high):
-            raise self.error(name, f"= {value!r} is outside the allowed range [{low}, {high}]")
+            raise self.error(name, f"= {shorten(value)} is outside the allowed range [{low}, {high}]")
         return value
 
     def range(
@@ -72,18 +75,18 @@ class KeyReader:
         value = self.data.get(name, default)
         pair = value if isinstance(value, (list, tuple)) else [value, value]
         kind = int if integer else (int, float)
-        if len(pair) != 2 or any(isinstance(v, bool) or not isinstance(v, kind) for v in pair):
-            what = "an integer or a [min, max] pair of integers" if integer else "a number or a [min, max] pair"
-            raise self.error(name, f"must be {what}; got {value!r}")
+        if len(pair) != 2 or any(isinstance(v, bool) or not isinstance(v, kind) or not math.isfinite(v) for v in pair):
+            what = "an integer or a [min, max] pair of integers" if integer else "a finite number or a [min, max] pair"
+            raise self.error(name, f"must be {what}; got {shorten(value)}")
         lo, hi = pair
         if not low <= lo <= hi <= high:
-            raise self.error(name, f"= {value!r} must satisfy {low} <= min <= max <= {high}")
+            raise self.error(name, f"= {shorten(value)} must satisfy {low} <= min <= max <= {high}")
         return (int(lo), int(hi)) if integer else (float(lo), float(hi))
 
     def choice(self, name: str, default: str, allowed: tuple[str, ...]) -> str:
         value = self.data.get(name, default)
         if value not in allowed:
-            raise self.error(name, f"= {value!r} is not one of the allowed values {list(allowed)}")
+            raise self.error(name, f"= {shorten(value)} is not one of the allowed values {list(allowed)}")
         return value
 
     def child(self, name: str, allowed: tuple[str, ...]) -> "KeyReader":

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from assets_procedural.asset import readonly
+from binsim.messages import shorten
 
 if TYPE_CHECKING:
     from binsim.camera import Camera
@@ -63,12 +64,12 @@ class Light:
         direction = np.asarray(self.direction, dtype=np.float64).reshape(3)
         norm = np.linalg.norm(direction)
         if not np.isfinite(norm) or norm < 1e-12:
-            raise ValueError(f"light direction must be a non-zero 3-vector; got {self.direction!r}")
+            raise ValueError(f"light direction must be a non-zero 3-vector; got {shorten(self.direction)}")
         object.__setattr__(self, "direction", readonly(direction / norm))
         if self.position_m is not None:
             object.__setattr__(self, "position_m", readonly(np.asarray(self.position_m, dtype=np.float64).reshape(3)))
         if len(self.colour_rgb) != 3 or not all(0.0 <= c <= 1.0 for c in self.colour_rgb):
-            raise ValueError(f"colour_rgb must be 3 values in [0, 1]; got {self.colour_rgb!r}")
+            raise ValueError(f"colour_rgb must be 3 values in [0, 1]; got {shorten(self.colour_rgb)}")
         object.__setattr__(self, "colour_rgb", tuple(float(c) for c in self.colour_rgb))
 
     @property
@@ -208,13 +209,13 @@ def read_lighting(reader) -> LightingConfig:
     if isinstance(presets, str):
         presets = [presets]
     if not isinstance(presets, (list, tuple)) or not presets:
-        raise reader.error("presets", f"must be a non-empty list of preset names {sorted(PRESETS)}; got {presets!r}")
+        raise reader.error("presets", f"must be a non-empty list of preset names {sorted(PRESETS)}; got {shorten(presets)}")
     for name in presets:
         if name not in PRESETS:
-            raise reader.error("presets", f"contains {name!r}, not a preset; allowed: {sorted(PRESETS)}")
+            raise reader.error("presets", f"contains {shorten(name)}, not a preset; allowed: {sorted(PRESETS)}")
     shadows = reader.raw("shadows", True)
     if not isinstance(shadows, bool):
-        raise reader.error("shadows", f"must be true or false; got {shadows!r}")
+        raise reader.error("shadows", f"must be true or false; got {shorten(shadows)}")
     optional = {
         name: reader.range(name, None, low=low, high=high) if reader.raw(name) is not None else None
         for name, low, high in (("colour_temperature_k", 1500.0, 15000.0), ("ambient", 0.0, 1.0))
@@ -234,7 +235,7 @@ def colour_of_temperature(kelvin: float) -> np.ndarray:
     values, plenty for light colours).
     """
     if not 1000.0 <= kelvin <= 40000.0:
-        raise ValueError(f"colour temperature must be in [1000, 40000] K; got {kelvin!r}")
+        raise ValueError(f"colour temperature must be in [1000, 40000] K; got {shorten(kelvin)}")
     t = kelvin / 100.0
     red = 255.0 if t <= 66 else 329.698727446 * (t - 60) ** -0.1332047592
     green = 99.4708025861 * np.log(t) - 161.1195681661 if t <= 66 else 288.1221695283 * (t - 60) ** -0.0755148492

@@ -17,6 +17,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from binsim.messages import shorten
+
 MODALITIES = ("rgb", "gray")
 #: Axial noise models (``binsim.sensors.noise.AXIAL_SIGMA``).
 AXIAL_MODELS = ("none", "stereo", "kinect", "structured_light")
@@ -41,7 +43,7 @@ def _check_ranges(instance: Any) -> None:
         low, high = f.metadata["range"]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
             raise SensorParameterError(
-                f"sensor parameter {f.name} must be a number in [{low}, {high}] {f.metadata['unit']}; got {value!r}"
+                f"sensor parameter {f.name} must be a number in [{low}, {high}] {f.metadata['unit']}; got {shorten(value)}"
             )
 
 
@@ -105,9 +107,9 @@ class Emitter:
 
     def __post_init__(self) -> None:
         if self.kind not in EMITTER_KINDS:
-            raise SensorParameterError(f"emitter kind must be one of {list(EMITTER_KINDS)}; got {self.kind!r}")
+            raise SensorParameterError(f"emitter kind must be one of {list(EMITTER_KINDS)}; got {shorten(self.kind)}")
         if len(self.direction) != 3 or not math.isclose(float(np.linalg.norm(self.direction)), 1.0, abs_tol=1e-9):
-            raise SensorParameterError(f"emitter direction must be a unit 3-vector; got {self.direction!r}")
+            raise SensorParameterError(f"emitter direction must be a unit 3-vector; got {shorten(self.direction)}")
         _check_ranges(self)
 
     @property
@@ -150,7 +152,7 @@ class AxialNoise:
 
     def __post_init__(self) -> None:
         if self.model not in AXIAL_MODELS:
-            raise SensorParameterError(f"axial noise model must be one of {list(AXIAL_MODELS)}; got {self.model!r}")
+            raise SensorParameterError(f"axial noise model must be one of {list(AXIAL_MODELS)}; got {shorten(self.model)}")
         _check_ranges(self)
 
 
@@ -254,7 +256,7 @@ class Sensor:
 
     def __post_init__(self) -> None:
         if self.modality not in MODALITIES:
-            raise SensorParameterError(f"modality must be one of {list(MODALITIES)}; got {self.modality!r}")
+            raise SensorParameterError(f"modality must be one of {list(MODALITIES)}; got {shorten(self.modality)}")
         _check_ranges(self)
         if self.min_range_m >= self.max_range_m:
             raise SensorParameterError(
@@ -262,10 +264,10 @@ class Sensor:
             )
         needs_baseline = self.axial.model in ("stereo", "kinect") or self.artifacts.disparity_step_px > 0
         if needs_baseline and self.emitter.baseline_m <= 0:
-            raise SensorParameterError(f"sensor {self.name!r}: its noise model needs baseline_m > 0")
+            raise SensorParameterError(f"sensor {shorten(self.name)}: its noise model needs baseline_m > 0")
         unknown = sorted(set(self.sources) - set(parameter_table()) - {"modality", "resolution", "K", "kind"})
         if unknown:
-            raise SensorParameterError(f"sensor {self.name!r}: sources name unknown parameters {unknown}")
+            raise SensorParameterError(f"sensor {shorten(self.name)}: sources name unknown parameters {unknown}")
 
     @property
     def resolution(self) -> tuple[int, int]:
@@ -295,12 +297,12 @@ def with_overrides(sensor: Sensor, overrides: Mapping[str, float]) -> Sensor:
     for name, value in overrides.items():
         if name not in table:
             raise SensorParameterError(
-                f"unknown sensor parameter {name!r} (sensor {sensor.name!r}); known parameters: {', '.join(sorted(table))}"
+                f"unknown sensor parameter {shorten(name)} (sensor {shorten(sensor.name)}); known parameters: {', '.join(sorted(table))}"
             )
         group, low, high, unit = table[name]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
             raise SensorParameterError(
-                f"sensor parameter {name} must be a number in [{low}, {high}] {unit}; got {value!r}"
+                f"sensor parameter {name} must be a number in [{low}, {high}] {unit}; got {shorten(value)}"
             )
         (top if group is None else grouped.setdefault(group, {}))[name] = float(value)
     parts = {g: replace(getattr(sensor, g), **values) for g, values in grouped.items()}

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from binsim.config import CameraConfig, ConfigError, LightingConfig, PhysicsConfig, PlacementConfig, Scenario
+from binsim.messages import shorten
 
 
 class SweepError(ConfigError):
@@ -47,27 +48,27 @@ def value_label(value: Any) -> str:
 def check_key_path(key: Any, source: str, where: str) -> tuple[str, ...]:
     """Split and check a dotted key path; raises :class:`SweepError` naming the allowed keys."""
     if not isinstance(key, str) or not key:
-        raise SweepError(f"{source}: {where} must be a dotted key path string; got {key!r}")
+        raise SweepError(f"{source}: {where} must be a dotted key path string; got {shorten(key)}")
     if key in SWEEP_KEYS:
         return (key,)
     parts = tuple(key.split("."))
     head = parts[0]
     if head not in _SCENARIO_KEYS:
         raise SweepError(
-            f"{source}: {where} = {key!r}: {head!r} is not a scenario key; allowed: {sorted(_SCENARIO_KEYS)} "
+            f"{source}: {where} = {shorten(key)}: {shorten(head)} is not a scenario key; allowed: {sorted(_SCENARIO_KEYS)} "
             f"or the sweep keys {list(SWEEP_KEYS)}"
         )
     if len(parts) > 1:
         if head not in _NESTED:
-            raise SweepError(f"{source}: {where} = {key!r}: {head!r} holds no nested keys; "
+            raise SweepError(f"{source}: {where} = {shorten(key)}: {shorten(head)} holds no nested keys; "
                              f"only {sorted(_NESTED)} do")
         if parts[1] not in _NESTED[head]:
-            raise SweepError(f"{source}: {where} = {key!r}: {parts[1]!r} is not a key of {head}; "
+            raise SweepError(f"{source}: {where} = {shorten(key)}: {shorten(parts[1])} is not a key of {head}; "
                              f"allowed: {sorted(_NESTED[head])}")
         if len(parts) > 2 and parts[:2] != ("sensor", "overrides"):
-            raise SweepError(f"{source}: {where} = {key!r} is too deep; only sensor.overrides.PARAM has three parts")
+            raise SweepError(f"{source}: {where} = {shorten(key)} is too deep; only sensor.overrides.PARAM has three parts")
         if len(parts) > 3:
-            raise SweepError(f"{source}: {where} = {key!r} is too deep; use sensor.overrides.PARAM")
+            raise SweepError(f"{source}: {where} = {shorten(key)} is too deep; use sensor.overrides.PARAM")
     return parts
 
 

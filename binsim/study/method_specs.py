@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from binsim.config_reader import KeyReader
+from binsim.messages import shorten
 from binsim.methods.registry import available_methods, get_method, option_names
 from binsim.study.key_paths import SweepError
 
@@ -60,19 +61,19 @@ def _check_builds(name: str, options: Mapping[str, Any], source: str, where: str
     if allowed is not None:
         for key in options:
             if key not in allowed:
-                raise SweepError(f"{source}: {where}.options.{key} is not an option of {name!r}; "
+                raise SweepError(f"{source}: {where}.options.{key} is not an option of {shorten(name)}; "
                                  f"allowed: {sorted(allowed)}")
     try:
         get_method(name, **options)
     except (TypeError, ValueError) as err:
-        raise SweepError(f"{source}: {where}.options are refused by {name!r}: {err}") from None
+        raise SweepError(f"{source}: {where}.options are refused by {shorten(name)}: {err}") from None
 
 
 def method_specs(top: KeyReader) -> tuple[MethodSpec, ...]:
     """The ``methods`` list of a sweep mapping, every method built once with its options."""
     raw = top.raw("methods", ["prose", "prose-coarse"])
     if not isinstance(raw, list) or not raw:
-        raise top.error("methods", f"must be a non-empty list of method names or {{name, options}}; got {raw!r}")
+        raise top.error("methods", f"must be a non-empty list of method names or {{name, options}}; got {shorten(raw)}")
     known = available_methods()
     specs = []
     for i, item in enumerate(raw):
@@ -83,9 +84,9 @@ def method_specs(top: KeyReader) -> tuple[MethodSpec, ...]:
             r = KeyReader(item, top.source, where, ("name", "options"))
             name, options, where_name = r.raw("name"), r.raw("options", {}) or {}, r.key("name")
             if not isinstance(options, Mapping):
-                raise r.error("options", f"must be a mapping option -> value; got {options!r}")
+                raise r.error("options", f"must be a mapping option -> value; got {shorten(options)}")
         if name not in known:
-            raise SweepError(f"{top.source}: {where_name} = {name!r} is not a registered method; allowed: {known}")
+            raise SweepError(f"{top.source}: {where_name} = {shorten(name)} is not a registered method; allowed: {known}")
         _check_builds(name, options, top.source, where)
         specs.append(MethodSpec(name, dict(sorted(options.items()))))
     names = [s.name for s in specs]
@@ -104,8 +105,8 @@ def gain_spec(top: KeyReader, methods: tuple[MethodSpec, ...]) -> GainSpec | Non
     for key in ("before", "after"):
         value = r.raw(key)
         if value not in names:
-            raise r.error(key, f"= {value!r} is not one of the sweep's methods {names}")
+            raise r.error(key, f"= {shorten(value)} is not one of the sweep's methods {names}")
         chosen[key] = value
     if chosen["before"] == chosen["after"]:
-        raise r.error("after", f"must differ from gain.before; both are {chosen['after']!r}")
+        raise r.error("after", f"must differ from gain.before; both are {shorten(chosen['after'])}")
     return GainSpec(**chosen)

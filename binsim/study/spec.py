@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from binsim.config import ConfigError, KeyReader, Scenario, scenario_from_dict
+from binsim.messages import shorten
 from binsim.study.key_paths import SWEEP_KEYS, SweepError, check_key_path, set_key_path, value_label
 from binsim.study.method_specs import GainSpec, MethodSpec, gain_spec, method_specs
 from binsim.yaml_io import read_yaml
@@ -145,7 +146,7 @@ class Sweep:
         for spec in self.methods:
             if spec.name == name:
                 return spec
-        raise KeyError(f"{self.source}: method {name!r} is not in the sweep's methods {[m.name for m in self.methods]}")
+        raise KeyError(f"{self.source}: method {shorten(name)} is not in the sweep's methods {[m.name for m in self.methods]}")
 
 
 def load_sweep(path: Path) -> Sweep:
@@ -160,25 +161,25 @@ def _scenario_mapping(value: Any, source: str, where: str, folder: Path) -> tupl
     if isinstance(value, Mapping):
         return copy.deepcopy(dict(value)), f"{source} ({where})"
     if not isinstance(value, str):
-        raise SweepError(f"{source}: {where} must be a scenario file path or a scenario mapping; got {value!r}")
+        raise SweepError(f"{source}: {where} must be a scenario file path or a scenario mapping; got {shorten(value)}")
     file = (folder / value) if not Path(value).is_absolute() else Path(value)
-    loaded = read_yaml(file, what="scenario file", error=SweepError, where=f"{source}: {where} = {value!r}")
+    loaded = read_yaml(file, what="scenario file", error=SweepError, where=f"{source}: {where} = {shorten(value)}")
     if not isinstance(loaded, Mapping):
-        raise SweepError(f"{source}: {where} = {value!r}: {file} must hold a scenario mapping")
+        raise SweepError(f"{source}: {where} = {shorten(value)}: {file} must hold a scenario mapping")
     return dict(loaded), str(file)
 
 
 def _axes(top: KeyReader) -> tuple[Axis, ...]:
     raw = top.raw("axes", []) or []
     if not isinstance(raw, list):
-        raise top.error("axes", f"must be a list of {{key, values}} mappings; got {raw!r}")
+        raise top.error("axes", f"must be a list of {{key, values}} mappings; got {shorten(raw)}")
     axes = []
     for i, item in enumerate(raw):
         r = KeyReader(item, top.source, f"axes[{i}]", ("key", "values"))
         check_key_path(r.raw("key"), top.source, r.key("key"))
         values = r.raw("values")
         if not isinstance(values, list) or not values:
-            raise r.error("values", f"must be a non-empty list; got {values!r}")
+            raise r.error("values", f"must be a non-empty list; got {shorten(values)}")
         axes.append(Axis(r.raw("key"), tuple(values)))
     keys = [a.key for a in axes]
     duplicates = sorted({k for k in keys if keys.count(k) > 1})
@@ -219,17 +220,17 @@ def _sweep_from_dict(data: Mapping[str, Any], source: str, folder: Path) -> Swee
     top = KeyReader(data, source, "", _TOP)
     name = top.raw("name")
     if not isinstance(name, str) or not name:
-        raise top.error("name", f"must be a non-empty string; got {name!r}")
+        raise top.error("name", f"must be a non-empty string; got {shorten(name)}")
     if not top.has("base"):
         raise top.error("base", "is required (a scenario file path or mapping)")
     overrides = top.raw("overrides", {}) or {}
     if not isinstance(overrides, Mapping):
-        raise top.error("overrides", f"must be a mapping key path -> value; got {overrides!r}")
+        raise top.error("overrides", f"must be a mapping key path -> value; got {shorten(overrides)}")
     override_paths = {}
     for key, value in overrides.items():
         parts = check_key_path(key, source, f"overrides.{key}")
         if parts[0] in SWEEP_KEYS:
-            raise SweepError(f"{source}: overrides.{key}: set {key!r} at the top level of the sweep, not in overrides")
+            raise SweepError(f"{source}: overrides.{key}: set {shorten(key)} at the top level of the sweep, not in overrides")
         override_paths[parts] = value
     mode = top.choice("mode", "grid", MODES)
     axes = _axes(top)
@@ -244,10 +245,10 @@ def _sweep_from_dict(data: Mapping[str, Any], source: str, folder: Path) -> Swee
     qualitative_method = qual.raw("method", methods[0].name if len(methods) == 1 else
                                   next((m.name for m in methods if m.name == "prose"), methods[0].name))
     if qualitative_method not in [m.name for m in methods]:
-        raise qual.error("method", f"= {qualitative_method!r} is not one of the sweep's methods {[m.name for m in methods]}")
+        raise qual.error("method", f"= {shorten(qualitative_method)} is not one of the sweep's methods {[m.name for m in methods]}")
     vsd = top.raw("vsd", True)
     if not isinstance(vsd, bool):
-        raise top.error("vsd", f"must be true or false; got {vsd!r}")
+        raise top.error("vsd", f"must be true or false; got {shorten(vsd)}")
     points = []
     for index, settings in enumerate(_combinations(axes, mode, top)):
         where = ", ".join(f"{k}={value_label(v)}" for k, v in settings) or "base"
@@ -264,7 +265,7 @@ def _sweep_from_dict(data: Mapping[str, Any], source: str, folder: Path) -> Swee
             scenario_data["seed"] = seed
         point_scenes = values.get("scenes", scenes)
         if isinstance(point_scenes, bool) or not isinstance(point_scenes, int) or point_scenes < 1:
-            raise SweepError(f"{source}: axes: scenes values must be integers >= 1; got {point_scenes!r}")
+            raise SweepError(f"{source}: axes: scenes values must be integers >= 1; got {shorten(point_scenes)}")
         scenario = scenario_from_dict(scenario_data, source=f"{source} point {index} ({where}) on {scenario_source}")
         points.append(SweepPoint(index, settings, scenario, point_scenes))
     return Sweep(
