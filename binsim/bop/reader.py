@@ -9,6 +9,7 @@ name some folders and files with a sensor suffix (XYZ-IBD: ``gray_xyz/``, ``dept
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,7 @@ import numpy as np
 
 from assets_procedural.asset import readonly
 from binsim.bop.layout import M_TO_MM, image_name, mask_name, pose_from_bop, scene_dir
+from binsim.messages import shorten
 
 IMAGE_SUFFIXES = ("png", "jpg", "jpeg", "tif", "tiff")
 
@@ -82,13 +84,28 @@ class Observation:
 
 
 def load_json(path: Path) -> Any:
-    """Parse a JSON file; errors name the file."""
+    """Parse a JSON file (UTF-8); errors name the file."""
     try:
-        return json.loads(Path(path).read_text())
+        return json.loads(Path(path).read_bytes().decode("utf-8"))
     except FileNotFoundError:
         raise BopFormatError(f"missing file {path}") from None
-    except ValueError as err:
-        raise BopFormatError(f"{path}: not valid JSON: {err}") from None
+    except ValueError as err:  # JSONDecodeError, UnicodeDecodeError
+        raise BopFormatError(f"{path}: not valid JSON: {shorten(str(err))}") from None
+
+
+def load_image_table(path: Path) -> dict[str, Any]:
+    """A scene JSON file mapping image ids ("0", "1", ...) to entries; errors name the file and key."""
+    table = load_json(path)
+    if not isinstance(table, dict):
+        raise BopFormatError(f"{path}: must map image ids to entries; got {shorten(table)}")
+    bad = [k for k in table if not k.isdigit()]
+    if bad:
+        raise BopFormatError(f"{path}: key {shorten(bad[0])} is not an image id (a non-negative integer)")
+    return table
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _suffixed(name: str, sensor: str | None) -> str:
@@ -112,13 +129,42 @@ def _find_image(folder: Path, im_id: int, sensor: str | None) -> tuple[Path, str
     raise BopFormatError(f"no rgb/ or gray/ image {im_id:06d} in {folder} (sensor suffix {sensor!r})")
 
 
-def _field(entry: dict, key: str, source: str, length: int | None = None) -> Any:
+def finite_numbers(value: Any, size: int, source: str) -> np.ndarray:
+    """``value`` (a number or a list) as a (size,) float64 array of finite numbers.
+
+    Raises
+    ------
+    BopFormatError
+        Naming ``source`` and the (shortened) value.
+    """
+    try:
+        array = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        array = None
+    if array is None or array.size != size or not np.isfinite(array).all():
+        raise BopFormatError(f"{source} must be {size} finite number(s); got {shorten(value)}")
+    return array
+
+
+def _field(entry: Any, key: str, source: str, length: int | None = None) -> Any:
+    """``entry[key]``; with ``length``, as a (length,) float64 array of finite numbers."""
+    if not isinstance(entry, dict):
+        raise BopFormatError(f"{source}: must be a mapping of fields; got {shorten(entry)}")
     if key not in entry:
         raise BopFormatError(f"{source}: missing field {key!r}")
     value = entry[key]
-    if length is not None and (not isinstance(value, list) or len(value) != length):
-        raise BopFormatError(f"{source}: field {key!r} must be a list of {length} numbers; got {value!r}")
-    return value
+    return value if length is None else finite_numbers(value, length, f"{source}: field {key!r}")
+
+
+def _number_field(entry: Any, key: str, source: str, default: float | None = None, *, integer: bool = False):
+    """A finite number (an integer with ``integer``) ``entry[key]``, or ``default`` when absent."""
+    if default is not None and isinstance(entry, dict) and key not in entry:
+        return default
+    value = _field(entry, key, source)
+    if not _is_number(value) or (integer and value != int(value)):
+        raise BopFormatError(f"{source}: field {key!r} must be a finite {'integer' if integer else 'number'}; "
+                             f"got {shorten(value)}")
+    return int(value) if integer else float(value)
 
 
 class BopScene:
@@ -129,10 +175,11 @@ class BopScene:
         if not self.folder.is_dir():
             raise BopFormatError(f"no scene folder {self.folder}")
         self.scene_id, self.sensor = scene_id, sensor
-        self.camera = load_json(self.folder / f"{_suffixed('scene_camera', sensor)}.json")
-        self.gt = load_json(self.folder / f"{_suffixed('scene_gt', sensor)}.json")
+        self.camera = load_image_table(self.folder / f"{_suffixed('scene_camera', sensor)}.json")
+        self.gt = load_image_table(self.folder / f"{_suffixed('scene_gt', sensor)}.json")
         info_path = self.folder / f"{_suffixed('scene_gt_info', sensor)}.json"
-        self.gt_info = load_json(info_path) if info_path.exists() else {}
+        self.gt_info = load_image_table(info_path) if info_path.exists() else {}
+        self._info_path = info_path
 
     def image_ids(self) -> list[int]:
         return sorted(int(k) for k in self.gt)
@@ -144,7 +191,7 @@ class BopScene:
             raise BopFormatError(f"{cam_src}: no entry")
         cam = self.camera[key]
         K = np.asarray(_field(cam, "cam_K", cam_src, 9), dtype=np.float64).reshape(3, 3)
-        depth_scale = float(cam.get("depth_scale", 1.0))
+        depth_scale = _number_field(cam, "depth_scale", cam_src, 1.0)
         path, modality = _find_image(self.folder, im_id, self.sensor)
         flags = cv2.IMREAD_GRAYSCALE if modality == "gray" else cv2.IMREAD_COLOR
         image = _read_image(path, flags)
@@ -157,10 +204,12 @@ class BopScene:
             raise BopFormatError(f"{depth_path}: depth size {depth_m.shape} differs from image size {image.shape[:2]}")
         gts = self.gt.get(key, [])
         gt_src = f"{self.folder / 'scene_gt.json'} image {im_id}"
+        if not isinstance(gts, list):
+            raise BopFormatError(f"{gt_src}: must be a list of instances; got {shorten(gts)}")
         poses, obj_ids, visib, amodal = [], [], [], []
         for gt_id, gt in enumerate(gts):
             src = f"{gt_src} gt {gt_id}"
-            obj_ids.append(int(_field(gt, "obj_id", src)))
+            obj_ids.append(_number_field(gt, "obj_id", src, integer=True))
             poses.append(pose_from_bop(_field(gt, "cam_R_m2c", src, 9), _field(gt, "cam_t_m2c", src, 3)))
             visib.append(self._mask("mask_visib", im_id, gt_id, image.shape[:2]))
             full = self.folder / _suffixed("mask", self.sensor) / mask_name(im_id, gt_id)
@@ -168,7 +217,7 @@ class BopScene:
         shape = (len(gts), *image.shape[:2])
         w2c = None
         if "cam_R_w2c" in cam and "cam_t_w2c" in cam:
-            w2c = pose_from_bop(cam["cam_R_w2c"], cam["cam_t_w2c"])
+            w2c = pose_from_bop(_field(cam, "cam_R_w2c", cam_src, 9), _field(cam, "cam_t_w2c", cam_src, 3))
         return Observation(
             scene_id=self.scene_id,
             im_id=im_id,
@@ -179,9 +228,19 @@ class BopScene:
             poses=readonly(np.asarray(poses).reshape(-1, 4, 4)),
             masks_visib=readonly(np.asarray(visib, dtype=bool).reshape(shape)),
             masks=None if any(m is None for m in amodal) or not amodal else readonly(np.asarray(amodal, dtype=bool)),
-            gt_info=list(self.gt_info.get(key, [])),
+            gt_info=self._image_gt_info(im_id, len(gts)),
             world_to_cam=None if w2c is None else readonly(w2c),
         )
+
+    def _image_gt_info(self, im_id: int, n_gts: int) -> list:
+        """The image's ``scene_gt_info.json`` entries, checked: one per gt, numeric ``visib_fract``."""
+        entries = self.gt_info.get(str(im_id), [])
+        source = f"{self._info_path} image {im_id}"
+        if not isinstance(entries, list) or (entries and len(entries) != n_gts):
+            raise BopFormatError(f"{source}: must be a list of {n_gts} entries (one per gt); got {shorten(entries)}")
+        for gt_id, entry in enumerate(entries):
+            _number_field(entry, "visib_fract", f"{source} gt {gt_id}", 0.0)
+        return list(entries)
 
     def _mask(self, kind: str, im_id: int, gt_id: int, shape: tuple[int, int]) -> np.ndarray:
         path = self.folder / _suffixed(kind, self.sensor) / mask_name(im_id, gt_id)
