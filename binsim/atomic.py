@@ -58,6 +58,16 @@ def staged_folder(final: Path) -> Iterator[Path]:
             shutil.rmtree(staging)
 
 
+def check_writable_file(path: Path) -> Path:
+    """Check that ``path`` can be written as a file (not a folder; its folder created and
+    writable), before any work; raise naming the path otherwise."""
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"output file {path} is a folder; expected the path of a file")
+    check_writable_folder(path.parent)
+    return path
+
+
 def check_writable_folder(path: Path) -> Path:
     """Create ``path`` if needed and check it can be written; raise naming the path otherwise."""
     path = Path(path)

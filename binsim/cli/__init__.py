@@ -25,7 +25,7 @@ from binsim.sensors import UnknownSensorError
 USER_ERRORS = (
     BopFormatError, UnknownMethodError, ParamError, UnknownFamilyError, UnknownSensorError, ConfigError, DatasetMismatchError, PileError,
     RunMismatchError,
-    PermissionError, FileNotFoundError, NotADirectoryError,
+    PermissionError, FileNotFoundError, NotADirectoryError, IsADirectoryError,
 )
 
 _COMMANDS = (assets_cmd, generate_cmd, evaluate_cmd, score_cmd, sensors_cmd, stress_cmd)

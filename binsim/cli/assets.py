@@ -9,7 +9,7 @@ import numpy as np
 
 import assets_procedural as ap
 from assets_procedural.geometry import point_set_diameter
-from binsim.atomic import check_writable_folder
+from binsim.atomic import check_writable_file, check_writable_folder
 from binsim.models import write_models_folder
 
 
@@ -89,7 +89,7 @@ def run_export(args: argparse.Namespace) -> int:
 def run_preview(args: argparse.Namespace) -> int:
     from binsim.asset_preview import contact_sheet
 
-    check_writable_folder(args.out.parent)
+    check_writable_file(args.out)
     assets = selected_assets(args.families, args.seed)
     contact_sheet(
         list(assets.values()), args.out, resolution=tuple(args.resolution), focal_px=args.fx,

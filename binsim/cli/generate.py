@@ -30,10 +30,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_generate(args: argparse.Namespace) -> int:
-    from binsim.config import load_scenario
+    from binsim.config import ConfigError, load_scenario
     from binsim.cli.progress import progress_bar
     from binsim.generate import GenerateOptions, generate_dataset
+    from binsim.limits import check_scene_memory
 
+    for flag, value in (("--scenes", args.scenes), ("--workers", args.workers)):
+        if value < 1:
+            raise ConfigError(f"{flag} must be >= 1; got {value}")
     scenario = load_scenario(args.scenario)
     changes = {}
     if args.seed is not None:
@@ -42,6 +46,7 @@ def run_generate(args: argparse.Namespace) -> int:
         changes["images_per_scene"] = args.images_per_scene
     if changes:
         scenario = scenario.with_overrides(**changes)
+    check_scene_memory(scenario, workers=args.workers)
     options = GenerateOptions(renderer=args.renderer, write_ideal_exr=args.ideal_depth_exr)
     with progress_bar(args.scenes, f"generate {scenario.name}") as bar:
         manifest = generate_dataset(
@@ -52,8 +57,10 @@ def run_generate(args: argparse.Namespace) -> int:
 
 
 def run_preview(args: argparse.Namespace) -> int:
+    from binsim.atomic import check_writable_file
     from binsim.preview import scene_contact_sheet
 
+    check_writable_file(args.out)
     scene_contact_sheet(args.dataset, args.split, args.scene, args.image, args.out)
     print(f"wrote {args.out}")
     return 0

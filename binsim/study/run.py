@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from binsim.generate import generate_dataset
+from binsim.limits import check_scene_memory
 from binsim.runner.evaluate import EvalOptions, evaluate_dataset
 from binsim.study.spec import Sweep, SweepPoint
 
@@ -65,6 +66,8 @@ def run_points(
         Discard evaluation records of another code version instead of refusing them.
     """
     data_dir = Path(run_dir) / "datasets" if data_dir is None else Path(data_dir)
+    for point in sweep.points:
+        check_scene_memory(point.scenario, workers=workers)
     runs = []
     for point in sweep.points:
         dataset = data_dir / point.scenario.fingerprint()

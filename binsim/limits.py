@@ -1,0 +1,58 @@
+"""Memory a scene needs, estimated from its scenario, against what the machine has.
+
+Generation holds every view of a scene until the scene is written, and renders and simulates
+the sensor of one view at a time through float64 stages. Measured peak RSS of one-scene
+``generate_dataset`` runs (10 instances; 640 x 480 to 2560 x 1920, 1 and 3 views): about
+300 MB fixed, 180 bytes per pixel for the first view and 33 for each further one; so:
+
+    bytes = FIXED + pixels x (WORKING + views x (HELD + instances))
+
+(8192 x 8192 with 20 instances and one view: 12.7 GB, as the reliability survey found.)
+"""
+
+from __future__ import annotations
+
+import os
+
+from binsim.config import ConfigError, Scenario
+
+#: Bytes that do not grow with the image: interpreter, assets, physics model, GL context.
+FIXED_BYTES = 300 * 2**20
+#: Bytes per pixel of the view being rendered and passed through the sensor stages.
+WORKING_BYTES_PER_PX = 150
+#: Bytes per pixel of a view kept until its scene is written (rgb, depth, ideal depth, ids).
+HELD_BYTES_PER_PX = 20
+#: Bytes per pixel and instance of a kept view (one bool amodal mask per instance).
+MASK_BYTES_PER_PX = 1
+
+
+def scene_memory_bytes(scenario: Scenario) -> int:
+    """Estimated peak memory of generating one scene of ``scenario``, bytes (module docstring)."""
+    width, height = scenario.camera.resolution
+    instances = scenario.instances[1] * scenario.targets_per_scene[1] + scenario.placement.distractors[1]
+    per_px = WORKING_BYTES_PER_PX + scenario.images_per_scene * (HELD_BYTES_PER_PX + MASK_BYTES_PER_PX * instances)
+    return FIXED_BYTES + width * height * per_px
+
+
+def machine_memory_bytes() -> int:
+    """Physical memory of this machine, bytes."""
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_scene_memory(scenario: Scenario, *, workers: int, available_bytes: int | None = None) -> None:
+    """Refuse a scenario whose scenes, ``workers`` at a time, need more memory than the machine has.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, camera.resolution and images_per_scene with the estimate.
+    """
+    available = machine_memory_bytes() if available_bytes is None else available_bytes
+    need = scene_memory_bytes(scenario) * workers
+    if need > available:
+        width, height = scenario.camera.resolution
+        raise ConfigError(
+            f"{scenario.source}: camera.resolution = [{width}, {height}] with images_per_scene = "
+            f"{scenario.images_per_scene} needs about {need / 2**30:.1f} GB for {workers} worker(s); this machine has "
+            f"{available / 2**30:.1f} GB: lower the resolution, images_per_scene or --workers"
+        )
