@@ -1,0 +1,191 @@
+"""A corpus of bad inputs to the ``binsim`` commands: each exits 2 with one line that names the
+file or option and the field, with long values cut; never a traceback, a hang or a blow-up."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+
+import pytest
+
+from binsim.cli import main as binsim_main
+from binsim.generate import generate_dataset
+
+SCENARIO = """\
+name: tiny
+seed: 0
+objects: [{family: hex_nut}]
+instances: [3, 4]
+placement: {mode: bin, inner_size_m: [0.2, 0.16], wall_height_m: 0.05}
+camera: {resolution: [160, 120], fx: 160, fy: 160, distance_m: [0.4, 0.45], elevation_deg: [75, 90]}
+physics: {timestep_s: 0.002}
+"""
+
+#: 9 x 9 x ... nested aliases: 340 bytes that expand to 9**9 strings ("billion laughs").
+ALIAS_BOMB = 'a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]\n' + "".join(
+    f"{chr(98 + i)}: &{chr(98 + i)} [{','.join(['*' + chr(97 + i)] * 9)}]\n" for i in range(8)
+)
+
+#: Longest message accepted: values are quoted shortened, so a line stays readable.
+MAX_MESSAGE_CHARS = 400
+
+
+def _replace(old: str, new: str) -> str:
+    assert old in SCENARIO
+    return SCENARIO.replace(old, new)
+
+
+# (case id, scenario text or bytes, extra argv, text the message must contain)
+SCENARIO_CASES = [
+    ("fx-nan", _replace("fx: 160,", "fx: .nan,"), [], "camera.fx"),
+    ("fx-inf", _replace("fx: 160,", "fx: .inf,"), [], "camera.fx"),
+    ("cx-nan", _replace("fy: 160,", "fy: 160, cx: .nan,"), [], "camera.cx"),
+    ("timestep-nan", _replace("timestep_s: 0.002", "timestep_s: .nan"), [], "physics.timestep_s"),
+    ("settle-window-nan", _replace("timestep_s: 0.002", "settle_window_s: .nan"), [], "physics.settle_window_s"),
+    ("distance-nan", _replace("distance_m: [0.4, 0.45]", "distance_m: [.nan, 0.45]"), [], "camera.distance_m"),
+    ("instances-float", _replace("instances: [3, 4]", "instances: [3, 4.5]"), [], "instances"),
+    ("duplicate-key", _replace("seed: 0\n", "seed: 0\nseed: 1\n"), [], "duplicate key 'seed'"),
+    ("duplicate-nested-key", _replace("fx: 160,", "fx: 160, fx: 170,"), [], "duplicate key 'fx'"),
+    ("binary-garbage", bytes(range(256)) * 4, [], "not UTF-8"),
+    ("alias-bomb", ALIAS_BOMB, [], "aliases expand the document"),
+    ("alias-bomb-in-a-field", _replace("name: tiny\n", ALIAS_BOMB + "name: *i\n"), [], "aliases expand the document"),
+    ("recursive-alias", _replace("name: tiny\n", "name: &n [*n]\n"), [], "refers to its own anchor"),
+    ("huge-value", _replace("name: tiny\n", f"name: {list(range(20000))}\n"), [], "name"),
+    ("unknown-long-key", _replace("seed: 0\n", f"seed: 0\n{'k' * 1000}: 1\n"), [], "unknown key"),
+    ("long-yaml-syntax-error", _replace("seed: 0\n", f"seed: 0\n{'k' * 5000}: 1\n"), [], "not valid YAML"),
+    ("not-a-mapping", "- 1\n- 2\n", [], "must be a mapping"),
+    ("empty-file", "", [], "must be a mapping"),
+    ("resolution-too-large", _replace("[160, 120]", "[16384, 120]"), [], "camera.resolution"),
+    ("memory-per-scene", _replace("seed: 0\n", "seed: 0\nimages_per_scene: 1000\n").replace("[160, 120]", "[8192, 8192]"),
+     [], "camera.resolution = [8192, 8192] with images_per_scene = 1000 needs about"),
+    ("scenes-0", SCENARIO, ["--scenes", "0"], "--scenes must be >= 1; got 0"),
+    ("workers-0", SCENARIO, ["--workers", "0"], "--workers must be >= 1; got 0"),
+    ("images-per-scene-0", SCENARIO, ["--images-per-scene", "0"], "images_per_scene"),
+]
+
+
+def _assert_one_clean_line(status: int, err: str, expected: str) -> None:
+    assert status == 2, err
+    assert "Traceback" not in err and err.count("\n") == 1, err
+    assert expected in err, err
+    assert len(err) <= MAX_MESSAGE_CHARS, f"{len(err)} characters: {err[:200]}..."
+
+
+@pytest.mark.parametrize("text, argv, expected", [c[1:] for c in SCENARIO_CASES], ids=[c[0] for c in SCENARIO_CASES])
+def test_a_bad_scenario_fails_with_one_line(tmp_path, capsys, text, argv, expected):
+    path = tmp_path / "scenario.yaml"
+    path.write_bytes(text if isinstance(text, bytes) else text.encode())
+    status = binsim_main(["generate", str(path), "--out", str(tmp_path / "ds"), *argv])
+    err = capsys.readouterr().err
+    _assert_one_clean_line(status, err, expected)
+    assert str(path) in err or expected.startswith("--")
+
+
+@pytest.mark.parametrize("text, expected", [
+    (bytes(range(256)) * 4, "not UTF-8"),
+    (ALIAS_BOMB, "aliases expand the document"),
+    ("points: {}\npoints: {}\n", "duplicate key 'points'"),
+], ids=["binary-garbage", "alias-bomb", "duplicate-key"])
+def test_a_bad_sweep_file_fails_with_one_line(tmp_path, capsys, text, expected):
+    path = tmp_path / "sweep.yaml"
+    path.write_bytes(text if isinstance(text, bytes) else text.encode())
+    status = binsim_main(["stress", str(path), "--out", str(tmp_path / "run")])
+    _assert_one_clean_line(status, capsys.readouterr().err, expected)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory, tiny_scenario):
+    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
+    root = tmp_path_factory.mktemp("bad-inputs-ds")
+    generate_dataset(tiny_scenario(instances=[3, 3]), root, scenes=1)
+    return root
+
+
+def _edit_json(relative: str, change):
+    def apply(root):
+        path = root / relative
+        data = json.loads(path.read_text())
+        change(data)
+        path.write_text(json.dumps(data))
+        return path
+    return apply
+
+
+def _write(relative: str, data: bytes):
+    def apply(root):
+        (root / relative).write_bytes(data)
+        return root / relative
+    return apply
+
+
+def _truncate(relative: str, keep_bytes: int):
+    def apply(root):
+        path = root / relative
+        path.write_bytes(path.read_bytes()[:keep_bytes])
+        return path
+    return apply
+
+
+def _set_gt(key, value):
+    return _edit_json("test/000000/scene_gt.json", lambda d: d["0"][0].__setitem__(key, value))
+
+
+def _set_camera(key, value):
+    return _edit_json("test/000000/scene_camera.json", lambda d: d["0"].__setitem__(key, value))
+
+
+# (case id, change of a copy of the dataset, text the message must contain)
+DATASET_CASES = [
+    ("gt-translation-strings", _set_gt("cam_t_m2c", ["a", 0, 500]), "'cam_t_m2c'"),
+    ("gt-rotation-short", _set_gt("cam_R_m2c", [1, 0, 0]), "'cam_R_m2c'"),
+    ("gt-rotation-nan", _set_gt("cam_R_m2c", [float("nan")] * 9), "'cam_R_m2c'"),
+    ("gt-obj-id-string", _set_gt("obj_id", "one"), "'obj_id'"),
+    ("gt-obj-id-float", _set_gt("obj_id", 1.5), "'obj_id'"),
+    ("gt-entry-not-a-mapping", _edit_json("test/000000/scene_gt.json", lambda d: d["0"].__setitem__(0, 7)),
+     "gt 0: must be a mapping"),
+    ("gt-image-not-a-list", _edit_json("test/000000/scene_gt.json", lambda d: d.__setitem__("0", 5)),
+     "must be a list of instances"),
+    ("gt-key-not-an-id", _edit_json("test/000000/scene_gt.json", lambda d: d.__setitem__("zero", [])),
+     "'zero' is not an image id"),
+    ("gt-top-level-list", _write("test/000000/scene_gt.json", b"[1, 2]"), "scene_gt.json: must map image ids"),
+    ("gt-binary-garbage", _write("test/000000/scene_gt.json", bytes(range(256))), "scene_gt.json: not valid JSON"),
+    ("camera-k-strings", _set_camera("cam_K", ["f"] * 9), "'cam_K'"),
+    ("camera-k-huge-list", _set_camera("cam_K", list(range(100000))), "'cam_K'"),
+    ("camera-depth-scale-string", _set_camera("depth_scale", "0.1"), "'depth_scale'"),
+    ("camera-depth-scale-nan", _set_camera("depth_scale", float("nan")), "'depth_scale'"),
+    ("camera-w2c-strings", _set_camera("cam_R_w2c", ["x"] * 9), "'cam_R_w2c'"),
+    ("gt-info-visib-string", _edit_json("test/000000/scene_gt_info.json",
+                                        lambda d: d["0"][0].__setitem__("visib_fract", "most")), "'visib_fract'"),
+    ("gt-info-too-short", _edit_json("test/000000/scene_gt_info.json", lambda d: d["0"].pop()),
+     "scene_gt_info.json image 0: must be a list of 3 entries"),
+    ("models-info-diameter-string", _edit_json("models/models_info.json",
+                                               lambda d: d["1"].__setitem__("diameter", "big")), "'diameter'"),
+    ("models-info-diameter-negative", _edit_json("models/models_info.json",
+                                                 lambda d: d["1"].__setitem__("diameter", -3)), "'diameter'"),
+    ("models-info-symmetry-strings", _edit_json("models/models_info.json",
+                                                lambda d: d["1"].__setitem__("symmetries_discrete", [["a"] * 16])),
+     "symmetries_discrete[0]"),
+    ("models-info-not-mappings", _write("models/models_info.json", b'{"1": 3}'), "models_info.json: must map obj_id"),
+    ("ply-garbage", _write("models/obj_000001.ply", bytes(range(256)) * 8), "obj_000001.ply: not a"),
+    ("ply-not-ply", _write("models/obj_000001.ply", b"solid cube\nendsolid\n"), "obj_000001.ply: not a"),
+    ("ply-truncated", _truncate("models/obj_000001.ply", 400), "obj_000001.ply: not a"),
+]
+
+
+@pytest.mark.parametrize("change, expected", [c[1:] for c in DATASET_CASES], ids=[c[0] for c in DATASET_CASES])
+def test_a_bad_dataset_file_fails_eval_with_one_line(dataset, tmp_path, capsys, change, expected):
+    copy = tmp_path / "ds"
+    shutil.copytree(dataset, copy)
+    changed = change(copy)
+    status = binsim_main(["eval", str(copy), "--method", "oracle", "--out", str(tmp_path / "run"), "--no-vsd"])
+    err = capsys.readouterr().err
+    _assert_one_clean_line(status, err, expected)
+    assert str(changed) in err
+
+
+def test_preview_refuses_a_folder_as_out_before_any_work(dataset, tmp_path, capsys):
+    assert binsim_main(["preview", str(dataset), "--out", str(tmp_path)]) == 2
+    _assert_one_clean_line(2, capsys.readouterr().err, f"output file {tmp_path} is a folder")
+    assert binsim_main(["assets", "preview", "--out", str(tmp_path)]) == 2
+    _assert_one_clean_line(2, capsys.readouterr().err, f"output file {tmp_path} is a folder")
