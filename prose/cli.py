@@ -64,12 +64,29 @@ def _table(est: Estimate) -> str:
     return "\n".join(lines)
 
 
+def _check_out(path: Path) -> None:
+    """Refuse an ``--out`` that cannot become a file, before any work."""
+    if path.is_dir():
+        raise IsADirectoryError(f"--out {path}: is a folder; expected the path of a JSON file")
+    parent = path.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise OSError(f"--out {path}: cannot create its folder {parent} ({err.strerror or err})") from None
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise PermissionError(f"--out {path}: folder {parent} is not writable")
+
+
 def _write_json(path: Path, payload: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(payload, f, indent=1)
-    os.replace(tmp, path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(payload, f, indent=1)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -79,6 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.scene is not None and args.image is None:
         parser.error("--image is required with --scene")
     try:
+        if args.out is not None:
+            _check_out(args.out)
         config = ProseConfig(
             vit_model=args.model,
             features=args.features,
@@ -98,5 +117,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     print(_table(est))
     if args.out is not None:
-        _write_json(args.out, est.to_dict(config))
+        try:
+            _write_json(args.out, est.to_dict(config))
+        except OSError as err:
+            print(f"prose: error: --out {args.out}: {err.strerror or err}", file=sys.stderr)
+            return 2
     return 0

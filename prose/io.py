@@ -17,6 +17,9 @@ k = instance k, 1-based) or (N, H, W) bool; optional ``anchor`` (0-based int).
 from __future__ import annotations
 
 import json
+import reprlib
+import zipfile
+import zlib
 from pathlib import Path
 
 import cv2
@@ -26,15 +29,53 @@ from .observation import Observation
 
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".tif", ".tiff")
 NPZ_KEYS = ("image", "depth", "K", "masks")
+#: Median measured depth, metres, outside which a depth map is taken to be in another unit.
+PLAUSIBLE_MEDIAN_DEPTH_M = (0.02, 20.0)
+
+
+def check_depth_unit(depth_m: np.ndarray, source: str, fix: str) -> None:
+    """Refuse a depth map whose median measured value is implausible for metres.
+
+    Parameters
+    ----------
+    depth_m : (H, W) float array, metres, 0 = missing
+    source : str
+        The file and field, for the message.
+    fix : str
+        What to pass instead, for the message.
+    """
+    measured = depth_m[np.isfinite(depth_m) & (depth_m > 0)]
+    if not measured.size:
+        return
+    median = float(np.median(measured))
+    low, high = PLAUSIBLE_MEDIAN_DEPTH_M
+    if not low <= median <= high:
+        raise ValueError(
+            f"{source}: median depth {median:.4g} is implausible for metres (expected {low}-{high} m); {fix}"
+        )
 
 
 def _read_json(path: Path) -> dict:
     if not path.is_file():
         raise FileNotFoundError(f"BOP scene file not found: {path}")
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path} is not valid JSON: {err}") from None
+        table = json.loads(path.read_bytes().decode("utf-8"))
+    except ValueError as err:  # JSONDecodeError, UnicodeDecodeError
+        raise ValueError(f"{path} is not valid JSON: {reprlib.repr(str(err))}") from None
+    if not isinstance(table, dict):
+        raise ValueError(f"{path} must map image ids to entries; got {reprlib.repr(table)}")
+    return table
+
+
+def _numbers(value, source: str, size: int) -> np.ndarray:
+    """``value`` as a float64 array of ``size`` finite numbers, or an error naming ``source``."""
+    try:
+        array = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        array = None
+    if array is None or array.size != size or not np.isfinite(array).all():
+        raise ValueError(f"{source} must be {size} finite number(s); got {reprlib.repr(value)}")
+    return array
 
 
 def _read_png(path: Path, flags: int) -> np.ndarray:
@@ -87,17 +128,22 @@ def read_bop_image(scene_dir, im_id: int, *, anchor: int | None = None) -> Obser
         raise FileNotFoundError(f"BOP scene folder not found: {scene}")
     camera = _entry(_read_json(scene / "scene_camera.json"), im_id, scene / "scene_camera.json")
     gts = _entry(_read_json(scene / "scene_gt.json"), im_id, scene / "scene_gt.json")
+    if not isinstance(gts, list):
+        raise ValueError(f"{scene / 'scene_gt.json'}: image {im_id} must list its instances; got {reprlib.repr(gts)}")
+    if not isinstance(camera, dict):
+        raise ValueError(f"{scene / 'scene_camera.json'}: image {im_id} must be a mapping; got {reprlib.repr(camera)}")
     for key in ("cam_K", "depth_scale"):
         if key not in camera:
             raise KeyError(f"{scene / 'scene_camera.json'}: image {im_id} has no {key!r}")
-    K = np.asarray(camera["cam_K"], dtype=np.float64)
-    if K.size != 9:
-        raise ValueError(f"{scene / 'scene_camera.json'}: cam_K of image {im_id} must have 9 values; got {K.size}")
+    K = _numbers(camera["cam_K"], f"{scene / 'scene_camera.json'}: cam_K of image {im_id}", 9)
+    depth_scale = float(_numbers(camera["depth_scale"], f"{scene / 'scene_camera.json'}: depth_scale of image {im_id}", 1)[0])
     depth_path = scene / "depth" / f"{im_id:06d}.png"
     raw = _read_png(depth_path, cv2.IMREAD_UNCHANGED)
     if raw.ndim != 2 or raw.dtype != np.uint16:
         raise ValueError(f"{depth_path} must be a single-channel uint16 PNG; got {raw.dtype} with shape {raw.shape}")
-    depth = (raw.astype(np.float64) * float(camera["depth_scale"]) / 1000.0).astype(np.float32)
+    depth = (raw.astype(np.float64) * depth_scale / 1000.0).astype(np.float32)
+    check_depth_unit(depth, f"{depth_path} with depth_scale {depth_scale:g} of image {im_id}",
+                     "set scene_camera.json depth_scale so that PNG value x depth_scale = millimetres")
     image_path = _find_image(scene, im_id)
     if image_path.parent.name == "gray":
         image = _read_png(image_path, cv2.IMREAD_GRAYSCALE)
@@ -123,12 +169,20 @@ def read_npz(path, *, anchor: int | None = None) -> Observation:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"npz file not found: {path}")
-    with np.load(path, allow_pickle=False) as data:
-        missing = [k for k in NPZ_KEYS if k not in data.files]
-        if missing:
-            raise KeyError(f"{path} lacks the keys {missing}; expected {list(NPZ_KEYS)} (+ optional 'anchor'), got {data.files}")
-        arrays = {k: data[k] for k in NPZ_KEYS}
-        stored = int(data["anchor"]) if "anchor" in data.files else None
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            missing = [k for k in NPZ_KEYS if k not in data.files]
+            if missing:
+                raise KeyError(f"{path} lacks the keys {missing}; expected {list(NPZ_KEYS)} (+ optional 'anchor'), "
+                               f"got {reprlib.repr(data.files)}")
+            arrays = {k: data[k] for k in NPZ_KEYS}
+            stored = int(data["anchor"]) if "anchor" in data.files else None
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError) as err:  # ValueError: pickled data
+        raise ValueError(f"{path}: not a readable npz file ({type(err).__name__}: {str(err)[:120]}); "
+                         f"expected numpy.savez arrays {list(NPZ_KEYS)}") from None
+    if np.issubdtype(np.asarray(arrays["depth"]).dtype, np.number):
+        check_depth_unit(np.asarray(arrays["depth"], dtype=np.float64), f"{path} key 'depth'",
+                         "pass depth in metres (millimetres / 1000)")
     masks = arrays.pop("masks")
     if masks.ndim == 3:
         masks = masks.astype(bool)
