@@ -199,7 +199,7 @@ def read_records(path: Path) -> list[PairRecord]:
     path = Path(path)
     if not path.exists():
         return []
-    lines = path.read_text().splitlines()
+    lines = _lines(path)
     parsed = []
     for number, line in enumerate(lines, start=1):
         try:
@@ -222,11 +222,21 @@ def complete_batches(path: Path) -> set[tuple[int, str]]:
     if not path.exists():
         return set()
     out = set()
-    for line in path.read_text().splitlines():
+    for number, line in enumerate(_lines(path), start=1):
         if '"done": true' in line:
-            record = json.loads(line)
-            out.add((int(record["scene_id"]), str(record["method"])))
+            try:
+                record = json.loads(line)
+                out.add((int(record["scene_id"]), str(record["method"])))
+            except (ValueError, KeyError, TypeError):
+                raise BopFormatError(f"{path} line {number}: not a batch end line") from None
     return out
+
+
+def _lines(path: Path) -> list[str]:
+    try:
+        return path.read_bytes().decode("utf-8").splitlines()
+    except UnicodeDecodeError as err:
+        raise BopFormatError(f"{path}: not UTF-8 text (byte {err.start}); expected JSON lines of binsim records") from None
 
 
 def drop_torn_tail(path: Path) -> None:

@@ -98,3 +98,13 @@ def test_a_killed_eval_resumes_with_every_record_once(dataset, tmp_path):
     reference = evaluate_dataset(dataset, ["oracle"], tmp_path / "reference", options=EvalOptions(vsd=False))
     assert max(_keys(read_records(run / RECORDS_FILE)).values()) == 1
     assert _keys(resumed) == _keys(reference) and {r.scene_id for r in resumed} == {0, 1, 2, 3}
+
+
+def test_a_records_file_of_garbage_names_the_file(dataset, tmp_path, capsys):
+    argv = ["eval", str(dataset), "--method", "identity", "--out", str(tmp_path), "--scenes", "0", "--no-vsd"]
+    assert binsim_main(argv) == 0
+    (tmp_path / RECORDS_FILE).write_bytes(bytes(range(256)) + b"\n")
+    capsys.readouterr()
+    assert binsim_main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{tmp_path / RECORDS_FILE}: not UTF-8" in err
