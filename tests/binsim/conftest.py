@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -43,3 +45,18 @@ def nut_asset(collision_cache):
 @pytest.fixture(scope="session")
 def can_asset(collision_cache):
     return ap.recipe("soda_can").build(None, np.random.default_rng(0), cache_dir=collision_cache)
+
+
+@pytest.fixture(scope="session")
+def dataset_factory(tmp_path_factory):
+    """``make(name, scenes, **scenario overrides)``: a generated tiny dataset in a fresh folder,
+    with the user cache pointed at a per-worker temporary folder."""
+    from binsim.generate import generate_dataset
+
+    def make(name: str, scenes: int, **overrides):
+        os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
+        root = tmp_path_factory.mktemp(name)
+        generate_dataset(tiny_scenario(**overrides), root, scenes=scenes)
+        return root
+
+    return make

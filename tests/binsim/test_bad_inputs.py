@@ -4,13 +4,11 @@ file or option and the field, with long values cut; never a traceback, a hang or
 from __future__ import annotations
 
 import json
-import os
 import shutil
 
 import pytest
 
 from binsim.cli import main as binsim_main
-from binsim.generate import generate_dataset
 
 SCENARIO = """\
 name: tiny
@@ -95,11 +93,8 @@ def test_a_bad_sweep_file_fails_with_one_line(tmp_path, capsys, text, expected):
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory, tiny_scenario):
-    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
-    root = tmp_path_factory.mktemp("bad-inputs-ds")
-    generate_dataset(tiny_scenario(instances=[3, 3]), root, scenes=1)
-    return root
+def dataset(dataset_factory):
+    return dataset_factory("bad-inputs-ds", 1, instances=[3, 3])
 
 
 def _edit_json(relative: str, change):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -13,7 +12,6 @@ from collections import Counter
 import pytest
 
 from binsim.cli import main as binsim_main
-from binsim.generate import generate_dataset
 from binsim.records import RECORDS_FILE, complete_batches, read_records
 from binsim.runner.evaluate import EvalOptions, evaluate_dataset
 from binsim.runner.run_folder import FINGERPRINT_FILE, RunMismatchError
@@ -35,11 +33,8 @@ sys.exit(main(sys.argv[1:]))
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory, tiny_scenario):
-    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
-    root = tmp_path_factory.mktemp("run-folder-ds")
-    generate_dataset(tiny_scenario(instances=[3, 3]), root, scenes=4)
-    return root
+def dataset(dataset_factory):
+    return dataset_factory("run-folder-ds", 4, instances=[3, 3])
 
 
 def _keys(records):
@@ -58,14 +53,13 @@ def test_a_rerun_with_other_options_is_refused_and_force_starts_fresh(dataset, t
     assert json.loads((tmp_path / FINGERPRINT_FILE).read_text())["vsd"] is True
 
 
-def test_a_new_method_joins_the_run_and_another_dataset_is_refused(dataset, tmp_path, tiny_scenario):
+def test_a_new_method_joins_the_run_and_another_dataset_is_refused(dataset, tmp_path, dataset_factory):
     options = EvalOptions(vsd=False)
     evaluate_dataset(dataset, ["identity"], tmp_path, scenes=[0], options=options)
     both = evaluate_dataset(dataset, ["identity", "oracle"], tmp_path, scenes=[0], options=options)
     assert {r.method for r in both} == {"identity", "oracle"}
     assert set(json.loads((tmp_path / FINGERPRINT_FILE).read_text())["methods"]) == {"identity", "oracle"}
-    other = tmp_path.parent / f"{tmp_path.name}-other-ds"
-    generate_dataset(tiny_scenario(instances=[3, 3], seed=5), other, scenes=1)
+    other = dataset_factory("other-ds", 1, instances=[3, 3], seed=5)
     with pytest.raises(RunMismatchError, match=r"dataset\.name: .*dataset\.scenario_fingerprint"):
         evaluate_dataset(other, ["identity"], tmp_path, scenes=[0], options=options)
 
