@@ -99,3 +99,21 @@ def test_regression_mode_passes_on_its_own_results_and_fails_on_a_better_baselin
     err = capsys.readouterr().err
     assert "REGRESSION" in err and point["label"] in err and "prose:" not in err.split(point["label"])[0]
     assert doctored["points"][0]["label"] + " / prose" not in err
+
+
+def test_records_of_other_code_are_refused_and_force_evaluates_them_again(tiny_run, tmp_path, capsys):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    stale = sorted((run / "eval").glob("*/prose-*/fingerprint.json"))[0]
+    fingerprint = json.loads(stale.read_text())
+    fingerprint["methods"]["prose"]["code_sha256"] = "an older prose"
+    stale.write_text(json.dumps(fingerprint))
+    capsys.readouterr()
+    assert _stress(run) == 2
+    err = capsys.readouterr().err
+    assert f"{stale.parent} holds records of another run (methods.prose.code_sha256: 'an older prose' here" in err
+    assert _stress(run, "--force") == 0
+    assert json.loads(stale.read_text())["methods"]["prose"]["code_sha256"] != "an older prose"
+    assert (run / "results.csv").read_text() == (tiny_run / "results.csv").read_text()
