@@ -53,10 +53,11 @@ def run_list(args: argparse.Namespace) -> int:
     return 0
 
 def run_compare(args: argparse.Namespace) -> int:
-    from binsim.atomic import write_bytes_atomic
+    from binsim.atomic import check_writable_file, write_bytes_atomic
     from binsim.sensors import PRESETS
     from binsim.sensor_comparison import comparison_png, scene_from_dataset, views_through_sensors
 
+    check_writable_file(args.out)
     assets, state, world_to_cam = scene_from_dataset(args.scene_dir, args.image)
     views = views_through_sensors(
         assets, state, world_to_cam, sensors=args.sensors or list(PRESETS), scale=args.scale, seed=args.seed

@@ -179,8 +179,9 @@ def test_a_bad_dataset_file_fails_eval_with_one_line(dataset, tmp_path, capsys, 
     assert str(changed) in err
 
 
-def test_preview_refuses_a_folder_as_out_before_any_work(dataset, tmp_path, capsys):
-    assert binsim_main(["preview", str(dataset), "--out", str(tmp_path)]) == 2
-    _assert_one_clean_line(2, capsys.readouterr().err, f"output file {tmp_path} is a folder")
-    assert binsim_main(["assets", "preview", "--out", str(tmp_path)]) == 2
-    _assert_one_clean_line(2, capsys.readouterr().err, f"output file {tmp_path} is a folder")
+@pytest.mark.parametrize("command", [
+    ["preview", "{dataset}"], ["assets", "preview"], ["sensors", "compare", "{dataset}/test/000000"],
+], ids=["preview", "assets-preview", "sensors-compare"])
+def test_a_folder_as_out_file_is_refused_before_any_work(dataset, tmp_path, capsys, command):
+    argv = [a.format(dataset=dataset) for a in command] + ["--out", str(tmp_path)]
+    _assert_one_clean_line(binsim_main(argv), capsys.readouterr().err, f"output file {tmp_path} is a folder")
