@@ -12,6 +12,10 @@ here), ``mask_visib/{im:06d}_{gt:06d}.png`` (visible masks, nonzero = inside),
 NPZ file keys: ``image`` (H, W, 3) RGB or (H, W) gray uint8; ``depth`` (H, W) float
 metres, 0 = missing; ``K`` (3, 3); ``masks`` (H, W) integer id map (0 = background,
 k = instance k, 1-based) or (N, H, W) bool; optional ``anchor`` (0-based int).
+
+Both readers refuse a depth map whose median measured value is outside
+:data:`PLAUSIBLE_MEDIAN_DEPTH_M` (millimetres given as metres, or a wrong ``depth_scale``),
+and name the file and the field of any malformed value.
 """
 
 from __future__ import annotations

@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 
 from binsim.cli import main as binsim_main
+
+REPO = Path(__file__).resolve().parents[2]
 
 SCENARIO = """\
 name: tiny
@@ -84,7 +87,10 @@ def test_a_bad_scenario_fails_with_one_line(tmp_path, capsys, text, argv, expect
     (bytes(range(256)) * 4, "not UTF-8"),
     (ALIAS_BOMB, "aliases expand the document"),
     ("points: {}\npoints: {}\n", "duplicate key 'points'"),
-], ids=["binary-garbage", "alias-bomb", "duplicate-key"])
+    ((REPO / "scenarios" / "sweep_tiny.yaml").read_text().replace("[160, 120], fx: 160", "[8192, 8192], fx: 8192")
+     .replace("instances: 3", "instances: 3\n  images_per_scene: 1000"),
+     "camera.resolution = [8192, 8192] with images_per_scene = 1000 needs about"),
+], ids=["binary-garbage", "alias-bomb", "duplicate-key", "memory-per-scene"])
 def test_a_bad_sweep_file_fails_with_one_line(tmp_path, capsys, text, expected):
     path = tmp_path / "sweep.yaml"
     path.write_bytes(text if isinstance(text, bytes) else text.encode())
