@@ -39,7 +39,9 @@ def make_executor(workers: int, scheduler: str | None = None) -> Executor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
 
 
-def results_in_window(pool: Executor, calls: Iterable[tuple[Any, Callable, tuple]], *, window: int) -> Iterator[tuple[Any, Any]]:
+def results_in_window(
+    pool: Executor, calls: Iterable[tuple[Any, Callable, tuple]], *, window: int
+) -> Iterator[tuple[Any, Any]]:
     """Submit ``(key, fn, args)`` calls keeping at most ``window`` in flight; yield ``(key, result)``
     as each finishes (completion order), so the caller can record every result at once.
 

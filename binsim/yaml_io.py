@@ -104,10 +104,11 @@ def read_yaml(path: Path, *, what: str, error: type[Exception], where: str = "")
     except OSError as err:
         raise error(f"{prefix}cannot read {what} {path}: {err.strerror or err}") from None
     except UnicodeDecodeError as err:
-        raise error(f"{prefix}{path}: not UTF-8 text (byte {err.start}: {shorten(err.object[err.start:err.start + 8])}); "
-                    f"expected a YAML {what}") from None
+        bad = shorten(err.object[err.start:err.start + 8])
+        raise error(f"{prefix}{path}: not UTF-8 text (byte {err.start}: {bad}); expected a YAML {what}") from None
     try:
         return parse_yaml(text)
     except yaml.YAMLError as err:
         text = " ".join(str(err).split())
-        raise error(f"{prefix}{path}: not valid YAML: {text[:MAX_ERROR_CHARS]}{'...' if len(text) > MAX_ERROR_CHARS else ''}") from None
+        cut = f"{text[:MAX_ERROR_CHARS]}..." if len(text) > MAX_ERROR_CHARS else text
+        raise error(f"{prefix}{path}: not valid YAML: {cut}") from None

@@ -139,8 +139,9 @@ def read_bop_image(scene_dir, im_id: int, *, anchor: int | None = None) -> Obser
     for key in ("cam_K", "depth_scale"):
         if key not in camera:
             raise KeyError(f"{scene / 'scene_camera.json'}: image {im_id} has no {key!r}")
-    K = _numbers(camera["cam_K"], f"{scene / 'scene_camera.json'}: cam_K of image {im_id}", 9)
-    depth_scale = float(_numbers(camera["depth_scale"], f"{scene / 'scene_camera.json'}: depth_scale of image {im_id}", 1)[0])
+    camera_path = scene / "scene_camera.json"
+    K = _numbers(camera["cam_K"], f"{camera_path}: cam_K of image {im_id}", 9)
+    depth_scale = float(_numbers(camera["depth_scale"], f"{camera_path}: depth_scale of image {im_id}", 1)[0])
     depth_path = scene / "depth" / f"{im_id:06d}.png"
     raw = _read_png(depth_path, cv2.IMREAD_UNCHANGED)
     if raw.ndim != 2 or raw.dtype != np.uint16:

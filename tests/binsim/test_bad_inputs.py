@@ -58,7 +58,8 @@ SCENARIO_CASES = [
     ("not-a-mapping", "- 1\n- 2\n", [], "must be a mapping"),
     ("empty-file", "", [], "must be a mapping"),
     ("resolution-too-large", _replace("[160, 120]", "[16384, 120]"), [], "camera.resolution"),
-    ("memory-per-scene", _replace("seed: 0\n", "seed: 0\nimages_per_scene: 1000\n").replace("[160, 120]", "[8192, 8192]"),
+    ("memory-per-scene",
+     _replace("seed: 0\n", "seed: 0\nimages_per_scene: 1000\n").replace("[160, 120]", "[8192, 8192]"),
      [], "camera.resolution = [8192, 8192] with images_per_scene = 1000 needs about"),
     ("scenes-0", SCENARIO, ["--scenes", "0"], "--scenes must be >= 1; got 0"),
     ("workers-0", SCENARIO, ["--workers", "0"], "--workers must be >= 1; got 0"),
@@ -66,11 +67,13 @@ SCENARIO_CASES = [
 ]
 
 
-def _assert_one_clean_line(status: int, err: str, expected: str) -> None:
+def _assert_one_clean_line(status: int, err: str, expected: str, tmp) -> None:
+    """Exit 2, one line, ``expected`` in it, and short once the test's folder is left out."""
     assert status == 2, err
     assert "Traceback" not in err and err.count("\n") == 1, err
     assert expected in err, err
-    assert len(err) <= MAX_MESSAGE_CHARS, f"{len(err)} characters: {err[:200]}..."
+    short = err.replace(str(tmp), "")
+    assert len(short) <= MAX_MESSAGE_CHARS, f"{len(short)} characters: {short[:200]}..."
 
 
 @pytest.mark.parametrize("text, argv, expected", [c[1:] for c in SCENARIO_CASES], ids=[c[0] for c in SCENARIO_CASES])
@@ -79,7 +82,7 @@ def test_a_bad_scenario_fails_with_one_line(tmp_path, capsys, text, argv, expect
     path.write_bytes(text if isinstance(text, bytes) else text.encode())
     status = binsim_main(["generate", str(path), "--out", str(tmp_path / "ds"), *argv])
     err = capsys.readouterr().err
-    _assert_one_clean_line(status, err, expected)
+    _assert_one_clean_line(status, err, expected, tmp_path)
     assert str(path) in err or expected.startswith("--")
 
 
@@ -95,7 +98,7 @@ def test_a_bad_sweep_file_fails_with_one_line(tmp_path, capsys, text, expected):
     path = tmp_path / "sweep.yaml"
     path.write_bytes(text if isinstance(text, bytes) else text.encode())
     status = binsim_main(["stress", str(path), "--out", str(tmp_path / "run")])
-    _assert_one_clean_line(status, capsys.readouterr().err, expected)
+    _assert_one_clean_line(status, capsys.readouterr().err, expected, tmp_path)
 
 
 @pytest.fixture(scope="module")
@@ -170,7 +173,8 @@ DATASET_CASES = [
     ("models-info-not-mappings", _write("models/models_info.json", b'{"1": 3}'), "models_info.json: must map obj_id"),
     ("prench-anchor-not-a-gt", _edit_json("test/000000/prench.json", lambda d: d["0"][0].__setitem__("anchor", 7)),
      "prench.json image 0 entry 0 anchor"),
-    ("prench-gt-ids-out-of-range", _edit_json("test/000000/prench.json", lambda d: d["0"][0].__setitem__("gt_ids", [0, 99])),
+    ("prench-gt-ids-out-of-range",
+     _edit_json("test/000000/prench.json", lambda d: d["0"][0].__setitem__("gt_ids", [0, 99])),
      "entry 0 gt_ids must be distinct gt indices in [0, 3)"),
     ("prench-difficulty", _edit_json("test/000000/prench.json",
                                      lambda d: d["0"][0]["pairs"][0].__setitem__("difficulty", "impossible")),
@@ -191,7 +195,7 @@ def test_a_bad_dataset_file_fails_eval_with_one_line(dataset, tmp_path, capsys, 
     changed = change(copy)
     status = binsim_main(["eval", str(copy), "--method", "oracle", "--out", str(tmp_path / "run"), "--no-vsd"])
     err = capsys.readouterr().err
-    _assert_one_clean_line(status, err, expected)
+    _assert_one_clean_line(status, err, expected, tmp_path)
     assert str(changed) in err
 
 
@@ -200,4 +204,5 @@ def test_a_bad_dataset_file_fails_eval_with_one_line(dataset, tmp_path, capsys, 
 ], ids=["preview", "assets-preview", "sensors-compare"])
 def test_a_folder_as_out_file_is_refused_before_any_work(dataset, tmp_path, capsys, command):
     argv = [a.format(dataset=dataset) for a in command] + ["--out", str(tmp_path)]
-    _assert_one_clean_line(binsim_main(argv), capsys.readouterr().err, f"output file {tmp_path} is a folder")
+    status = binsim_main(argv)
+    _assert_one_clean_line(status, capsys.readouterr().err, f"output file {tmp_path} is a folder", tmp_path)

@@ -191,7 +191,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, scene, vit, tiny_models, caps
     assert main(command + ["--samples", "60", "--no-sync"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("prose: error: ") and err.count("\n") == 1 and "Traceback" not in err, err
-    assert expected in err and len(err) < 400, err
+    assert expected in err and len(err.replace(str(tmp_path), "")) < 400, err
     named = tmp_path if expected == "is a folder" else models["GARBAGE"] if "GARBAGE" in command else path
     assert str(named) in err or str(path.parent) in err, err
     assert not list(tmp_path.glob("*.tmp")) and not list(tmp_path.glob(".*.tmp"))
