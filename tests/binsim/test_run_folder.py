@@ -11,6 +11,7 @@ from collections import Counter
 
 import pytest
 
+from binsim.bop.reader import BopFormatError
 from binsim.cli import main as binsim_main
 from binsim.records import RECORDS_FILE, complete_batches, read_records
 from binsim.runner.evaluate import EvalOptions, evaluate_dataset
@@ -35,6 +36,14 @@ sys.exit(main(sys.argv[1:]))
 @pytest.fixture(scope="module")
 def dataset(dataset_factory):
     return dataset_factory("run-folder-ds", 4, instances=[3, 3])
+
+
+def _batches_so_far(path):
+    """Complete batches of a records file another process is writing (a line may be half-written)."""
+    try:
+        return complete_batches(path)
+    except BopFormatError:
+        return set()
 
 
 def _keys(records):
@@ -81,7 +90,7 @@ def test_a_killed_eval_resumes_with_every_record_once(dataset, tmp_path):
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + 300
-        while not complete_batches(run / RECORDS_FILE) and time.monotonic() < deadline and process.poll() is None:
+        while not _batches_so_far(run / RECORDS_FILE) and time.monotonic() < deadline and process.poll() is None:
             time.sleep(0.05)
         process.send_signal(signal.SIGKILL)
     finally:
