@@ -43,6 +43,12 @@ class ProseMethod:
         self.name = name
         self.config = config
         self._estimator = ProseEstimator(config)
+        # a model file named explicitly is opened now, so that a bad one fails at construction
+        # (naming the file) instead of every estimate failing
+        if config.vit_model is not None and config.features != "geometry":
+            self._estimator.appearance_model()
+        if config.point_model is not None and config.geometry_descriptor == "onnx" and config.features != "appearance":
+            self._estimator.point_model()
 
     def estimate(self, problem: Any) -> dict[str, Any]:
         obs = Observation(

@@ -206,3 +206,16 @@ def test_a_folder_as_out_file_is_refused_before_any_work(dataset, tmp_path, caps
     argv = [a.format(dataset=dataset) for a in command] + ["--out", str(tmp_path)]
     status = binsim_main(argv)
     _assert_one_clean_line(status, capsys.readouterr().err, f"output file {tmp_path} is a folder", tmp_path)
+
+
+def test_a_sweep_naming_an_unloadable_onnx_model_fails_before_any_work(tmp_path, capsys):
+    model = tmp_path / "vit.onnx"
+    model.write_bytes(bytes(range(256)) * 4)
+    sweep = (REPO / "scenarios" / "sweep_tiny.yaml").read_text().replace(
+        "options: {<<: *small, sync_iterations: 8}", f"options: {{<<: *small, vit_model: '{model}'}}")
+    path = tmp_path / "sweep.yaml"
+    path.write_text(sweep)
+    status = binsim_main(["stress", str(path), "--out", str(tmp_path / "run")])
+    _assert_one_clean_line(status, capsys.readouterr().err, f"appearance model {model}: not a loadable ONNX model",
+                           tmp_path)
+    assert not (tmp_path / "run" / "datasets").exists()
