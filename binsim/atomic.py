@@ -65,7 +65,8 @@ def remove_staging_leftovers(folder: Path) -> list[str]:
     """Delete what a killed :func:`write_bytes_atomic` or :func:`staged_folder` left in ``folder``.
 
     Their temporary names are hidden (``.NAME.XXXX.tmp`` files and folders, ``.NAME.XXXX.old``
-    folders, ``.write-probe-XXXX`` files of :func:`check_writable_folder`); nothing else is touched. Call it only when no other writer works in ``folder``.
+    folders, ``.write-probe-XXXX`` files of :func:`check_writable_folder`); nothing else is
+    touched. Call it only when no other writer works in ``folder``.
     Returns the names removed.
     """
     folder = Path(folder)
@@ -80,6 +81,16 @@ def remove_staging_leftovers(folder: Path) -> list[str]:
                 path.unlink()
             removed.append(path.name)
     return removed
+
+
+def check_writable_file(path: Path) -> Path:
+    """Check that ``path`` can be written as a file (not a folder; its folder created and
+    writable), before any work; raise naming the path otherwise."""
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"output file {path} is a folder; expected the path of a file")
+    check_writable_folder(path.parent)
+    return path
 
 
 def check_writable_folder(path: Path) -> Path:
