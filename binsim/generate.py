@@ -28,7 +28,7 @@ from binsim.bop.layout import MANIFEST, SCENE_MARKER, TARGETS_FILE, scene_dir
 from binsim.bop.writer import SceneRecord, ViewRecord, write_scene
 from binsim.camera import Camera, intrinsic_matrix, sample_camera
 from binsim.config import CameraConfig, Scenario, scenario_from_dict
-from binsim.executors import make_executor
+from binsim.executors import executor_slots, make_executor
 from binsim.models import write_models_folder
 from binsim.physics import settle_pile
 from binsim.bop.prench_entries import annotate_image, model_samples
@@ -293,9 +293,10 @@ def generate_dataset(
     Parameters
     ----------
     workers : int
-        Processes of the default pool; 1 runs in this process (ignored when ``executor`` is given).
+        Processes of the default pool; 1 runs in this process. With ``executor``, how many calls
+        it runs at once (a :class:`binsim.cluster.DaskExecutor` tells its own).
     executor : concurrent.futures.Executor, optional
-        Where to run the scene tasks (e.g. a Dask ``Client.get_executor()``).
+        Where to run the scene tasks (e.g. :func:`binsim.executors.make_executor` with a scheduler).
     progress : callable, optional
         Called with 1 after each finished scene (e.g. a tqdm bar's ``update``).
     """
@@ -314,7 +315,8 @@ def generate_dataset(
     scenario_json = json.dumps(scenario.to_dict(), sort_keys=True)
     own = executor is None
     pool = executor or make_executor(workers)
-    window = 2 * workers if workers > 1 else 1  # in-process: record each scene as soon as it exists
+    slots = executor_slots(pool, workers)
+    window = 2 * slots if slots > 1 else 1  # in-process: record each scene as soon as it exists
     pending: dict[Future, int] = {}
 
     def collect(finished) -> None:
@@ -326,7 +328,7 @@ def generate_dataset(
 
     try:
         for index in todo:
-            future = pool.submit(generate_and_write_scene, scenario_json, scenario.source, str(root), index, options)
+            future = pool.submit(generate_and_write_scene, scenario_json, scenario.source, str(root.resolve()), index, options)
             pending[future] = index
             while len(pending) >= window:
                 finished, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -335,6 +337,8 @@ def generate_dataset(
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             collect(finished)
     finally:
+        for future in pending:  # an interrupted client leaves no queued scene behind
+            future.cancel()
         if own:
             pool.shutdown(cancel_futures=True)
     write_targets(root)

@@ -13,6 +13,7 @@ from binsim.cli import generate as generate_cmd
 from binsim.cli import sensors as sensors_cmd
 from binsim.cli import score as score_cmd
 from binsim.cli import stress as stress_cmd
+from binsim.cluster import ClusterError
 from binsim.config import ConfigError
 from binsim.generate import DatasetMismatchError
 from binsim.bop.reader import BopFormatError
@@ -24,6 +25,7 @@ from binsim.sensors import UnknownSensorError
 USER_ERRORS = (
     BopFormatError, UnknownMethodError, ParamError, UnknownFamilyError, UnknownSensorError, ConfigError, DatasetMismatchError, PileError,
     PermissionError, FileNotFoundError, NotADirectoryError,
+    ClusterError,
 )
 
 _COMMANDS = (assets_cmd, generate_cmd, evaluate_cmd, score_cmd, sensors_cmd, stress_cmd)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from binsim.cli import scale_out
 from binsim.methods.registry import available_methods
 
 
@@ -18,7 +19,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--split", default="test")
     parser.add_argument("--sensor", default=None, help="BOP sensor suffix of file names, e.g. xyz for XYZ-IBD")
     parser.add_argument("--no-vsd", action="store_true", help="skip VSD (faster; AR is then (MSSD+MSPD)/2)")
-    parser.add_argument("--workers", type=int, default=1)
+    scale_out.add_arguments(parser)
     parser.set_defaults(run=run_eval)
 
 
@@ -27,6 +28,7 @@ def run_eval(args: argparse.Namespace) -> int:
     from binsim.atomic import check_writable_folder, write_bytes_atomic
     from binsim.bop.reader import scene_ids
     from binsim.bop.results_csv import format_results_csv
+    from binsim.cluster import check_workers_see
     from binsim.cli.progress import progress_bar
     from binsim.records import bop_estimates
     from binsim.report.summary_table import markdown_summary
@@ -35,11 +37,14 @@ def run_eval(args: argparse.Namespace) -> int:
 
     out = check_writable_folder(args.out)
     options = EvalOptions(split=args.split, sensor=args.sensor, vsd=not args.no_vsd)
-    total = len(args.scenes) if args.scenes else len(scene_ids(args.dataset, args.split))
-    with progress_bar(total, "eval") as bar:
-        records = evaluate_dataset(
-            args.dataset, args.methods, out, options=options, scenes=args.scenes, workers=args.workers, progress=bar.update
-        )
+    scenes = len(args.scenes) if args.scenes else len(scene_ids(args.dataset, args.split))
+    with scale_out.opened_executor(args) as executor:
+        check_workers_see(executor, args.dataset.resolve(), write=False, probe="models/models_info.json")
+        with progress_bar(scenes * len(args.methods), "eval", unit="task") as bar:
+            records = evaluate_dataset(
+                args.dataset, args.methods, out, options=options, scenes=args.scenes, workers=args.workers,
+                executor=executor, progress=bar.update,
+            )
     summaries = method_summaries(records)
     write_bytes_atomic(out / "metrics.json", json_bytes(summaries))
     for method in args.methods:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from binsim.cli import scale_out
 from binsim.render import BACKENDS
 
 
@@ -15,7 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     gen.add_argument("--scenes", type=int, default=4, help="number of scenes (default 4)")
     gen.add_argument("--images-per-scene", type=int, default=None, help="override the scenario's images_per_scene")
     gen.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
-    gen.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    scale_out.add_arguments(gen)
     gen.add_argument("--renderer", choices=sorted(BACKENDS), default="mujoco")
     gen.add_argument("--ideal-depth-exr", action="store_true", help="also write noise-free depth as EXR")
     gen.set_defaults(run=run_generate)
@@ -30,6 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_generate(args: argparse.Namespace) -> int:
+    from binsim.atomic import check_writable_folder
+    from binsim.cluster import check_workers_see
     from binsim.config import load_scenario
     from binsim.cli.progress import progress_bar
     from binsim.generate import GenerateOptions, generate_dataset
@@ -43,10 +46,13 @@ def run_generate(args: argparse.Namespace) -> int:
     if changes:
         scenario = scenario.with_overrides(**changes)
     options = GenerateOptions(renderer=args.renderer, write_ideal_exr=args.ideal_depth_exr)
-    with progress_bar(args.scenes, f"generate {scenario.name}") as bar:
-        manifest = generate_dataset(
-            scenario, args.out, scenes=args.scenes, options=options, workers=args.workers, progress=bar.update,
-        )
+    with scale_out.opened_executor(args) as executor:
+        check_workers_see(executor, check_writable_folder(args.out).resolve(), write=True)
+        with progress_bar(args.scenes, f"generate {scenario.name}") as bar:
+            manifest = generate_dataset(
+                scenario, args.out, scenes=args.scenes, options=options, workers=args.workers, executor=executor,
+                progress=bar.update,
+            )
     print(f"{len(manifest['scenes'])} scenes of {scenario.name!r} in {args.out}")
     return 0
 

@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from binsim.cli import scale_out
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     stress = sub.add_parser(
@@ -17,7 +19,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     stress.add_argument("--out", type=Path, required=True, help="run folder (results.*, plots/, qualitative/, report.html)")
     stress.add_argument("--data", type=Path, default=None,
                         help="folder of the per-point datasets, shared between runs (default: OUT/datasets)")
-    stress.add_argument("--workers", type=int, default=1, help="processes for generation and evaluation")
+    scale_out.add_arguments(stress)
     stress.add_argument("--compare", type=Path, default=None, metavar="BASELINE_RESULTS.json",
                         help="fail (exit 1) naming the points whose AR dropped below this baseline")
     stress.add_argument("--tolerance", type=float, default=0.02,
@@ -27,16 +29,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run_stress(args: argparse.Namespace) -> int:
     from binsim.atomic import check_writable_folder
+    from binsim.cli.progress import progress_bar
+    from binsim.cluster import check_workers_see
     from binsim.report.study_tables import results_markdown
     from binsim.study.key_paths import SweepError
     from binsim.study.outputs import write_outputs
     from binsim.study.regression import compare
-    from binsim.study.run import run_points
+    from binsim.study.run import run_points, task_count
     from binsim.study.spec import load_sweep
 
     sweep = load_sweep(args.sweep)
-    if args.workers < 1:
-        raise SweepError(f"--workers must be >= 1; got {args.workers}")
     if args.tolerance < 0:
         raise SweepError(f"--tolerance must be >= 0; got {args.tolerance}")
     baseline = None
@@ -48,8 +50,12 @@ def run_stress(args: argparse.Namespace) -> int:
         if "points" not in baseline:
             raise SweepError(f"--compare {args.compare}: not a binsim stress results.json (no 'points')")
     out = check_writable_folder(args.out)
-    log = lambda line: print(line, file=sys.stderr)  # noqa: E731
-    runs = run_points(sweep, out, data_dir=args.data, workers=args.workers, log=log)
+    data = check_writable_folder(out / "datasets" if args.data is None else args.data)
+    with scale_out.opened_executor(args) as executor, progress_bar(task_count(sweep), "stress", unit="task") as bar:
+        check_workers_see(executor, data.resolve(), write=True)
+        log = lambda line: bar.write(line, file=sys.stderr)  # noqa: E731
+        runs = run_points(sweep, out, data_dir=data, workers=args.workers, executor=executor, log=log,
+                          progress=bar.update)
     results = write_outputs(sweep, runs, out, log=log)
     print(results_markdown(results))
     print(f"report: {out / 'report.html'}")
