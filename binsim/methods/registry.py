@@ -14,7 +14,9 @@ options (keyword parameters, or ``__signature__`` for a factory that forwards ``
 from __future__ import annotations
 
 import inspect
+import json
 from importlib.metadata import entry_points
+from typing import Any, Mapping
 
 GROUP = "binsim.methods"
 
@@ -41,6 +43,23 @@ def _factory(name: str):
 def get_method(name: str, **options):
     """Instantiate the method registered as ``name`` with its factory options."""
     return _factory(name)(**options)
+
+
+#: Methods built by :func:`process_method` in this process, by (name, options as JSON).
+_PROCESS_METHODS: dict[tuple[str, str], Any] = {}
+
+
+def process_method(name: str, options: Mapping[str, Any]):
+    """The method ``name`` with ``options``, built once per process and reused for every task.
+
+    A worker process evaluating many scenes keeps its models (ONNX sessions, the cut ViT)
+    loaded. A method's ``estimate`` must therefore not depend on the calls before it (prose
+    seeds its random streams per call).
+    """
+    key = (name, json.dumps(dict(options), sort_keys=True, default=repr))
+    if key not in _PROCESS_METHODS:
+        _PROCESS_METHODS[key] = get_method(name, **options)
+    return _PROCESS_METHODS[key]
 
 
 def option_names(name: str) -> tuple[str, ...] | None:

@@ -13,13 +13,14 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from concurrent.futures import Executor
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
-from binsim.executors import make_executor
+from binsim.executors import make_executor, results_in_order
 from binsim.methods.base import MethodInput, MethodOutput, as_output
-from binsim.methods.registry import get_method
+from binsim.methods.registry import get_method, process_method
 from binsim.records import RECORDS_FILE, PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
 from binsim.runner.pair_errors import pair_correspondences, pair_errors
 from binsim.runner.problems import image_problems
@@ -62,10 +63,13 @@ def run_method(method, problem: MethodInput, *, name: str, n_instances: int, anc
 
 
 def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], options: EvalOptions) -> list[PairRecord]:
-    """Run the methods on every image of one scene; return one record per pair."""
+    """Run the methods on every image of one scene; return one record per pair.
+
+    The methods are built once per process (:func:`binsim.methods.registry.process_method`).
+    """
     models = DatasetModels(Path(dataset))
     scene = BopScene(Path(dataset), options.split, scene_id, sensor=options.sensor)
-    methods = {name: get_method(name, **options.method_options.get(name, {})) for name in method_names}
+    methods = {name: process_method(name, options.method_options.get(name, {})) for name in method_names}
     records = []
     for im_id in scene.image_ids():
         obs, entries = image_problems(scene, im_id, models=models)
@@ -110,9 +114,16 @@ def evaluate_dataset(
     options: EvalOptions = EvalOptions(),
     scenes: Iterable[int] | None = None,
     workers: int = 1,
+    executor: Executor | None = None,
     progress: Callable[[int], Any] | None = None,
 ) -> list[PairRecord]:
-    """Evaluate methods on (a subset of) the scenes of a dataset; resumable. Returns all records."""
+    """Evaluate methods on (a subset of) the scenes of a dataset; resumable. Returns all records.
+
+    One task per (scene, method), run on ``executor`` (default: a pool of ``workers``
+    processes); records are appended in (scene, method) order whatever order the tasks finish
+    in, so the records file does not depend on the executor. ``progress`` is called with 1 per
+    task, done now or before.
+    """
     for name in method_names:
         get_method(name, **options.method_options.get(name, {}))  # fail before any work on a bad name or option
     out_dir = Path(out_dir)
@@ -121,19 +132,18 @@ def evaluate_dataset(
     drop_torn_tail(records_path)
     done = complete_batches(records_path)
     wanted = sorted(scenes) if scenes is not None else scene_ids(Path(dataset), options.split)
-    pool = make_executor(workers)
+    own = executor is None
+    pool = executor or make_executor(workers)
+    tasks = [(scene_id, m) for scene_id in wanted for m in method_names if (scene_id, m) not in done]
+    if progress and len(tasks) < len(wanted) * len(method_names):
+        progress(len(wanted) * len(method_names) - len(tasks))
+    futures = [pool.submit(evaluate_scene, str(Path(dataset).resolve()), s, [m], options) for s, m in tasks]
     try:
-        futures = []
-        for scene_id in wanted:
-            todo = [m for m in method_names if (scene_id, m) not in done]
-            if todo:
-                futures.append((pool.submit(evaluate_scene, str(dataset), scene_id, todo, options), scene_id, todo))
-            elif progress:
-                progress(1)
-        for future, scene_id, todo in futures:
-            append_batch(records_path, future.result(), scene_id=scene_id, methods=todo)
-            if progress:
-                progress(1)
+        for (scene_id, method), records in zip(tasks, results_in_order(futures, progress=progress)):
+            append_batch(records_path, records, scene_id=scene_id, methods=[method])
     finally:
-        pool.shutdown(cancel_futures=True)
+        for future in futures:
+            future.cancel()
+        if own:
+            pool.shutdown(cancel_futures=True)
     return [r for r in read_records(records_path) if r.method in method_names and r.scene_id in wanted]
