@@ -12,10 +12,12 @@ Folders of a run (``RUN_DIR``):
 
 from __future__ import annotations
 
+from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+from binsim.executors import InlineExecutor
 from binsim.generate import generate_dataset
 from binsim.runner.evaluate import EvalOptions, evaluate_dataset
 from binsim.study.spec import Sweep, SweepPoint
@@ -45,9 +47,15 @@ def eval_folder(run_dir: Path, point: SweepPoint, tag: str, vsd: bool) -> Path:
 
 def run_points(
     sweep: Sweep, run_dir: Path, *, data_dir: Path | None = None, workers: int = 1,
-    log: Callable[[str], Any] | None = None,
+    executor: Executor | None = None, log: Callable[[str], Any] | None = None,
+    progress: Callable[[int], Any] | None = None,
 ) -> list[PointRun]:
     """Generate (or reuse) and evaluate every point of the sweep.
+
+    With a parallel ``executor`` every dataset's points are driven at once, each by its own
+    client thread submitting to the shared executor: the cluster sees the scene and
+    (scene, method) tasks of all points together, so a slow point does not hold the others.
+    Points that share a dataset run one after the other (they share its folders).
 
     Parameters
     ----------
@@ -57,25 +65,54 @@ def run_points(
     data_dir : Path, optional
         Folder of the per-point datasets (default ``run_dir / "datasets"``).
     workers : int
-        Processes for generation and evaluation.
+        Processes for generation and evaluation (without ``executor``: a pool per step).
+    executor : concurrent.futures.Executor, optional
+        Where the tasks of every point run (e.g. :func:`binsim.executors.make_executor`).
     log : callable, optional
         Called with one line of progress per step.
+    progress : callable, optional
+        Called with 1 per task (:func:`task_count` in all), done now or before.
     """
     data_dir = Path(run_dir) / "datasets" if data_dir is None else Path(data_dir)
-    runs = []
+    groups: dict[str, list[SweepPoint]] = {}
     for point in sweep.points:
-        dataset = data_dir / point.scenario.fingerprint()
+        groups.setdefault(point.scenario.fingerprint(), []).append(point)
+
+    def run_group(points: list[SweepPoint]) -> list[PointRun]:
+        return [run_point(sweep, point, run_dir, data_dir, workers=workers, executor=executor, log=log,
+                          progress=progress) for point in points]
+
+    if executor is None or isinstance(executor, InlineExecutor) or len(groups) == 1:
+        done = [run_group(points) for points in groups.values()]
+    else:
+        with ThreadPoolExecutor(max_workers=len(groups), thread_name_prefix="sweep-point") as threads:
+            done = list(threads.map(run_group, groups.values()))
+    by_index = {run.point.index: run for runs in done for run in runs}
+    return [by_index[point.index] for point in sweep.points]
+
+
+def task_count(sweep: Sweep) -> int:
+    """Tasks of a sweep run: one per scene per point, plus one per (scene, method)."""
+    return sum(point.scenes * (1 + len(sweep.methods)) for point in sweep.points)
+
+
+def run_point(
+    sweep: Sweep, point: SweepPoint, run_dir: Path, data_dir: Path, *, workers: int, executor: Executor | None,
+    log: Callable[[str], Any] | None, progress: Callable[[int], Any] | None,
+) -> PointRun:
+    """Generate (or reuse) one point's dataset and evaluate its methods (:func:`run_points`)."""
+    dataset = data_dir / point.scenario.fingerprint()
+    if log:
+        log(f"[{point.point_id}] {point.label}: {point.scenes} scene(s) -> {dataset}")
+    generate_dataset(point.scenario, dataset, scenes=point.scenes, workers=workers, executor=executor,
+                     progress=progress)
+    records = []
+    for spec in sweep.methods:
+        options = EvalOptions(vsd=sweep.vsd, method_options={spec.name: spec.options})
+        records += evaluate_dataset(
+            dataset, [spec.name], eval_folder(run_dir, point, spec.tag, sweep.vsd), options=options,
+            scenes=range(point.scenes), workers=workers, executor=executor, progress=progress,
+        )
         if log:
-            log(f"[{point.point_id}] {point.label}: {point.scenes} scene(s) -> {dataset}")
-        generate_dataset(point.scenario, dataset, scenes=point.scenes, workers=workers)
-        records = []
-        for spec in sweep.methods:
-            options = EvalOptions(vsd=sweep.vsd, method_options={spec.name: spec.options})
-            records += evaluate_dataset(
-                dataset, [spec.name], eval_folder(run_dir, point, spec.tag, sweep.vsd), options=options,
-                scenes=range(point.scenes), workers=workers,
-            )
-            if log:
-                log(f"[{point.point_id}] evaluated {spec.name}")
-        runs.append(PointRun(point, dataset, records))
-    return runs
+            log(f"[{point.point_id}] evaluated {spec.name}")
+    return PointRun(point, dataset, records)
