@@ -1,0 +1,153 @@
+"""Scale-out on Dask: the same files as one process, shared-storage checks, order-free collection."""
+
+from __future__ import annotations
+
+import json
+import os
+from concurrent.futures import Future
+from pathlib import Path
+
+import pytest
+import yaml
+
+import binsim.cluster as cluster
+from binsim.cli import main as binsim_main
+from binsim.cluster import ClusterError, check_workers_see, local_workers
+from binsim.executors import make_executor, results_in_order
+from binsim.generate import generate_dataset
+from binsim.methods import registry
+from binsim.records import RECORDS_FILE
+from binsim.runner.evaluate import EvalOptions, evaluate_dataset
+from binsim.study.run import run_points, task_count
+from binsim.study.spec import sweep_from_dict
+
+pytest.importorskip("distributed")
+
+ROOT = Path(__file__).resolve().parents[2]
+#: prose-coarse at the tiny sweep's small settings (scenarios/sweep_tiny.yaml).
+SMALL_PROSE = {"n_samples": 64, "crop_size": 112, "ransac_iterations": 4000}
+#: Fields of a scene's manifest entry and of a pair record that are wall-clock timings.
+TIMINGS = ("timings_s", "time_s")
+
+
+def data_files(root: Path) -> dict[str, object]:
+    """Every file under ``root`` by relative path: bytes, or JSON without timings for manifests and records."""
+    out: dict[str, object] = {}
+    for path in sorted(p for p in Path(root).rglob("*") if p.is_file()):
+        name = str(path.relative_to(root))
+        if path.name == "binsim_manifest.json":
+            manifest = json.loads(path.read_text())
+            out[name] = {**manifest, "scenes": {k: _untimed(v) for k, v in manifest["scenes"].items()}}
+        elif path.name == RECORDS_FILE:
+            out[name] = [_untimed(json.loads(line)) for line in path.read_text().splitlines()]
+        else:
+            out[name] = path.read_bytes()
+    return out
+
+
+def _untimed(entry: dict) -> dict:
+    return {k: v for k, v in entry.items() if k not in TIMINGS}
+
+
+@pytest.fixture(scope="module")
+def dask_executor(tmp_path_factory):
+    """A LocalCluster of 2 one-thread worker processes (they inherit the temporary user cache)."""
+    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
+    executor = make_executor(1, "local:2")
+    yield executor
+    executor.shutdown()
+
+
+def test_local_scheduler_names_its_worker_count():
+    assert local_workers("local:3") == 3
+    assert local_workers("tcp://10.0.0.5:8786") is None
+    for bad in ("local:0", "local:two", "local:"):
+        with pytest.raises(ClusterError, match=r"expected local:K with K a positive integer"):
+            local_workers(bad)
+
+
+def test_a_local_cluster_reports_its_workers_and_dashboard(dask_executor):
+    assert dask_executor.slots == 2
+    assert dask_executor.dashboard.startswith("http://") and dask_executor.dashboard.endswith("/status")
+
+
+def test_results_come_in_submission_order_and_progress_in_completion_order():
+    futures = [Future() for _ in range(3)]
+    ticks = []
+    results = results_in_order(futures, progress=ticks.append)
+    futures[2].set_result("c")
+    futures[1].set_result("b")
+    futures[0].set_result("a")
+    assert list(results) == ["a", "b", "c"]
+    assert ticks == [1, 1, 1]
+    failed = [Future(), Future()]
+    failed[1].set_result("late")
+    failed[0].set_exception(RuntimeError("first"))
+    with pytest.raises(RuntimeError, match="first"):
+        list(results_in_order(failed))
+
+
+def test_a_method_is_built_once_per_process(monkeypatch):
+    built = []
+    real = registry.get_method
+    monkeypatch.setattr(registry, "_PROCESS_METHODS", {})
+    monkeypatch.setattr(registry, "get_method", lambda name, **o: built.append(name) or real(name, **o))
+    first = registry.process_method("prose-coarse", SMALL_PROSE)
+    assert registry.process_method("prose-coarse", dict(SMALL_PROSE)) is first
+    assert registry.process_method("prose-coarse", {**SMALL_PROSE, "n_samples": 32}) is not first
+    assert built == ["prose-coarse", "prose-coarse"]
+
+
+def test_generate_and_eval_on_dask_give_the_files_of_one_process(dask_executor, tmp_path, tiny_scenario):
+    scenario = tiny_scenario(instances=[4, 5])
+    options = EvalOptions(vsd=False, method_options={"prose-coarse": SMALL_PROSE})
+    methods = ["oracle", "prose-coarse"]
+    for name, executor in (("one", None), ("dask", dask_executor)):
+        ticks = []
+        generate_dataset(scenario, tmp_path / name / "data", scenes=2, executor=executor, progress=ticks.append)
+        evaluate_dataset(tmp_path / name / "data", methods, tmp_path / name / "run", options=options,
+                         executor=executor, progress=ticks.append)
+        assert sum(ticks) == 2 + 2 * len(methods)
+    one, dask = data_files(tmp_path / "one"), data_files(tmp_path / "dask")
+    assert sorted(one) == sorted(dask)
+    assert [name for name in one if one[name] != dask[name]] == []
+    assert len(one["run/records.jsonl"]) > 2 * len(methods)  # pairs, not just the done lines
+
+
+def test_stress_on_dask_gives_the_files_of_one_process(dask_executor, tmp_path):
+    data = yaml.safe_load((ROOT / "scenarios" / "sweep_tiny.yaml").read_text())
+    data["methods"] = [{"name": "oracle"}]
+    del data["gain"]  # it names the prose methods
+    sweep = sweep_from_dict(data, source="sweep_tiny.yaml (oracle)", folder=ROOT / "scenarios")
+    for name, executor in (("one", None), ("dask", dask_executor)):
+        ticks = []
+        runs = run_points(sweep, tmp_path / name, executor=executor, progress=ticks.append)
+        assert [run.point.index for run in runs] == [point.index for point in sweep.points]
+        assert sum(ticks) == task_count(sweep)
+    one, dask = data_files(tmp_path / "one"), data_files(tmp_path / "dask")
+    assert sorted(one) == sorted(dask) and [name for name in one if one[name] != dask[name]] == []
+
+
+def test_workers_must_see_the_clients_folder(dask_executor, tmp_path, monkeypatch):
+    check_workers_see(dask_executor, tmp_path, write=True)  # a LocalCluster shares this machine's disk
+    assert not list(tmp_path.iterdir())  # the probe files are gone
+    (tmp_path / "probe").write_bytes(b"client")
+    assert cluster._worker_probe(str(tmp_path), "probe", "0" * 64, False).startswith("sees another")
+    assert cluster._worker_probe(str(tmp_path / "gone"), "probe", "0" * 64, False).startswith("cannot read")
+    answers = {"tcp://10.0.0.7:4000": f"cannot read {tmp_path}/probe: No such file or directory", "tcp://b": None}
+    monkeypatch.setattr(dask_executor.client, "run", lambda *args: answers)
+    with pytest.raises(ClusterError, match=rf"{tmp_path} must be on storage every Dask worker mounts at the same "
+                                           r"path: worker tcp://10.0.0.7:4000 cannot read"):
+        check_workers_see(dask_executor, tmp_path, write=False, probe="probe")
+
+
+def test_cli_names_an_unreachable_scheduler(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(cluster, "CONNECT_TIMEOUT_S", 1)
+    code = binsim_main(["generate", str(ROOT / "scenarios" / "quick.yaml"), "--out", str(tmp_path),
+                        "--scheduler", "tcp://127.0.0.1:9"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert "--scheduler tcp://127.0.0.1:9: no Dask scheduler reachable there within 1 s" in err
+    assert binsim_main(["generate", str(ROOT / "scenarios" / "quick.yaml"), "--out", str(tmp_path),
+                        "--scheduler", "local:zero"]) == 2
+    assert "expected local:K" in capsys.readouterr().err
