@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 import os
+import signal
+import threading
+import time
 from concurrent.futures import Future
 from pathlib import Path
 
@@ -47,6 +50,27 @@ def data_files(root: Path) -> dict[str, object]:
 
 def _untimed(entry: dict) -> dict:
     return {k: v for k, v in entry.items() if k not in TIMINGS}
+
+
+@pytest.fixture(scope="module")
+def scenario(tiny_scenario):
+    """The scenario of the comparisons: tiny hex-nut piles of 4-5 instances."""
+    return tiny_scenario(instances=[4, 5])
+
+
+@pytest.fixture(scope="module")
+def one_process(tmp_path_factory, scenario):
+    """Three scenes generated in this process: the reference of every comparison."""
+    root = tmp_path_factory.mktemp("one") / "data"
+    generate_dataset(scenario, root, scenes=3)
+    return root
+
+
+def wait_until_idle(executor, *, timeout_s: float = 120) -> None:
+    """Wait for the tasks still running on the cluster (a cancelled task runs to its end)."""
+    deadline = time.monotonic() + timeout_s
+    while any(executor.client.processing().values()) and time.monotonic() < deadline:
+        time.sleep(0.1)
 
 
 @pytest.fixture(scope="module")
@@ -98,20 +122,61 @@ def test_a_method_is_built_once_per_process(monkeypatch):
     assert built == ["prose-coarse", "prose-coarse"]
 
 
-def test_generate_and_eval_on_dask_give_the_files_of_one_process(dask_executor, tmp_path, tiny_scenario):
-    scenario = tiny_scenario(instances=[4, 5])
+def test_generate_and_eval_on_dask_give_the_files_of_one_process(dask_executor, one_process, tmp_path, scenario):
     options = EvalOptions(vsd=False, method_options={"prose-coarse": SMALL_PROSE})
     methods = ["oracle", "prose-coarse"]
-    for name, executor in (("one", None), ("dask", dask_executor)):
-        ticks = []
-        generate_dataset(scenario, tmp_path / name / "data", scenes=2, executor=executor, progress=ticks.append)
-        evaluate_dataset(tmp_path / name / "data", methods, tmp_path / name / "run", options=options,
-                         executor=executor, progress=ticks.append)
-        assert sum(ticks) == 2 + 2 * len(methods)
-    one, dask = data_files(tmp_path / "one"), data_files(tmp_path / "dask")
+    evaluate_dataset(one_process, methods, tmp_path / "one" / "run", options=options)
+    ticks = []
+    generate_dataset(scenario, tmp_path / "dask" / "data", scenes=3, executor=dask_executor, progress=ticks.append)
+    evaluate_dataset(tmp_path / "dask" / "data", methods, tmp_path / "dask" / "run", options=options,
+                     executor=dask_executor, progress=ticks.append)
+    assert sum(ticks) == 3 + 3 * len(methods)
+    one = {**data_files(one_process.parent), **data_files(tmp_path / "one")}
+    dask = data_files(tmp_path / "dask")
     assert sorted(one) == sorted(dask)
     assert [name for name in one if one[name] != dask[name]] == []
-    assert len(one["run/records.jsonl"]) > 2 * len(methods)  # pairs, not just the done lines
+    assert len(one["run/records.jsonl"]) > 3 * len(methods)  # pairs, not just the done lines
+
+
+def test_a_killed_worker_is_replaced_and_no_scene_is_lost_or_doubled(dask_executor, one_process, tmp_path, scenario):
+    client = dask_executor.client
+    pids = client.run(os.getpid)
+    killed = []
+
+    def kill_a_busy_worker():
+        deadline = time.monotonic() + 120
+        while not killed and time.monotonic() < deadline:
+            busy = [worker for worker, keys in client.processing().items() if keys]
+            if busy:
+                time.sleep(0.3)  # into the scene's physics
+                os.kill(pids[busy[0]], signal.SIGKILL)
+                killed.append(busy[0])
+            time.sleep(0.02)
+
+    killer = threading.Thread(target=kill_a_busy_worker)
+    killer.start()
+    manifest = generate_dataset(scenario, tmp_path / "data", scenes=3, executor=dask_executor)
+    killer.join()
+    assert killed and sorted(manifest["scenes"]) == ["000000", "000001", "000002"]
+    assert data_files(tmp_path / "data") == data_files(one_process)
+
+
+def test_an_interrupted_client_resumes_where_it_stopped(dask_executor, one_process, tmp_path, scenario):
+    def interrupt(_):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        generate_dataset(scenario, tmp_path / "data", scenes=3, executor=dask_executor, progress=interrupt)
+    wait_until_idle(dask_executor)
+    generate_dataset(scenario, tmp_path / "data", scenes=3, executor=dask_executor)
+    assert data_files(tmp_path / "data") == data_files(one_process)
+    evaluate_dataset(one_process, ["oracle", "identity"], tmp_path / "one-run")
+    with pytest.raises(KeyboardInterrupt):
+        evaluate_dataset(tmp_path / "data", ["oracle", "identity"], tmp_path / "run", executor=dask_executor,
+                         progress=interrupt)
+    wait_until_idle(dask_executor)
+    evaluate_dataset(tmp_path / "data", ["oracle", "identity"], tmp_path / "run", executor=dask_executor)
+    assert data_files(tmp_path / "run") == data_files(tmp_path / "one-run")
 
 
 def test_stress_on_dask_gives_the_files_of_one_process(dask_executor, tmp_path):
@@ -151,3 +216,15 @@ def test_cli_names_an_unreachable_scheduler(tmp_path, capsys, monkeypatch):
     assert binsim_main(["generate", str(ROOT / "scenarios" / "quick.yaml"), "--out", str(tmp_path),
                         "--scheduler", "local:zero"]) == 2
     assert "expected local:K" in capsys.readouterr().err
+
+
+def test_cli_generate_and_eval_on_a_local_cluster(tmp_path, capsys, cache_env, scenario):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(scenario.to_dict()))
+    data = tmp_path / "data"
+    assert binsim_main(["generate", str(path), "--out", str(data), "--scenes", "1", "--scheduler", "local:2"]) == 0
+    assert binsim_main(["eval", str(data), "--method", "oracle", "--out", str(tmp_path / "run"), "--no-vsd",
+                        "--scheduler", "local:2"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err.count("dask dashboard: http://") == 2
+    assert "| oracle |" in captured.out
