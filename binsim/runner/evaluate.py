@@ -11,16 +11,16 @@ stopped.
 from __future__ import annotations
 
 import time
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
-from concurrent.futures import Executor
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
 from binsim.executors import make_executor, results_in_order
 from binsim.methods.base import MethodInput, MethodOutput, as_output
-from binsim.methods.registry import get_method, process_method
+from binsim.methods.registry import process_method
 from binsim.records import RECORDS_FILE, PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
 from binsim.runner.pair_errors import pair_correspondences, pair_errors
 from binsim.runner.problems import image_problems
@@ -125,7 +125,7 @@ def evaluate_dataset(
     task, done now or before.
     """
     for name in method_names:
-        get_method(name, **options.method_options.get(name, {}))  # fail before any work on a bad name or option
+        process_method(name, options.method_options.get(name, {}))  # fail before any work on a bad name or option
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     records_path = out_dir / RECORDS_FILE
