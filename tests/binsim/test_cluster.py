@@ -7,13 +7,14 @@ import os
 import signal
 import threading
 import time
-from concurrent.futures import Future
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
 import yaml
 
 import binsim.cluster as cluster
+import binsim.study.run as study_run
 from binsim.cli import main as binsim_main
 from binsim.cluster import ClusterError, check_workers_see, local_workers
 from binsim.executors import make_executor, results_in_order
@@ -179,11 +180,16 @@ def test_an_interrupted_client_resumes_where_it_stopped(dask_executor, one_proce
     assert data_files(tmp_path / "run") == data_files(tmp_path / "one-run")
 
 
-def test_stress_on_dask_gives_the_files_of_one_process(dask_executor, tmp_path):
+def oracle_sweep():
+    """The tiny sweep (two points, one scene each) with the oracle as its only method."""
     data = yaml.safe_load((ROOT / "scenarios" / "sweep_tiny.yaml").read_text())
     data["methods"] = [{"name": "oracle"}]
     del data["gain"]  # it names the prose methods
-    sweep = sweep_from_dict(data, source="sweep_tiny.yaml (oracle)", folder=ROOT / "scenarios")
+    return sweep_from_dict(data, source="sweep_tiny.yaml (oracle)", folder=ROOT / "scenarios")
+
+
+def test_stress_on_dask_gives_the_files_of_one_process(dask_executor, tmp_path):
+    sweep = oracle_sweep()
     for name, executor in (("one", None), ("dask", dask_executor)):
         ticks = []
         runs = run_points(sweep, tmp_path / name, executor=executor, progress=ticks.append)
@@ -191,6 +197,15 @@ def test_stress_on_dask_gives_the_files_of_one_process(dask_executor, tmp_path):
         assert sum(ticks) == task_count(sweep)
     one, dask = data_files(tmp_path / "one"), data_files(tmp_path / "dask")
     assert sorted(one) == sorted(dask) and [name for name in one if one[name] != dask[name]] == []
+
+
+def test_stress_drives_every_point_at_once_on_a_parallel_executor(tmp_path, monkeypatch):
+    both_generating = threading.Barrier(2, timeout=30)  # broken unless the two points generate together
+    monkeypatch.setattr(study_run, "generate_dataset", lambda *args, **kwargs: both_generating.wait())
+    monkeypatch.setattr(study_run, "evaluate_dataset", lambda *args, **kwargs: [])
+    with ThreadPoolExecutor(2) as executor:
+        runs = run_points(oracle_sweep(), tmp_path, executor=executor)
+    assert [run.point.point_id for run in runs] == ["p00", "p01"]
 
 
 def test_workers_must_see_the_clients_folder(dask_executor, tmp_path, monkeypatch):
