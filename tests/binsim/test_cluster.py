@@ -188,15 +188,21 @@ def oracle_sweep():
     return sweep_from_dict(data, source="sweep_tiny.yaml (oracle)", folder=ROOT / "scenarios")
 
 
-def test_stress_on_dask_gives_the_files_of_one_process(dask_executor, tmp_path):
+def test_stress_on_a_process_pool_and_on_dask_gives_the_files_of_one_process(dask_executor, tmp_path):
     sweep = oracle_sweep()
-    for name, executor in (("one", None), ("dask", dask_executor)):
-        ticks = []
-        runs = run_points(sweep, tmp_path / name, executor=executor, progress=ticks.append)
-        assert [run.point.index for run in runs] == [point.index for point in sweep.points]
-        assert sum(ticks) == task_count(sweep)
-    one, dask = data_files(tmp_path / "one"), data_files(tmp_path / "dask")
-    assert sorted(one) == sorted(dask) and [name for name in one if one[name] != dask[name]] == []
+    pool = make_executor(2)
+    try:
+        for name, executor in (("one", None), ("pool", pool), ("dask", dask_executor)):
+            ticks = []
+            runs = run_points(sweep, tmp_path / name, executor=executor, progress=ticks.append)
+            assert [run.point.index for run in runs] == [point.index for point in sweep.points]
+            assert sum(ticks) == task_count(sweep)
+    finally:
+        pool.shutdown()
+    one = data_files(tmp_path / "one")
+    for name in ("pool", "dask"):
+        other = data_files(tmp_path / name)
+        assert sorted(other) == sorted(one) and [f for f in one if one[f] != other[f]] == [], name
 
 
 def test_stress_drives_every_point_at_once_on_a_parallel_executor(tmp_path, monkeypatch):
