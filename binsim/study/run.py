@@ -85,8 +85,11 @@ def run_points(
     if executor is None or isinstance(executor, InlineExecutor) or len(groups) == 1:
         done = [run_group(points) for points in groups.values()]
     else:
-        with ThreadPoolExecutor(max_workers=len(groups), thread_name_prefix="sweep-point") as threads:
+        threads = ThreadPoolExecutor(max_workers=len(groups), thread_name_prefix="sweep-point")
+        try:
             done = list(threads.map(run_group, groups.values()))
+        finally:  # interrupted: do not wait for the points; shutting ``executor`` down cancels their tasks
+            threads.shutdown(wait=False, cancel_futures=True)
     by_index = {run.point.index: run for runs in done for run in runs}
     return [by_index[point.index] for point in sweep.points]
 
