@@ -20,6 +20,7 @@ from typing import Any, Callable
 from binsim.executors import InlineExecutor
 from binsim.generate import generate_dataset
 from binsim.runner.evaluate import EvalOptions, evaluate_dataset
+from binsim.study.method_specs import MethodSpec
 from binsim.study.spec import Sweep, SweepPoint
 
 
@@ -52,10 +53,11 @@ def run_points(
 ) -> list[PointRun]:
     """Generate (or reuse) and evaluate every point of the sweep.
 
-    With a parallel ``executor`` every dataset's points are driven at once, each by its own
-    client thread submitting to the shared executor: the cluster sees the scene and
-    (scene, method) tasks of all points together, so a slow point does not hold the others.
-    Points that share a dataset run one after the other (they share its folders).
+    With a parallel ``executor`` every dataset's points are driven at once, and a point's
+    methods too, each by its own client thread submitting to the shared executor: the cluster
+    sees the scene and (scene, method) tasks of all points together, so a slow point does not
+    hold the others. Points that share a dataset run one after the other (they share its
+    folders).
 
     Parameters
     ----------
@@ -77,21 +79,30 @@ def run_points(
     groups: dict[str, list[SweepPoint]] = {}
     for point in sweep.points:
         groups.setdefault(point.scenario.fingerprint(), []).append(point)
+    parallel = executor is not None and not isinstance(executor, InlineExecutor)
 
     def run_group(points: list[SweepPoint]) -> list[PointRun]:
-        return [run_point(sweep, point, run_dir, data_dir, workers=workers, executor=executor, log=log,
-                          progress=progress) for point in points]
+        return [run_point(sweep, point, run_dir, data_dir, workers=workers, executor=executor, parallel=parallel,
+                          log=log, progress=progress) for point in points]
 
-    if executor is None or isinstance(executor, InlineExecutor) or len(groups) == 1:
-        done = [run_group(points) for points in groups.values()]
-    else:
-        threads = ThreadPoolExecutor(max_workers=len(groups), thread_name_prefix="sweep-point")
-        try:
-            done = list(threads.map(run_group, groups.values()))
-        finally:  # interrupted: do not wait for the points; shutting ``executor`` down cancels their tasks
-            threads.shutdown(wait=False, cancel_futures=True)
+    done = map_in_threads(run_group, list(groups.values()), parallel=parallel)
     by_index = {run.point.index: run for runs in done for run in runs}
     return [by_index[point.index] for point in sweep.points]
+
+
+def map_in_threads(fn: Callable[[Any], Any], items: list, *, parallel: bool) -> list:
+    """``[fn(item) for item in items]``; with ``parallel``, one client thread per item.
+
+    Interrupted, it does not wait for the threads: shutting the task executor down cancels
+    the tasks they wait for.
+    """
+    if not parallel or len(items) < 2:
+        return [fn(item) for item in items]
+    threads = ThreadPoolExecutor(max_workers=len(items), thread_name_prefix="sweep")
+    try:
+        return list(threads.map(fn, items))
+    finally:
+        threads.shutdown(wait=False, cancel_futures=True)
 
 
 def task_count(sweep: Sweep) -> int:
@@ -101,7 +112,7 @@ def task_count(sweep: Sweep) -> int:
 
 def run_point(
     sweep: Sweep, point: SweepPoint, run_dir: Path, data_dir: Path, *, workers: int, executor: Executor | None,
-    log: Callable[[str], Any] | None, progress: Callable[[int], Any] | None,
+    parallel: bool, log: Callable[[str], Any] | None, progress: Callable[[int], Any] | None,
 ) -> PointRun:
     """Generate (or reuse) one point's dataset and evaluate its methods (:func:`run_points`)."""
     dataset = data_dir / point.scenario.fingerprint()
@@ -109,13 +120,17 @@ def run_point(
         log(f"[{point.point_id}] {point.label}: {point.scenes} scene(s) -> {dataset}")
     generate_dataset(point.scenario, dataset, scenes=point.scenes, workers=workers, executor=executor,
                      progress=progress)
-    records = []
-    for spec in sweep.methods:
+
+    def evaluate(spec: MethodSpec) -> list:
         options = EvalOptions(vsd=sweep.vsd, method_options={spec.name: spec.options})
-        records += evaluate_dataset(
+        records = evaluate_dataset(
             dataset, [spec.name], eval_folder(run_dir, point, spec.tag, sweep.vsd), options=options,
             scenes=range(point.scenes), workers=workers, executor=executor, progress=progress,
         )
         if log:
             log(f"[{point.point_id}] evaluated {spec.name}")
-    return PointRun(point, dataset, records)
+        return records
+
+    distinct_folders = len({spec.tag for spec in sweep.methods}) == len(sweep.methods)
+    per_method = map_in_threads(evaluate, list(sweep.methods), parallel=parallel and distinct_folders)
+    return PointRun(point, dataset, [record for records in per_method for record in records])

@@ -180,16 +180,16 @@ def test_an_interrupted_client_resumes_where_it_stopped(dask_executor, one_proce
     assert data_files(tmp_path / "run") == data_files(tmp_path / "one-run")
 
 
-def oracle_sweep():
-    """The tiny sweep (two points, one scene each) with the oracle as its only method."""
+def sanity_sweep():
+    """The tiny sweep (two points, one scene each) with the sanity methods instead of prose's."""
     data = yaml.safe_load((ROOT / "scenarios" / "sweep_tiny.yaml").read_text())
-    data["methods"] = [{"name": "oracle"}]
-    del data["gain"]  # it names the prose methods
-    return sweep_from_dict(data, source="sweep_tiny.yaml (oracle)", folder=ROOT / "scenarios")
+    data["methods"] = [{"name": "oracle"}, {"name": "identity"}]
+    data["gain"] = {"before": "identity", "after": "oracle"}
+    return sweep_from_dict(data, source="sweep_tiny.yaml (sanity methods)", folder=ROOT / "scenarios")
 
 
 def test_stress_on_a_process_pool_and_on_dask_gives_the_files_of_one_process(dask_executor, tmp_path):
-    sweep = oracle_sweep()
+    sweep = sanity_sweep()
     pool = make_executor(2)
     try:
         for name, executor in (("one", None), ("pool", pool), ("dask", dask_executor)):
@@ -205,12 +205,18 @@ def test_stress_on_a_process_pool_and_on_dask_gives_the_files_of_one_process(das
         assert sorted(other) == sorted(one) and [f for f in one if one[f] != other[f]] == [], name
 
 
-def test_stress_drives_every_point_at_once_on_a_parallel_executor(tmp_path, monkeypatch):
-    both_generating = threading.Barrier(2, timeout=30)  # broken unless the two points generate together
-    monkeypatch.setattr(study_run, "generate_dataset", lambda *args, **kwargs: both_generating.wait())
-    monkeypatch.setattr(study_run, "evaluate_dataset", lambda *args, **kwargs: [])
+def test_stress_drives_every_point_and_method_at_once_on_a_parallel_executor(tmp_path, monkeypatch):
+    # broken unless the two points generate together, and their two methods evaluate together
+    generating, evaluating = threading.Barrier(2, timeout=30), threading.Barrier(4, timeout=30)
+    monkeypatch.setattr(study_run, "generate_dataset", lambda *args, **kwargs: generating.wait())
+
+    def evaluate(*args, **kwargs):
+        evaluating.wait()
+        return []
+
+    monkeypatch.setattr(study_run, "evaluate_dataset", evaluate)
     with ThreadPoolExecutor(2) as executor:
-        runs = run_points(oracle_sweep(), tmp_path, executor=executor)
+        runs = run_points(sanity_sweep(), tmp_path, executor=executor)
     assert [run.point.point_id for run in runs] == ["p00", "p01"]
 
 
