@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import logging
 import os
 import tempfile
 import uuid
@@ -24,7 +25,7 @@ from pathlib import Path
 
 #: ``--scheduler`` prefix that starts a local cluster: ``local:K`` for K worker processes.
 LOCAL_PREFIX = "local:"
-#: How long the client waits for the scheduler (and a local cluster's workers), seconds.
+#: How long the client waits for the scheduler, and then for its first worker, seconds.
 CONNECT_TIMEOUT_S = 30
 
 
@@ -95,7 +96,7 @@ def connect(scheduler: str) -> DaskExecutor:
     count = local_workers(scheduler)
     if count is not None:
         cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=":0",
-                               silence_logs=40)
+                               silence_logs=logging.ERROR)
         return DaskExecutor(Client(cluster, timeout=CONNECT_TIMEOUT_S), cluster)
     try:
         client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
@@ -103,6 +104,14 @@ def connect(scheduler: str) -> DaskExecutor:
         raise ClusterError(
             f"--scheduler {scheduler}: no Dask scheduler reachable there within {CONNECT_TIMEOUT_S} s ({err}); "
             "start one with `dask scheduler` and workers with `dask worker ADDRESS`"
+        ) from None
+    try:
+        client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
+    except TimeoutError:
+        client.close()
+        raise ClusterError(
+            f"--scheduler {scheduler}: no worker joined within {CONNECT_TIMEOUT_S} s; "
+            f"start workers with `dask worker {scheduler}`"
         ) from None
     return DaskExecutor(client)
 

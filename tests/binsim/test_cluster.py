@@ -233,6 +233,16 @@ def test_workers_must_see_the_clients_folder(dask_executor, tmp_path, monkeypatc
         check_workers_see(dask_executor, tmp_path, write=False, probe="probe")
 
 
+def test_a_scheduler_without_workers_is_named(monkeypatch):
+    from distributed import LocalCluster
+
+    monkeypatch.setattr(cluster, "CONNECT_TIMEOUT_S", 1)
+    with LocalCluster(n_workers=0, dashboard_address=None) as empty:
+        with pytest.raises(ClusterError, match=rf"--scheduler {empty.scheduler_address}: no worker joined within 1 s; "
+                                               rf"start workers with `dask worker {empty.scheduler_address}`"):
+            cluster.connect(empty.scheduler_address)
+
+
 def test_cli_names_an_unreachable_scheduler(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(cluster, "CONNECT_TIMEOUT_S", 1)
     code = binsim_main(["generate", str(ROOT / "scenarios" / "quick.yaml"), "--out", str(tmp_path),
