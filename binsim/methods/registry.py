@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import inspect
 import json
+import threading
 from importlib.metadata import entry_points
 from typing import Any, Mapping
 
@@ -47,6 +48,7 @@ def get_method(name: str, **options):
 
 #: Methods built by :func:`process_method` in this process, by (name, options as JSON).
 _PROCESS_METHODS: dict[tuple[str, str], Any] = {}
+_PROCESS_METHODS_LOCK = threading.Lock()
 
 
 def process_method(name: str, options: Mapping[str, Any]):
@@ -57,9 +59,10 @@ def process_method(name: str, options: Mapping[str, Any]):
     seeds its random streams per call).
     """
     key = (name, json.dumps(dict(options), sort_keys=True, default=repr))
-    if key not in _PROCESS_METHODS:
-        _PROCESS_METHODS[key] = get_method(name, **options)
-    return _PROCESS_METHODS[key]
+    with _PROCESS_METHODS_LOCK:  # a worker with several threads builds each method once too
+        if key not in _PROCESS_METHODS:
+            _PROCESS_METHODS[key] = get_method(name, **options)
+        return _PROCESS_METHODS[key]
 
 
 def option_names(name: str) -> tuple[str, ...] | None:
