@@ -54,13 +54,19 @@ def _untimed(entry: dict) -> dict:
 
 
 @pytest.fixture(scope="module")
+def user_cache(tmp_path_factory):
+    """The user cache (convex pieces, the cut ViT) in a temporary folder, for this process and the workers."""
+    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
+
+
+@pytest.fixture(scope="module")
 def scenario(tiny_scenario):
     """The scenario of the comparisons: tiny hex-nut piles of 4-5 instances."""
     return tiny_scenario(instances=[4, 5])
 
 
 @pytest.fixture(scope="module")
-def one_process(tmp_path_factory, scenario):
+def one_process(tmp_path_factory, user_cache, scenario):
     """Three scenes generated in this process: the reference of every comparison."""
     root = tmp_path_factory.mktemp("one") / "data"
     generate_dataset(scenario, root, scenes=3)
@@ -75,9 +81,8 @@ def wait_until_idle(executor, *, timeout_s: float = 120) -> None:
 
 
 @pytest.fixture(scope="module")
-def dask_executor(tmp_path_factory):
+def dask_executor(user_cache):
     """A LocalCluster of 2 one-thread worker processes (they inherit the temporary user cache)."""
-    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
     executor = make_executor(1, "local:2")
     yield executor
     executor.shutdown()
