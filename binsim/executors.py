@@ -1,12 +1,14 @@
-"""Executors for maps over scenes: in-process for one worker, a spawn-based process pool otherwise.
+"""Executors for maps over scenes: in-process for one worker, a spawn-based process pool, or Dask.
 
-A Dask cluster plugs in through ``distributed.Client(address).get_executor()``; any
+A Dask cluster plugs in through :func:`binsim.cluster.connect` (``scheduler=``); any
 ``concurrent.futures.Executor`` works.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from itertools import islice
 from multiprocessing import get_context
 from typing import Any, Callable, Iterable, Iterator
 
@@ -26,40 +28,72 @@ class InlineExecutor(Executor):
 
 
 def make_executor(workers: int, scheduler: str | None = None) -> Executor:
-    """An executor for ``workers`` processes, or a Dask client's executor for ``scheduler``."""
+    """An executor for ``workers`` processes, or one on the Dask cluster ``scheduler`` (``local:K`` or an address).
+
+    The caller owns it: ``shutdown()`` also closes a Dask client and its local cluster.
+    """
     if scheduler:
-        try:
-            from distributed import Client
-        except ImportError as err:
-            raise ImportError(
-                f"--scheduler {scheduler} needs Dask: pip install 'distributed' ({err})"
-            ) from None
-        return Client(scheduler).get_executor()
+        from binsim.cluster import connect
+
+        return connect(scheduler)
     if workers <= 1:
         return InlineExecutor()
     # spawn, not fork: a forked child must not inherit the parent's OpenGL state.
     return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=exit_with_parent)
 
 
-def results_in_window(
-    pool: Executor, calls: Iterable[tuple[Any, Callable, tuple]], *, window: int
+def executor_slots(executor: Executor, workers: int) -> int:
+    """Calls that run at once on ``executor``: a Dask cluster's worker threads, else ``workers``."""
+    return getattr(executor, "slots", workers)
+
+
+def submission_window(executor: Executor, workers: int) -> int:
+    """Calls to keep submitted at once: twice the slots, or 1 in-process (each result recorded
+    before the next call runs, so that a kill loses only the call in flight)."""
+    slots = executor_slots(executor, workers)
+    return 2 * slots if slots > 1 else 1
+
+
+def ordered_results(
+    pool: Executor,
+    calls: Iterable[tuple[Any, Callable, tuple]],
+    *,
+    window: int,
+    progress: Callable[[int], Any] | None = None,
 ) -> Iterator[tuple[Any, Any]]:
-    """Submit ``(key, fn, args)`` calls keeping at most ``window`` in flight; yield ``(key, result)``
-    as each finishes (completion order), so the caller can record every result at once.
+    """Run ``(key, fn, args)`` calls on ``pool``; yield ``(key, result)`` in call order.
 
-    With :class:`InlineExecutor` and ``window=1`` each call runs, and is yielded, before the next
-    is submitted: a kill loses only the call in flight.
+    At most ``window`` calls are submitted and not yet yielded, so a caller that records each
+    result as it comes loses at most ``window`` calls to a kill (with :class:`InlineExecutor`
+    and ``window=1``, each call runs and is yielded before the next is submitted). The order
+    of the results does not depend on the order the calls finish in; ``progress`` is called
+    with 1 as each call finishes, in whatever order. The first failed call, in call order,
+    raises its exception; calls still queued are then cancelled.
     """
-    pending: dict[Future, Any] = {}
-    for key, fn, args in calls:
-        pending[pool.submit(fn, *args)] = key
-        yield from _collect(pending, keep=window - 1)
-    yield from _collect(pending, keep=0)
+    queue: deque[tuple[Any, Future]] = deque()
+    ticked: set[Future] = set()
+    remaining = iter(calls)
 
+    def tick(futures) -> None:
+        for future in futures:
+            if future not in ticked:
+                ticked.add(future)
+                if progress:
+                    progress(1)
 
-def _collect(pending: dict[Future, Any], *, keep: int) -> Iterator[tuple[Any, Any]]:
-    """Wait until at most ``keep`` futures of ``pending`` are left, yielding the finished ones."""
-    while len(pending) > keep:
-        finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-        for future in finished:
-            yield pending.pop(future), future.result()
+    try:
+        while True:
+            for key, fn, args in islice(remaining, window - len(queue)):
+                queue.append((key, pool.submit(fn, *args)))
+            if not queue:
+                return
+            key, head = queue[0]
+            while not head.done():
+                finished, _ = wait([f for _, f in queue if f not in ticked], return_when=FIRST_COMPLETED)
+                tick(finished)
+            tick([head])
+            queue.popleft()
+            yield key, head.result()
+    finally:
+        for _, future in queue:
+            future.cancel()

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 import time
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from functools import lru_cache, partial
 from importlib import metadata
@@ -28,7 +28,7 @@ from binsim.bop.layout import MANIFEST, SCENE_MARKER, TARGETS_FILE, scene_dir
 from binsim.bop.writer import SceneRecord, ViewRecord, write_scene
 from binsim.camera import Camera, intrinsic_matrix, sample_camera
 from binsim.config import CameraConfig, Scenario, scenario_from_dict
-from binsim.executors import make_executor
+from binsim.executors import make_executor, ordered_results, submission_window
 from binsim.models import write_models_folder
 from binsim.physics import PileError, settle_pile
 from binsim.bop.prench_entries import annotate_image, model_samples
@@ -345,9 +345,10 @@ def generate_dataset(
     Parameters
     ----------
     workers : int
-        Processes of the default pool; 1 runs in this process (ignored when ``executor`` is given).
+        Processes of the default pool; 1 runs in this process. With ``executor``, how many calls
+        it runs at once (a :class:`binsim.cluster.DaskExecutor` tells its own).
     executor : concurrent.futures.Executor, optional
-        Where to run the scene tasks (e.g. a Dask ``Client.get_executor()``).
+        Where to run the scene tasks (e.g. :func:`binsim.executors.make_executor` with a scheduler).
     progress : callable, optional
         Called with 1 after each finished scene (e.g. a tqdm bar's ``update``).
     """
@@ -366,27 +367,15 @@ def generate_dataset(
     scenario_json = json.dumps(scenario.to_dict(), sort_keys=True)
     own = executor is None
     pool = executor or make_executor(workers)
-    window = 2 * workers if workers > 1 else 1  # in-process: record each scene as soon as it exists
-    pending: dict[Future, int] = {}
-
-    def collect(finished) -> None:
-        for future in finished:
-            manifest["scenes"][f"{pending.pop(future):06d}"] = future.result()
-            write_bytes_atomic(root / MANIFEST, json_bytes(manifest))
-            if progress:
-                progress(1)
-
+    calls = [
+        (index, generate_and_write_scene, (scenario_json, scenario.source, str(root.resolve()), index, options))
+        for index in todo
+    ]
     try:
-        for index in todo:
-            future = pool.submit(generate_and_write_scene, scenario_json, scenario.source, str(root), index, options)
-            pending[future] = index
-            while len(pending) >= window:
-                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-                collect(finished)
-        while pending:
-            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-            collect(finished)
-    finally:
+        for index, marker in ordered_results(pool, calls, window=submission_window(pool, workers), progress=progress):
+            manifest["scenes"][f"{index:06d}"] = marker
+            write_bytes_atomic(root / MANIFEST, json_bytes(manifest))
+    finally:  # an interrupted client leaves no queued scene behind (ordered_results cancels them)
         if own:
             pool.shutdown(cancel_futures=True)
     write_targets(root)

@@ -11,15 +11,16 @@ stopped.
 from __future__ import annotations
 
 import time
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
-from binsim.executors import make_executor, results_in_window
+from binsim.executors import make_executor, ordered_results, submission_window
 from binsim.methods.base import MethodInput, MethodOutput, as_output
-from binsim.methods.registry import get_method
+from binsim.methods.registry import process_method
 from binsim.records import RECORDS_FILE, PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
 from binsim.runner.pair_errors import pair_correspondences, pair_errors
 from binsim.runner.problems import image_problems
@@ -63,10 +64,13 @@ def run_method(method, problem: MethodInput, *, name: str, n_instances: int, anc
 
 
 def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], options: EvalOptions) -> list[PairRecord]:
-    """Run the methods on every image of one scene; return one record per pair."""
+    """Run the methods on every image of one scene; return one record per pair.
+
+    The methods are built once per process (:func:`binsim.methods.registry.process_method`).
+    """
     models = DatasetModels(Path(dataset))
     scene = BopScene(Path(dataset), options.split, scene_id, sensor=options.sensor)
-    methods = {name: get_method(name, **options.method_options.get(name, {})) for name in method_names}
+    methods = {name: process_method(name, options.method_options.get(name, {})) for name in method_names}
     records = []
     for im_id in scene.image_ids():
         obs, entries = image_problems(scene, im_id, models=models)
@@ -111,6 +115,7 @@ def evaluate_dataset(
     options: EvalOptions = EvalOptions(),
     scenes: Iterable[int] | None = None,
     workers: int = 1,
+    executor: Executor | None = None,
     progress: Callable[[int], Any] | None = None,
     force: bool = False,
 ) -> list[PairRecord]:
@@ -118,9 +123,14 @@ def evaluate_dataset(
 
     ``out_dir`` resumes only records of the same dataset, options and code
     (:mod:`binsim.runner.run_folder`); ``force`` discards those of another run instead of refusing.
-    Each scene's records are appended as soon as it is scored, with one worker too."""
+    One task per (scene, method), run on ``executor`` (default: a pool of ``workers``
+    processes); records are appended as each task is scored (with one worker too, so a kill
+    loses at most the task in flight) and in (scene, method) order whatever order the tasks
+    finish in, so the records file does not depend on the executor. ``progress`` is called
+    with 1 per task, done now or before.
+    """
     for name in method_names:
-        get_method(name, **options.method_options.get(name, {}))  # fail before any work on a bad name or option
+        process_method(name, options.method_options.get(name, {}))  # fail before any work on a bad name or option
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     records_path = out_dir / RECORDS_FILE
@@ -130,19 +140,17 @@ def evaluate_dataset(
     drop_torn_tail(records_path)
     done = complete_batches(records_path)
     wanted = sorted(scenes) if scenes is not None else scene_ids(Path(dataset), options.split)
-    pool = make_executor(workers)
+    own = executor is None
+    pool = executor or make_executor(workers)
+    tasks = [(scene_id, m) for scene_id in wanted for m in method_names if (scene_id, m) not in done]
+    if progress and len(tasks) < len(wanted) * len(method_names):
+        progress(len(wanted) * len(method_names) - len(tasks))
     try:
-        calls = []
-        for scene_id in wanted:
-            todo = [m for m in method_names if (scene_id, m) not in done]
-            if todo:
-                calls.append(((scene_id, todo), evaluate_scene, (str(dataset), scene_id, todo, options)))
-            elif progress:
-                progress(1)
-        for (scene_id, todo), records in results_in_window(pool, calls, window=2 * workers if workers > 1 else 1):
-            append_batch(records_path, records, scene_id=scene_id, methods=todo)
-            if progress:
-                progress(1)
+        calls = [((s, m), evaluate_scene, (str(Path(dataset).resolve()), s, [m], options)) for s, m in tasks]
+        window = submission_window(pool, workers)
+        for (scene_id, method), records in ordered_results(pool, calls, window=window, progress=progress):
+            append_batch(records_path, records, scene_id=scene_id, methods=[method])
     finally:
-        pool.shutdown(cancel_futures=True)
+        if own:
+            pool.shutdown(cancel_futures=True)
     return [r for r in read_records(records_path) if r.method in method_names and r.scene_id in wanted]

@@ -1,18 +1,20 @@
-"""Windowed submission: results come back as they finish, never more than the window in flight."""
+"""Windowed, ordered submission: results in call order, never more than the window in flight."""
 
 from __future__ import annotations
 
 import threading
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Executor, Future, ThreadPoolExecutor
 
-from binsim.executors import InlineExecutor, results_in_window
+import pytest
+
+from binsim.executors import InlineExecutor, ordered_results
 
 
 def test_inline_results_are_yielded_before_the_next_call_runs():
     ran = []
     calls = [(k, ran.append, (k,)) for k in range(3)]
     seen = []
-    for key, _ in results_in_window(InlineExecutor(), calls, window=1):
+    for key, _ in ordered_results(InlineExecutor(), calls, window=1):
         seen.append((key, list(ran)))
     assert seen == [(0, [0]), (1, [0, 1]), (2, [0, 1, 2])]
 
@@ -30,5 +32,34 @@ def test_a_pool_never_runs_more_than_the_window():
         return k * k
 
     with ThreadPoolExecutor(max_workers=4) as pool:
-        out = dict(results_in_window(pool, [(k, task, (k,)) for k in range(12)], window=2))
-    assert out == {k: k * k for k in range(12)} and peak[0] <= 2
+        out = list(ordered_results(pool, [(k, task, (k,)) for k in range(12)], window=2))
+    assert out == [(k, k * k) for k in range(12)] and peak[0] <= 2
+
+
+class _HandOut(Executor):
+    """Hands out prepared futures in order (the test completes them)."""
+
+    def __init__(self, futures):
+        self.futures = list(futures)
+
+    def submit(self, fn, /, *args, **kwargs):
+        return self.futures.pop(0)
+
+
+def test_results_come_in_call_order_and_progress_in_completion_order():
+    futures = [Future() for _ in range(3)]
+    futures[2].set_result("c")
+    futures[1].set_result("b")
+    ticks = []
+    results = ordered_results(_HandOut(futures), [(k, None, ()) for k in range(3)], window=3, progress=ticks.append)
+    threading.Timer(0.05, futures[0].set_result, ("a",)).start()
+    assert list(results) == [(0, "a"), (1, "b"), (2, "c")] and ticks == [1, 1, 1]
+
+
+def test_the_first_failure_in_call_order_raises_and_cancels_the_queue():
+    failed = [Future(), Future(), Future()]
+    failed[0].set_exception(RuntimeError("first"))
+    failed[1].set_result("late")
+    with pytest.raises(RuntimeError, match="first"):
+        list(ordered_results(_HandOut(failed), [(k, None, ()) for k in range(3)], window=3))
+    assert failed[2].cancelled()
