@@ -15,11 +15,13 @@ from .config import ProseConfig
 from .features.vit_model import ModelNotFoundError
 from .observation import Observation
 from .pipeline import Diagnostics, Estimate, Failure, ProseEstimator, RelativePose, estimate, relative_poses
+from .verification import FrameView
 
 __all__ = [
     "Diagnostics",
     "Estimate",
     "Failure",
+    "FrameView",
     "ModelNotFoundError",
     "Observation",
     "ProseConfig",

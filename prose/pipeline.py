@@ -252,7 +252,7 @@ def relative_poses(
     if config.verification == "view" and view is None:
         raise ValueError(
             "view must be given when config.verification is 'view' (the default): pass "
-            "view=FrameView.from_masks(depth, K, masks), or config verification='inliers'"
+            "view=prose.FrameView.from_masks(depth, K, masks), or config verification='inliers'"
         )
     instances = tuple(sorted(samples))
     others = [j for j in instances if j != anchor]
