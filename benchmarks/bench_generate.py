@@ -27,6 +27,7 @@ from machine import describe_machine  # noqa: E402
 
 import binsim  # noqa: E402,F401  (sets the headless GL default)
 import assets_procedural as ap  # noqa: E402
+from binsim.eval.raycast import RaycastDepthRenderer  # noqa: E402
 from binsim.bop.writer import SceneRecord, ViewRecord, write_scene  # noqa: E402
 from binsim.generate import sample_view  # noqa: E402
 from binsim.config import CameraConfig, PhysicsConfig  # noqa: E402
@@ -55,6 +56,7 @@ def main() -> None:
     print(f"{'family':10s} {'n':>3s} {'geoms':>6s} {'physics s':>10s} {'renderer':>9s} {'res':>10s} {'render s':>9s} {'view s':>7s} {'write s':>8s} {'total s':>8s}")
     for family in args.families:
         asset = ap.recipe(family).build(None, np.random.default_rng(0))
+        renderers = {1: RaycastDepthRenderer(asset.visual.vertices_m, asset.visual.faces)}
         for count in args.counts:
             scenes, physics = [], []
             for seed in range(args.repeats):
@@ -83,7 +85,7 @@ def main() -> None:
                         view = ViewRecord(camera, frame.rgb, frame.depth_m, frame.depth_m, frame.instance_ids, frame.amodal_masks)
                         with tempfile.TemporaryDirectory() as tmp:
                             start = time.perf_counter()
-                            write_scene(Path(tmp), "test", SceneRecord(0, scene, [view]), modality="rgb")
+                            write_scene(Path(tmp), "test", SceneRecord(0, scene, [view]), modality="rgb", renderers=renderers)
                             write.append(time.perf_counter() - start)
                     p, r, v, w = np.median(physics), np.median(render), np.median(more_view), np.median(write)
                     print(

@@ -18,16 +18,21 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
+import cv2
 import numpy as np
 
 import assets_procedural as ap
 from assets_procedural.export import json_bytes
 from binsim import seeding
 from binsim.atomic import check_writable_folder, write_bytes_atomic
-from binsim.bop.layout import MANIFEST, SCENE_MARKER, TARGETS_FILE, scene_dir
+from binsim.bop.dataset_files import camera_json_bytes, image_targets, write_models_eval
+from binsim.bop.layout import (
+    MANIFEST, MODELS_EVAL_FOLDER, MODELS_FOLDER, SCENE_MARKER, TARGETS_FILE, image_name, scene_dir, suffixed,
+)
 from binsim.bop.writer import SceneRecord, ViewRecord, write_scene
 from binsim.camera import Camera, intrinsic_matrix, sample_camera
 from binsim.config import CameraConfig, Scenario, scenario_from_dict
+from binsim.eval.raycast import RaycastDepthRenderer
 from binsim.executors import make_executor
 from binsim.models import write_models_folder
 from binsim.physics import settle_pile
@@ -56,10 +61,14 @@ class GenerateOptions:
     renderer : {"mujoco", "pyrender"}
     write_ideal_exr : bool
         Also write the noise-free depth as float32 EXR (``depth_ideal/``).
+    bop_sensor : str or None
+        BOP sensor suffix of image folders and JSON files (``"xyz"``: XYZ-IBD's ``gray_xyz/``,
+        ``scene_gt_xyz.json``, ``camera_xyz.json`` ...); None writes the classic layout.
     """
 
     renderer: str = "mujoco"
     write_ideal_exr: bool = False
+    bop_sensor: str | None = None
 
 
 def dataset_assets(scenario: Scenario, *, cache_dir: Path | None | object = None) -> dict[int, ap.ObjectAsset]:
@@ -169,6 +178,13 @@ def _worker_assets(scenario_json: str, source: str) -> dict[int, ap.ObjectAsset]
     return dataset_assets(scenario_from_dict(json.loads(scenario_json), source=source))
 
 
+@lru_cache(maxsize=4)
+def _worker_renderers(scenario_json: str, source: str) -> dict[int, RaycastDepthRenderer]:
+    """Ray-casting renderers of the written models, for ``scene_gt_info.json``."""
+    assets = _worker_assets(scenario_json, source)
+    return {o: RaycastDepthRenderer(a.visual.vertices_m, a.visual.faces) for o, a in assets.items()}
+
+
 def generate_and_write_scene(
     scenario_json: str, source: str, root: str, scene_index: int, options: GenerateOptions
 ) -> dict[str, Any]:
@@ -180,8 +196,8 @@ def generate_and_write_scene(
     modality = get_sensor(scenario.sensor).modality
     prench = json_bytes(scene_prench(record, assets))
     write_scene(
-        Path(root), SPLIT, record, modality=modality, write_ideal_exr=options.write_ideal_exr,
-        extra_files={"prench.json": prench},
+        Path(root), SPLIT, record, modality=modality, renderers=_worker_renderers(scenario_json, source),
+        write_ideal_exr=options.write_ideal_exr, extra_files={"prench.json": prench}, sensor=options.bop_sensor,
     )
     timings["write_s"] = time.perf_counter() - start
     return {**record.info, "timings_s": timings}
@@ -242,7 +258,9 @@ def prepare_dataset(scenario: Scenario, root: Path) -> dict[str, Any]:
                 f"(fingerprint {fingerprint}); this scenario ({scenario.name!r}, seed {scenario.seed}) has "
                 f"fingerprint {scenario.fingerprint()}. Use another --out folder."
             )
-        if (root / "models" / "models_info.json").exists():
+        if (root / MODELS_FOLDER / "models_info.json").exists():
+            if not (root / MODELS_EVAL_FOLDER).is_dir():  # a dataset written before models_eval/ existed
+                write_models_eval(root / MODELS_FOLDER, root / MODELS_EVAL_FOLDER)
             return manifest
     elif any(root.iterdir()):
         names = sorted(p.name for p in root.iterdir())[:5]
@@ -256,26 +274,36 @@ def prepare_dataset(scenario: Scenario, root: Path) -> dict[str, Any]:
         "split": SPLIT,
         "scenes": {},
     }
-    write_models_folder(root / "models", dataset_assets(scenario))
+    write_models_folder(root / MODELS_FOLDER, dataset_assets(scenario))
+    write_models_eval(root / MODELS_FOLDER, root / MODELS_EVAL_FOLDER)
     write_bytes_atomic(manifest_path, json_bytes(manifest))
     return manifest
 
 
-def write_targets(root: Path) -> None:
-    """Rewrite ``test_targets_bop19.json`` from the complete scenes (target objects only)."""
-    targets = []
+def write_targets(root: Path, *, sensor: str | None = None) -> None:
+    """Rewrite ``test_targets_bop19.json`` (target objects only, BOP's visibility rule) and the
+    root ``camera.json`` from the complete scenes."""
+    targets, camera = [], None
     for scene_id in complete_scenes(root):
         folder = scene_dir(root, SPLIT, scene_id)
-        scene_gt = json.loads((folder / "scene_gt.json").read_text())
-        marker = json.loads((folder / SCENE_MARKER).read_text())
-        n_targets = marker["targets"]
+        scene_gt = json.loads((folder / f"{suffixed('scene_gt', sensor)}.json").read_text())
+        scene_gt_info = json.loads((folder / f"{suffixed('scene_gt_info', sensor)}.json").read_text())
+        n_targets = json.loads((folder / SCENE_MARKER).read_text())["targets"]
         for im_id, gts in sorted(scene_gt.items(), key=lambda kv: int(kv[0])):
-            counts: dict[int, int] = {}
-            for gt in gts[:n_targets]:
-                counts[gt["obj_id"]] = counts.get(gt["obj_id"], 0) + 1
-            for obj_id, count in sorted(counts.items()):
-                targets.append({"im_id": int(im_id), "inst_count": count, "obj_id": obj_id, "scene_id": scene_id})
+            targets += image_targets(scene_id, int(im_id), gts, scene_gt_info[im_id], candidates=n_targets)
+        if camera is None:
+            camera = _camera_file(folder, sensor)
     write_bytes_atomic(Path(root) / TARGETS_FILE, json_bytes(targets))
+    if camera is not None:
+        write_bytes_atomic(Path(root) / f"{suffixed('camera', sensor)}.json", camera)
+
+
+def _camera_file(folder: Path, sensor: str | None) -> bytes:
+    """``camera.json`` from a scene's first image (every image of a binsim dataset shares the camera)."""
+    entry = json.loads((folder / f"{suffixed('scene_camera', sensor)}.json").read_text())["0"]
+    depth = cv2.imread(str(folder / suffixed("depth", sensor) / image_name(0)), cv2.IMREAD_UNCHANGED)
+    height, width = depth.shape
+    return camera_json_bytes(np.reshape(entry["cam_K"], (3, 3)), entry["depth_scale"], width, height)
 
 
 def generate_dataset(
@@ -337,5 +365,5 @@ def generate_dataset(
     finally:
         if own:
             pool.shutdown(cancel_futures=True)
-    write_targets(root)
+    write_targets(root, sensor=options.bop_sensor)
     return manifest

@@ -37,6 +37,11 @@ def depth_to_png_counts(depth_m: np.ndarray, depth_scale_mm: float) -> np.ndarra
     return counts.astype(np.uint16)
 
 
+def depth_from_png_counts(counts: np.ndarray, depth_scale_mm: float) -> np.ndarray:
+    """(H, W) float32 depth in metres of depth PNG counts, as BOP readers see it: counts * depth_scale mm."""
+    return (np.asarray(counts).astype(np.float64) * depth_scale_mm / M_TO_MM).astype(np.float32)
+
+
 def write_exr_depth(path: Path, depth_m: np.ndarray) -> None:
     """Float32 single-channel (``Z``) OpenEXR file of a depth map in metres, written atomically."""
     import tempfile

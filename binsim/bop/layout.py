@@ -4,7 +4,11 @@ Facts (bop_toolkit ``docs/bop_datasets_format.md``): a dataset holds ``models/``
 folders; a scene is ``{split}/{scene_id:06d}/`` with ``rgb/`` or ``gray/``, ``depth/``
 (uint16, depth_mm = value * depth_scale), ``mask/`` and ``mask_visib/``
 (``{im_id:06d}_{gt_id:06d}.png``, 0/255), ``scene_camera.json``, ``scene_gt.json`` and
-``scene_gt_info.json``. Poses in files are in millimetres.
+``scene_gt_info.json``. Poses in files are in millimetres. The dataset root holds
+``camera.json`` (``fx, fy, cx, cy, width, height, depth_scale``) and ``models_eval/`` (the
+models bop_toolkit scores with). Datasets recorded with several sensors (XYZ-IBD) suffix the
+image folders, the scene JSON files and the root camera file with the sensor name
+(``gray_xyz/``, ``depth_xyz/``, ``scene_gt_xyz.json``, ``camera_xyz.json``).
 """
 
 from __future__ import annotations
@@ -20,6 +24,11 @@ DEFAULT_DEPTH_SCALE_MM = 0.1
 SCENE_MARKER = "binsim_scene.json"
 MANIFEST = "binsim_manifest.json"
 TARGETS_FILE = "test_targets_bop19.json"
+CAMERA_FILE = "camera.json"
+MODELS_FOLDER = "models"
+MODELS_EVAL_FOLDER = "models_eval"
+#: bop_toolkit's ``visib_gt_min``: a GT instance is an estimation target when its ``visib_fract`` is at least this.
+TARGET_MIN_VISIB_FRACT = 0.1
 
 
 def scene_dir(root: Path, split: str, scene_id: int) -> Path:
@@ -50,9 +59,6 @@ def pose_from_bop(rotation_9, translation_mm_3) -> np.ndarray:
     return pose
 
 
-def mask_bbox(mask: np.ndarray) -> list[int]:
-    """BOP ``[x, y, width, height]`` of a boolean mask; ``[-1, -1, 0, 0]`` when empty."""
-    ys, xs = np.nonzero(mask)
-    if len(xs) == 0:
-        return [-1, -1, 0, 0]
-    return [int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)]
+def suffixed(name: str, sensor: str | None) -> str:
+    """A folder or file stem with BOP's sensor suffix (XYZ-IBD: ``depth`` -> ``depth_xyz``); unchanged without a sensor."""
+    return f"{name}_{sensor}" if sensor else name

@@ -17,7 +17,8 @@ import cv2
 import numpy as np
 
 from assets_procedural.asset import readonly
-from binsim.bop.layout import M_TO_MM, image_name, mask_name, pose_from_bop, scene_dir
+from binsim.bop.images import depth_from_png_counts
+from binsim.bop.layout import image_name, mask_name, pose_from_bop, scene_dir, suffixed
 
 IMAGE_SUFFIXES = ("png", "jpg", "jpeg", "tif", "tiff")
 
@@ -91,10 +92,6 @@ def load_json(path: Path) -> Any:
         raise BopFormatError(f"{path}: not valid JSON: {err}") from None
 
 
-def _suffixed(name: str, sensor: str | None) -> str:
-    return f"{name}_{sensor}" if sensor else name
-
-
 def _read_image(path: Path, flags: int) -> np.ndarray:
     image = cv2.imread(str(path), flags)
     if image is None:
@@ -104,7 +101,7 @@ def _read_image(path: Path, flags: int) -> np.ndarray:
 
 def _find_image(folder: Path, im_id: int, sensor: str | None) -> tuple[Path, str]:
     for modality in ("rgb", "gray"):
-        sub = folder / _suffixed(modality, sensor)
+        sub = folder / suffixed(modality, sensor)
         for suffix in IMAGE_SUFFIXES:
             path = sub / image_name(im_id, suffix)
             if path.exists():
@@ -129,9 +126,9 @@ class BopScene:
         if not self.folder.is_dir():
             raise BopFormatError(f"no scene folder {self.folder}")
         self.scene_id, self.sensor = scene_id, sensor
-        self.camera = load_json(self.folder / f"{_suffixed('scene_camera', sensor)}.json")
-        self.gt = load_json(self.folder / f"{_suffixed('scene_gt', sensor)}.json")
-        info_path = self.folder / f"{_suffixed('scene_gt_info', sensor)}.json"
+        self.camera = load_json(self.folder / f"{suffixed('scene_camera', sensor)}.json")
+        self.gt = load_json(self.folder / f"{suffixed('scene_gt', sensor)}.json")
+        info_path = self.folder / f"{suffixed('scene_gt_info', sensor)}.json"
         self.gt_info = load_json(info_path) if info_path.exists() else {}
 
     def image_ids(self) -> list[int]:
@@ -150,9 +147,9 @@ class BopScene:
         image = _read_image(path, flags)
         if modality == "rgb":
             image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
-        depth_path = self.folder / _suffixed("depth", self.sensor) / image_name(im_id)
+        depth_path = self.folder / suffixed("depth", self.sensor) / image_name(im_id)
         depth_counts = _read_image(depth_path, cv2.IMREAD_UNCHANGED)
-        depth_m = (depth_counts.astype(np.float64) * depth_scale / M_TO_MM).astype(np.float32)
+        depth_m = depth_from_png_counts(depth_counts, depth_scale)
         if depth_m.shape != image.shape[:2]:
             raise BopFormatError(f"{depth_path}: depth size {depth_m.shape} differs from image size {image.shape[:2]}")
         gts = self.gt.get(key, [])
@@ -163,7 +160,7 @@ class BopScene:
             obj_ids.append(int(_field(gt, "obj_id", src)))
             poses.append(pose_from_bop(_field(gt, "cam_R_m2c", src, 9), _field(gt, "cam_t_m2c", src, 3)))
             visib.append(self._mask("mask_visib", im_id, gt_id, image.shape[:2]))
-            full = self.folder / _suffixed("mask", self.sensor) / mask_name(im_id, gt_id)
+            full = self.folder / suffixed("mask", self.sensor) / mask_name(im_id, gt_id)
             amodal.append(self._mask("mask", im_id, gt_id, image.shape[:2]) if full.exists() else None)
         shape = (len(gts), *image.shape[:2])
         w2c = None
@@ -184,7 +181,7 @@ class BopScene:
         )
 
     def _mask(self, kind: str, im_id: int, gt_id: int, shape: tuple[int, int]) -> np.ndarray:
-        path = self.folder / _suffixed(kind, self.sensor) / mask_name(im_id, gt_id)
+        path = self.folder / suffixed(kind, self.sensor) / mask_name(im_id, gt_id)
         mask = _read_image(path, cv2.IMREAD_GRAYSCALE)
         if mask.shape != shape:
             raise BopFormatError(f"{path}: mask size {mask.shape} differs from image size {shape}")

@@ -18,6 +18,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     gen.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     gen.add_argument("--renderer", choices=sorted(BACKENDS), default="mujoco")
     gen.add_argument("--ideal-depth-exr", action="store_true", help="also write noise-free depth as EXR")
+    gen.add_argument("--bop-sensor", default=None, metavar="SENSOR",
+                     help="write BOP's sensor-suffixed layout (e.g. xyz: gray_xyz/, depth_xyz/, scene_gt_xyz.json, "
+                          "camera_xyz.json as XYZ-IBD); read it back with --sensor SENSOR")
     gen.set_defaults(run=run_generate)
 
     prev = sub.add_parser("preview", help="contact sheet of one scene: image, depth, masks, GT axes")
@@ -42,7 +45,7 @@ def run_generate(args: argparse.Namespace) -> int:
         changes["images_per_scene"] = args.images_per_scene
     if changes:
         scenario = scenario.with_overrides(**changes)
-    options = GenerateOptions(renderer=args.renderer, write_ideal_exr=args.ideal_depth_exr)
+    options = GenerateOptions(renderer=args.renderer, write_ideal_exr=args.ideal_depth_exr, bop_sensor=args.bop_sensor)
     with progress_bar(args.scenes, f"generate {scenario.name}") as bar:
         manifest = generate_dataset(
             scenario, args.out, scenes=args.scenes, options=options, workers=args.workers, progress=bar.update,

@@ -31,8 +31,22 @@ from binsim.eval.params import VSD_DELTA_M, VSD_TAUS
 _BOUND_POINTS = 256
 
 
-def _visible_mask(dist_test, dist_model, delta_m, visib_mode):
-    """Model pixels visible in the test image (bop_toolkit ``_estimate_visib_mask``)."""
+def visible_mask(dist_test, dist_model, delta_m, visib_mode="bop19"):
+    """Model pixels visible in the test image (bop_toolkit ``visibility._estimate_visib_mask``).
+
+    Parameters
+    ----------
+    dist_test, dist_model : (H, W) float
+        Distance images (camera centre to surface, one unit for both and ``delta_m``), 0 = none.
+    delta_m : float
+        Visibility tolerance in the unit of the distances.
+    visib_mode : {"bop19", "bop18"}
+        "bop19": missing test depth counts as visible; "bop18": as not visible.
+
+    Returns
+    -------
+    (H, W) bool
+    """
     diff = dist_model.astype(np.float32) - dist_test.astype(np.float32)
     if visib_mode == "bop19":
         return ((diff <= delta_m) | (dist_test == 0)) & (dist_model > 0)
@@ -101,8 +115,8 @@ def vsd(
     dist_gt = depth_to_distance(depth_gt, K)
     dist_est = depth_to_distance(depth_est, K)
 
-    visib_gt = _visible_mask(dist_test, dist_gt, delta_m, visib_mode)
-    visib_est = _visible_mask(dist_test, dist_est, delta_m, visib_mode) | (visib_gt & (dist_est > 0))
+    visib_gt = visible_mask(dist_test, dist_gt, delta_m, visib_mode)
+    visib_est = visible_mask(dist_test, dist_est, delta_m, visib_mode) | (visib_gt & (dist_est > 0))
     inter = visib_gt & visib_est
     union_count = np.count_nonzero(visib_gt | visib_est)
     if union_count == 0:

@@ -64,12 +64,32 @@ def test_masks_and_gt_info_agree(dataset):
         assert visible.sum(axis=0).max() <= 1, "visible masks overlap"
         assert not (visible & ~obs.masks).any(), "a visible mask leaves its amodal mask"
         for k, info in enumerate(obs.gt_info):
-            assert info["px_count_visib"] == visible[k].sum()
-            assert info["px_count_all"] == obs.masks[k].sum()
-            assert info["px_count_valid"] == (obs.masks[k] & (obs.depth_m > 0)).sum()
+            # binsim's exact visibility, from the id buffer, under its own names
+            assert info["px_count_visib_ids"] == visible[k].sum()
+            assert info["visib_fract_ids"] == pytest.approx(visible[k].sum() / obs.masks[k].sum())
+            # BOP's fields, by calc_gt_info's depth test: close to the id buffer on this sensor
             assert info["visib_fract"] == pytest.approx(info["px_count_visib"] / info["px_count_all"])
+            assert info["px_count_all"] >= obs.masks[k].sum() - 0.05 * info["px_count_all"]
+            assert abs(info["px_count_visib"] - visible[k].sum()) <= 0.1 * info["px_count_all"]
             ys, xs = np.nonzero(obs.masks[k])
-            assert info["bbox_obj"] == [xs.min(), ys.min(), xs.max() - xs.min() + 1, ys.max() - ys.min() + 1]
+            x, y, w, h = info["bbox_obj"]
+            assert abs(x - xs.min()) <= 1 and abs(y - ys.min()) <= 1
+            assert abs(w - (xs.max() - xs.min())) <= 2 and abs(h - (ys.max() - ys.min())) <= 2
+
+
+def test_targets_follow_bops_visibility_rule(dataset):
+    targets = json.loads((dataset / "test_targets_bop19.json").read_text())
+    listed = {(t["scene_id"], t["im_id"], t["obj_id"]): t["inst_count"] for t in targets}
+    expected = {}
+    for scene_id in (0, 1):
+        scene = BopScene(dataset, "test", scene_id)
+        for im_id in scene.image_ids():
+            obs = scene.observation(im_id)
+            for obj_id, fract in zip(obs.obj_ids, obs.visib_fract):
+                if fract >= 0.1:
+                    key = (scene_id, im_id, int(obj_id))
+                    expected[key] = expected.get(key, 0) + 1
+    assert listed == expected
 
 
 def test_gt_pose_projects_the_model_onto_its_mask_and_depth(dataset):
