@@ -29,6 +29,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from binsim.bop.reader import ID_BUFFER_VISIB_FRACT
 from binsim.eval.geometry import depth_to_distance
 from binsim.eval.params import VSD_DELTA_M
 from binsim.eval.pose_error import visible_mask
@@ -41,7 +42,7 @@ EMPTY_BBOX = (-1, -1, -1, -1)
 #: binsim's own visibility fields in each entry (exact, from the instance-id buffer):
 #: visible pixels of the instance (= its ``mask_visib`` pixels) and their ratio to its
 #: in-image amodal mask (``mask/``) pixels.
-ID_BUFFER_FIELDS = ("px_count_visib_ids", "visib_fract_ids")
+ID_BUFFER_FIELDS = ("px_count_visib_ids", ID_BUFFER_VISIB_FRACT)
 
 
 def bop_bbox(xs: np.ndarray, ys: np.ndarray) -> list[int]:
@@ -103,7 +104,7 @@ def id_buffer_fields(amodal: np.ndarray, visible: np.ndarray) -> dict[str, Any]:
         The instance's in-image amodal mask and its pixels in the instance-id buffer.
     """
     px_amodal, px_visible = int(amodal.sum()), int(visible.sum())
-    return {"px_count_visib_ids": px_visible, "visib_fract_ids": px_visible / px_amodal if px_amodal else 0.0}
+    return dict(zip(ID_BUFFER_FIELDS, (px_visible, px_visible / px_amodal if px_amodal else 0.0)))
 
 
 def image_gt_info(

@@ -21,6 +21,8 @@ from binsim.bop.images import depth_from_png_counts
 from binsim.bop.layout import image_name, mask_name, pose_from_bop, scene_dir, suffixed
 
 IMAGE_SUFFIXES = ("png", "jpg", "jpeg", "tif", "tiff")
+#: binsim's exact (instance-id buffer) visible fraction in ``scene_gt_info.json`` (:mod:`binsim.bop.gt_info`).
+ID_BUFFER_VISIB_FRACT = "visib_fract_ids"
 
 
 class BopFormatError(ValueError):
@@ -28,22 +30,18 @@ class BopFormatError(ValueError):
 
 
 @dataclass(frozen=True, eq=False)
-class Observation:
-    """One image of a BOP scene with its ground truth, in SI units.
+class ImageGroundTruth:
+    """What scoring reads of one BOP image: depth, K, GT poses and ``scene_gt_info``, in SI units.
 
     Attributes
     ----------
     scene_id, im_id : int
-    image : (H, W, 3) uint8 rgb or (H, W) uint8 gray
     depth_m : (H, W) float32, metres, 0 = missing
     K : (3, 3) float64
     obj_ids : (N,) int
         Object id of each gt instance, in scene_gt.json order.
     poses : (N, 4, 4) float64
         Model-to-camera GT poses, metres.
-    masks_visib : (N, H, W) bool
-    masks : (N, H, W) bool or None
-        Amodal masks when the dataset has ``mask/``.
     gt_info : list of dict
         ``scene_gt_info.json`` entries (empty list when absent).
     world_to_cam : (4, 4) float64 or None
@@ -51,27 +49,55 @@ class Observation:
 
     scene_id: int
     im_id: int
-    image: np.ndarray
     depth_m: np.ndarray
     K: np.ndarray
     obj_ids: np.ndarray
     poses: np.ndarray
-    masks_visib: np.ndarray
-    masks: np.ndarray | None
     gt_info: list
     world_to_cam: np.ndarray | None
+
+    @property
+    def visib_fract(self) -> np.ndarray:
+        """(N,) float64 ``scene_gt_info.json``'s ``visib_fract`` of each gt instance (1.0 without the file)."""
+        if self.gt_info:
+            return np.array([float(info.get("visib_fract", 0.0)) for info in self.gt_info])
+        return np.ones(len(self.obj_ids))
+
+
+@dataclass(frozen=True, eq=False)
+class Observation(ImageGroundTruth):
+    """One image of a BOP scene with its ground truth and images, in SI units.
+
+    Attributes
+    ----------
+    (those of :class:`ImageGroundTruth`, and)
+    image : (H, W, 3) uint8 rgb or (H, W) uint8 gray
+    masks_visib : (N, H, W) bool
+    masks : (N, H, W) bool or None
+        Amodal masks when the dataset has ``mask/``.
+    """
+
+    image: np.ndarray
+    masks_visib: np.ndarray
+    masks: np.ndarray | None
 
     @property
     def visib_fract(self) -> np.ndarray:
         """(N,) float64 visible fraction of each gt instance: ``scene_gt_info.json``'s
         ``visib_fract``; without that file the ratio of visible to amodal mask pixels; without
         amodal masks 1.0 (bop_toolkit's reading: every instance counts as visible)."""
-        if self.gt_info:
-            return np.array([float(info.get("visib_fract", 0.0)) for info in self.gt_info])
-        if self.masks is not None:
-            full = self.masks.sum(axis=(1, 2))
-            return np.where(full > 0, self.masks_visib.sum(axis=(1, 2)) / np.maximum(full, 1), 0.0)
-        return np.ones(len(self.obj_ids))
+        if self.gt_info or self.masks is None:
+            return super().visib_fract
+        full = self.masks.sum(axis=(1, 2))
+        return np.where(full > 0, self.masks_visib.sum(axis=(1, 2)) / np.maximum(full, 1), 0.0)
+
+    @property
+    def visib_fract_exact(self) -> np.ndarray:
+        """(N,) float64 visible fraction for PRENCH (anchor choice): binsim's exact id-buffer
+        ``visib_fract_ids`` when ``scene_gt_info.json`` has it (binsim datasets), else :attr:`visib_fract`."""
+        if self.gt_info and all(ID_BUFFER_VISIB_FRACT in info for info in self.gt_info):
+            return np.array([float(info[ID_BUFFER_VISIB_FRACT]) for info in self.gt_info])
+        return self.visib_fract
 
     @property
     def instance_ids(self) -> np.ndarray:
@@ -134,50 +160,56 @@ class BopScene:
     def image_ids(self) -> list[int]:
         return sorted(int(k) for k in self.gt)
 
-    def observation(self, im_id: int) -> Observation:
+    def ground_truth(self, im_id: int) -> ImageGroundTruth:
+        """Depth, K, GT poses and gt_info of one image (no colour image, no masks: a depth-only split scores)."""
         key = str(im_id)
-        cam_src = f"{self.folder / 'scene_camera.json'} image {im_id}"
+        cam_src = f"{self.folder / suffixed('scene_camera', self.sensor)}.json image {im_id}"
         if key not in self.camera:
             raise BopFormatError(f"{cam_src}: no entry")
         cam = self.camera[key]
         K = np.asarray(_field(cam, "cam_K", cam_src, 9), dtype=np.float64).reshape(3, 3)
-        depth_scale = float(cam.get("depth_scale", 1.0))
-        path, modality = _find_image(self.folder, im_id, self.sensor)
-        flags = cv2.IMREAD_GRAYSCALE if modality == "gray" else cv2.IMREAD_COLOR
-        image = _read_image(path, flags)
-        if modality == "rgb":
-            image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
         depth_path = self.folder / suffixed("depth", self.sensor) / image_name(im_id)
-        depth_counts = _read_image(depth_path, cv2.IMREAD_UNCHANGED)
-        depth_m = depth_from_png_counts(depth_counts, depth_scale)
-        if depth_m.shape != image.shape[:2]:
-            raise BopFormatError(f"{depth_path}: depth size {depth_m.shape} differs from image size {image.shape[:2]}")
-        gts = self.gt.get(key, [])
-        gt_src = f"{self.folder / 'scene_gt.json'} image {im_id}"
-        poses, obj_ids, visib, amodal = [], [], [], []
-        for gt_id, gt in enumerate(gts):
+        depth_m = depth_from_png_counts(_read_image(depth_path, cv2.IMREAD_UNCHANGED), float(cam.get("depth_scale", 1.0)))
+        gt_src = f"{self.folder / suffixed('scene_gt', self.sensor)}.json image {im_id}"
+        poses, obj_ids = [], []
+        for gt_id, gt in enumerate(self.gt.get(key, [])):
             src = f"{gt_src} gt {gt_id}"
             obj_ids.append(int(_field(gt, "obj_id", src)))
             poses.append(pose_from_bop(_field(gt, "cam_R_m2c", src, 9), _field(gt, "cam_t_m2c", src, 3)))
-            visib.append(self._mask("mask_visib", im_id, gt_id, image.shape[:2]))
-            full = self.folder / suffixed("mask", self.sensor) / mask_name(im_id, gt_id)
-            amodal.append(self._mask("mask", im_id, gt_id, image.shape[:2]) if full.exists() else None)
-        shape = (len(gts), *image.shape[:2])
         w2c = None
         if "cam_R_w2c" in cam and "cam_t_w2c" in cam:
             w2c = pose_from_bop(cam["cam_R_w2c"], cam["cam_t_w2c"])
-        return Observation(
+        return ImageGroundTruth(
             scene_id=self.scene_id,
             im_id=im_id,
-            image=readonly(image),
             depth_m=readonly(depth_m),
             K=readonly(K),
             obj_ids=readonly(np.asarray(obj_ids, dtype=np.int64)),
             poses=readonly(np.asarray(poses).reshape(-1, 4, 4)),
-            masks_visib=readonly(np.asarray(visib, dtype=bool).reshape(shape)),
-            masks=None if any(m is None for m in amodal) or not amodal else readonly(np.asarray(amodal, dtype=bool)),
             gt_info=list(self.gt_info.get(key, [])),
             world_to_cam=None if w2c is None else readonly(w2c),
+        )
+
+    def observation(self, im_id: int) -> Observation:
+        """:meth:`ground_truth` with the image and the masks."""
+        truth = self.ground_truth(im_id)
+        path, modality = _find_image(self.folder, im_id, self.sensor)
+        image = _read_image(path, cv2.IMREAD_GRAYSCALE if modality == "gray" else cv2.IMREAD_COLOR)
+        if modality == "rgb":
+            image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+        if truth.depth_m.shape != image.shape[:2]:
+            raise BopFormatError(f"{path}: image size {image.shape[:2]} differs from depth size {truth.depth_m.shape}")
+        n_gt = len(truth.obj_ids)
+        visib = [self._mask("mask_visib", im_id, gt_id, image.shape[:2]) for gt_id in range(n_gt)]
+        amodal_paths = [self.folder / suffixed("mask", self.sensor) / mask_name(im_id, g) for g in range(n_gt)]
+        amodal = None
+        if n_gt and all(p.exists() for p in amodal_paths):
+            amodal = readonly(np.asarray([self._mask("mask", im_id, g, image.shape[:2]) for g in range(n_gt)], dtype=bool))
+        return Observation(
+            **{name: getattr(truth, name) for name in ImageGroundTruth.__dataclass_fields__},
+            image=readonly(image),
+            masks_visib=readonly(np.asarray(visib, dtype=bool).reshape(n_gt, *image.shape[:2])),
+            masks=amodal,
         )
 
     def _mask(self, kind: str, im_id: int, gt_id: int, shape: tuple[int, int]) -> np.ndarray:

@@ -19,9 +19,13 @@ import numpy as np
 
 from binsim.bop.layout import M_TO_MM, pose_from_bop
 from binsim.bop.reader import BopFormatError
-from binsim.eval.geometry import is_rigid
 
 CSV_COLUMNS = ("scene_id", "im_id", "obj_id", "score", "R", "t", "time")
+#: Rows of an image whose times differ by more than this (seconds) are refused (bop_toolkit's check).
+TIME_TOLERANCE_S = 0.001
+#: Largest entry-wise departure of R from the nearest rotation that is accepted (covers R
+#: rounded to 2 decimals; bop_toolkit checks nothing, binsim refuses what is not a rotation).
+RESULTS_ROTATION_ATOL = 0.01
 
 
 @dataclass(frozen=True)
@@ -36,7 +40,9 @@ class Estimate:
     pose : (4, 4) float64
         Absolute model-to-camera pose, metres.
     time_s : float
-        Seconds spent on the image.
+        Seconds spent on the image (negative: not given).
+    line : int or None
+        Line in the CSV it was read from (None when not read from a file).
     """
 
     scene_id: int
@@ -45,10 +51,57 @@ class Estimate:
     score: float
     pose: np.ndarray
     time_s: float
+    line: int | None = None
+
+
+def nearest_rotation(rotation: np.ndarray) -> np.ndarray:
+    """The (3, 3) proper rotation nearest to a (3, 3) matrix in the Frobenius norm (SVD)."""
+    u, _, vt = np.linalg.svd(rotation)
+    fix = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+    return u @ fix @ vt
+
+
+def _numbers(row: dict, key: str, count: int, where: str) -> list[float]:
+    try:
+        values = [float(v) for v in row[key].split()]
+    except ValueError:
+        raise BopFormatError(f"{where}: field {key} {row[key]!r} is not {count} numbers separated by spaces") from None
+    if len(values) != count:
+        raise BopFormatError(f"{where}: field {key} has {len(values)} numbers; expected {count}")
+    if not np.all(np.isfinite(values)):
+        raise BopFormatError(f"{where}: field {key} {row[key]!r} holds NaN or inf; expected finite numbers")
+    return values
+
+
+def _estimate(row: dict, where: str, line: int) -> Estimate:
+    try:
+        ids = [int(row[k]) for k in ("scene_id", "im_id", "obj_id")]
+    except ValueError:
+        bad = next(k for k in ("scene_id", "im_id", "obj_id") if not row[k].strip().lstrip("-").isdigit())
+        raise BopFormatError(f"{where}: field {bad} {row[bad]!r} is not an integer") from None
+    score, time_s = (_numbers(row, k, 1, where)[0] for k in ("score", "time"))
+    rotation = np.asarray(_numbers(row, "R", 9, where)).reshape(3, 3)
+    nearest = nearest_rotation(rotation)
+    if np.linalg.det(rotation) <= 0 or np.abs(rotation - nearest).max() > RESULTS_ROTATION_ATOL:
+        raise BopFormatError(
+            f"{where}: field R is not a rotation matrix within {RESULTS_ROTATION_ATOL} per entry "
+            f"(largest departure {np.abs(rotation - nearest).max():.3g}, det {np.linalg.det(rotation):.3g})"
+        )
+    pose = pose_from_bop(nearest.reshape(-1), _numbers(row, "t", 3, where))
+    return Estimate(*ids, score, pose, time_s, line=line)
 
 
 def read_results_csv(path: Path) -> list[Estimate]:
-    """Parse a BOP19 results CSV; errors name the file, the line and the field."""
+    """Parse a BOP19 results CSV; errors name the file, the line and the field.
+
+    Accepts what bop_toolkit's ``inout.load_bop_results`` and ``check_results_bop19.py``
+    accept, with two refusals of meaningless rows: NaN or inf in a field, and R farther than
+    :data:`RESULTS_ROTATION_ATOL` per entry from a rotation (rounded rotations, e.g. to 3
+    decimals, are accepted and replaced by the nearest rotation). Refused as bop_toolkit
+    refuses them: a header other than ``scene_id,im_id,obj_id,score,R,t,time``, a line
+    without 7 fields, a file without estimates, and an image whose rows give times that
+    differ by more than :data:`TIME_TOLERANCE_S`.
+    """
     path = Path(path)
     try:
         handle = open(path, newline="")
@@ -56,21 +109,48 @@ def read_results_csv(path: Path) -> list[Estimate]:
         raise BopFormatError(f"cannot read results file {path}: {err.strerror or err}") from None
     with handle:
         reader = csv.DictReader(handle)
-        missing = [c for c in CSV_COLUMNS if c not in (reader.fieldnames or [])]
-        if missing:
-            raise BopFormatError(f"{path}: header lacks column(s) {missing}; expected {','.join(CSV_COLUMNS)}")
+        header = reader.fieldnames or []
+        if tuple(header) != CSV_COLUMNS:
+            missing = [c for c in CSV_COLUMNS if c not in header]
+            detail = f"lacks column(s) {missing}" if missing else f"is {','.join(header)}"
+            raise BopFormatError(f"{path}: header {detail}; expected {','.join(CSV_COLUMNS)}")
         out = []
-        for line, row in enumerate(reader, start=2):
+        for row in reader:
+            line = reader.line_num
             where = f"{path} line {line}"
-            try:
-                pose = pose_from_bop([float(v) for v in row["R"].split()], [float(v) for v in row["t"].split()])
-                ids = [int(row[k]) for k in ("scene_id", "im_id", "obj_id")]
-                score, time_s = float(row["score"]), float(row["time"])
-            except (ValueError, TypeError, AttributeError) as err:
-                raise BopFormatError(f"{where}: malformed field ({err}); R needs 9 and t 3 numbers") from None
-            if not is_rigid(pose):
-                raise BopFormatError(f"{where}: field R is not a rotation matrix (R R^T != I or det < 0)")
-            out.append(Estimate(*ids, score, pose, time_s))
+            if None in row or None in row.values():
+                raise BopFormatError(f"{where}: expected 7 comma-separated fields ({','.join(CSV_COLUMNS)})")
+            out.append(_estimate(row, where, line))
+    if not out:
+        raise BopFormatError(f"{path}: no estimates after the header (bop_toolkit's check_results: 'Empty results')")
+    _check_image_times(out, path)
+    return out
+
+
+def _check_image_times(estimates: list[Estimate], path: Path) -> None:
+    """bop_toolkit's ``check_consistent_timings``: one time per image (negative = not given)."""
+    first: dict[tuple[int, int], Estimate] = {}
+    for est in estimates:
+        if est.time_s < 0:
+            continue
+        seen = first.setdefault((est.scene_id, est.im_id), est)
+        if abs(seen.time_s - est.time_s) > TIME_TOLERANCE_S:
+            raise BopFormatError(
+                f"{path} line {est.line}: field time {est.time_s} differs from line {seen.line}'s {seen.time_s} "
+                f"for scene {est.scene_id} image {est.im_id}; every row of an image carries the image's time"
+            )
+
+
+def duplicate_warnings(estimates: Iterable[Estimate], path: Path) -> list[str]:
+    """One line per row that repeats an earlier row's ids, R and t (bop_toolkit scores both)."""
+    seen: dict[tuple, int | None] = {}
+    out = []
+    for est in estimates:
+        key = (est.scene_id, est.im_id, est.obj_id, np.round(est.pose, 9).tobytes())
+        if key in seen:
+            out.append(f"{path} line {est.line}: duplicates line {seen[key]} (same ids and pose); both are scored")
+        else:
+            seen[key] = est.line
     return out
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 
@@ -16,6 +17,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     score.add_argument("--no-vsd", action="store_true",
                        help="leave VSD out (AR = (AR_MSSD + AR_MSPD) / 2); by default VSD follows bop_toolkit's "
                             "dataset table by folder name (left out for xyzibd, ipd, itoddmv, hot3d)")
+    score.add_argument("--models", default=None, metavar="FOLDER",
+                       help="model folder of the dataset to score with (default: models_eval when present, as "
+                            "bop_toolkit, else models)")
+    score.add_argument("--workers", type=int, default=1, help="worker processes, one scene per task (default 1)")
     score.add_argument("--out", type=Path, required=True, help="folder for scores.json")
     score.set_defaults(run=run_score)
 
@@ -29,15 +34,20 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run_score(args: argparse.Namespace) -> int:
     from assets_procedural.export import json_bytes
     from binsim.atomic import check_writable_folder, write_bytes_atomic
+    from binsim.bop.reader import BopFormatError
     from binsim.bop.results_csv import read_results_csv
     from binsim.runner.score_csv import score_results
 
+    if args.workers < 1:
+        raise BopFormatError(f"--workers must be >= 1; got {args.workers}")
     out = check_writable_folder(args.out)
     results = read_results_csv(args.results)
     scores = score_results(
         args.dataset, args.split, results, targets_path=args.targets, sensor=args.sensor,
-        vsd=False if args.no_vsd else None,
+        vsd=False if args.no_vsd else None, models_folder=args.models, workers=args.workers, source=args.results,
     )
+    for warning in scores["warnings"]:
+        print(f"binsim: warning: {warning}", file=sys.stderr)
     write_bytes_atomic(out / "scores.json", json_bytes(scores))
     fmt = lambda v: "-" if v is None else f"{100 * v:.2f}"
     print(f"targets {scores['n_targets']}: AR {fmt(scores['AR'])}  AR_VSD {fmt(scores['AR_VSD'])}  "

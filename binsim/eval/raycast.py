@@ -106,15 +106,30 @@ class RaycastDepthRenderer:
             Depth along the optical axis (camera z) in metres of the first
             surface hit by each pixel-centre ray, 0 where the ray misses.
         """
+        u0, v0, window = self.depth_window(pose, K, width, height)
+        width, height = as_image_size(width, height)
+        out = np.zeros((height, width), dtype=np.float32)
+        out[v0 : v0 + window.shape[0], u0 : u0 + window.shape[1]] = window
+        return out
+
+    def depth_window(self, pose, K, width, height):
+        """:meth:`depth` cropped to the pixels that can see the mesh (cheap for small silhouettes).
+
+        Returns
+        -------
+        u0, v0 : int
+            Column and row of the crop's top-left pixel in the image.
+        (h, w) float32
+            Depth of those pixels, metres, 0 where the ray misses; (0, 0) when no pixel can see the mesh.
+        """
         if self._scene is None:
             raise RuntimeError("RaycastDepthRenderer is closed; create a new renderer to render again")
         pose = as_pose(pose, "pose")
         K = as_intrinsics(K)
         width, height = as_image_size(width, height)
-        out = np.zeros((height, width), dtype=np.float32)
         u0, u1, v0, v1 = self._pixel_window(pose, K, width, height)
         if u0 >= u1 or v0 >= v1:
-            return out
+            return 0, 0, np.zeros((0, 0), dtype=np.float32)
         # Rays with camera-frame direction K^-1 [u, v, 1] (z = 1): the hit
         # parameter t is the planar depth, also after moving to the model frame.
         dirs_cam = pixel_rays(K, u1 - u0, v1 - v0, origin=(u0, v0)).reshape(-1, 3)
@@ -124,5 +139,4 @@ class RaycastDepthRenderer:
         rays = np.concatenate([np.broadcast_to(origin, dirs.shape), dirs], axis=1).astype(np.float32)
         t_hit = self._scene.cast_rays(self._o3d.core.Tensor(rays))["t_hit"].numpy()
         t_hit[~np.isfinite(t_hit)] = 0.0
-        out[v0:v1, u0:u1] = t_hit.reshape(v1 - v0, u1 - u0)
-        return out
+        return int(u0), int(v0), t_hit.reshape(v1 - v0, u1 - u0).astype(np.float32, copy=False)

@@ -20,8 +20,9 @@ def image_problems(
 ) -> tuple[Observation, list[dict]]:
     """The observation of an image and its PRENCH entries (from prench.json unless ``recompute``).
 
-    Computed entries use the image's own depth (measured, for real data) and treat every GT
-    instance as a target.
+    Computed entries use the image's own depth (measured, for real data), the exact id-buffer
+    visible fractions where the dataset has them (:attr:`Observation.visib_fract_exact`), and
+    treat every GT instance as a target.
     """
     obs = scene.observation(im_id)
     prench_path = scene.folder / "prench.json"
@@ -29,7 +30,7 @@ def image_problems(
         entries = load_json(prench_path).get(str(im_id), [])
     else:
         sampled = {int(o): models[int(o)].samples for o in set(obs.obj_ids.tolist())}
-        entries = annotate_image(obs.obj_ids, obs.poses, obs.K, obs.masks_visib, obs.depth_m, obs.visib_fract, sampled)
+        entries = annotate_image(obs.obj_ids, obs.poses, obs.K, obs.masks_visib, obs.depth_m, obs.visib_fract_exact, sampled)
     return obs, entries
 
 

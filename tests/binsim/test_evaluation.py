@@ -69,24 +69,9 @@ def test_results_csv_scores_like_bop(records, dataset, tmp_path):
         assert scores[key] == pytest.approx(scores["AR"])
 
 
-@pytest.mark.parametrize(
-    "text, message",
-    [
-        ("scene_id,im_id,obj_id,score,R,t\n", r"header lacks column\(s\) \['time'\]"),
-        ("scene_id,im_id,obj_id,score,R,t,time\n0,0,1,1.0,1 0 0 0 1 0 0 0,0 0 500,0.1\n", r"line 2: malformed field"),
-        ("scene_id,im_id,obj_id,score,R,t,time\n0,0,1,1.0,2 0 0 0 1 0 0 0 1,0 0 500,0.1\n", r"line 2: field R is not a rotation"),
-    ],
-)
-def test_bad_results_csv_names_file_line_and_field(tmp_path, text, message):
-    path = tmp_path / "bad.csv"
-    path.write_text(text)
-    with pytest.raises(BopFormatError, match=message):
-        read_results_csv(path)
-
-
 def test_object_missing_from_models_info(dataset, tmp_path):
     path = tmp_path / "r.csv"
-    path.write_text("scene_id,im_id,obj_id,score,R,t,time\n")
+    path.write_text("scene_id,im_id,obj_id,score,R,t,time\n0,0,7,1.0,1 0 0 0 1 0 0 0 1,0 0 500,0.1\n")
     targets = tmp_path / "targets.json"
     targets.write_text(json.dumps([{"scene_id": 0, "im_id": 0, "obj_id": 7, "inst_count": 1}]))
     with pytest.raises(BopFormatError, match=r"models_info.json: no entry for obj_id 7"):

@@ -6,7 +6,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from binsim.bop.results_csv import Estimate, format_results_csv, read_results_csv
+from binsim.bop.reader import BopFormatError
+from binsim.bop.results_csv import Estimate, duplicate_warnings, format_results_csv, read_results_csv
+
+HEADER = "scene_id,im_id,obj_id,score,R,t,time\n"
+ROW = "0,0,1,1.0,1 0 0 0 1 0 0 0 1,0 0 500,0.1\n"
 
 
 def test_round_trip_keeps_poses_and_writes_millimetres(tmp_path):
@@ -36,3 +40,49 @@ def test_unreadable_file_is_named(tmp_path):
 
     with pytest.raises(BopFormatError, match="cannot read results file .*nope.csv"):
         read_results_csv(tmp_path / "nope.csv")
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("scene_id,im_id,obj_id,score,R,t\n" + ROW, r"header lacks column\(s\) \['time'\]"),
+        ("im_id,scene_id,obj_id,score,R,t,time\n" + ROW, r"header is im_id,scene_id,.*; expected scene_id,im_id"),
+        (HEADER, r"no estimates after the header .*Empty results"),
+        (HEADER + "0,0,1,1.0,1 0 0 0 1 0 0 0,0 0 500,0.1\n", r"line 2: field R has 8 numbers; expected 9"),
+        (HEADER + "0,0,1,1.0,1 0 0 0 1 0 0 0 1,0 500,0.1\n", r"line 2: field t has 2 numbers; expected 3"),
+        (HEADER + "0,0,1,1.0,1 0 0 0 1 0 0 0 1,0 0 500\n", r"line 2: expected 7 comma-separated fields"),
+        (HEADER + "0,0,1,1.0,1 0 0 0 1 0 0 0 1,0 0 500,0.1,9\n", r"line 2: expected 7 comma-separated fields"),
+        (HEADER + ROW + "0,x,1,1.0,1 0 0 0 1 0 0 0 1,0 0 500,0.1\n", r"line 3: field im_id 'x' is not an integer"),
+        (HEADER + "0,0,1,nan,1 0 0 0 1 0 0 0 1,0 0 500,0.1\n", r"line 2: field score 'nan' holds NaN or inf"),
+        (HEADER + "0,0,1,1.0,1 0 0 0 1 0 0 0 1,0 inf 500,0.1\n", r"line 2: field t '0 inf 500' holds NaN or inf"),
+        (HEADER + "0,0,1,1.0,1 0 0 0 1 0 0 0 1,0 0 500,-inf\n", r"line 2: field time '-inf' holds NaN or inf"),
+        (HEADER + "0,0,1,1.0,2 0 0 0 1 0 0 0 1,0 0 500,0.1\n", r"line 2: field R is not a rotation matrix within 0.01"),
+        (HEADER + "0,0,1,1.0,-1 0 0 0 1 0 0 0 1,0 0 500,0.1\n", r"line 2: field R is not a rotation .*det -1"),
+        (HEADER + ROW + "0,0,2,1.0,1 0 0 0 1 0 0 0 1,0 0 500,0.2\n",
+         r"line 3: field time 0.2 differs from line 2's 0.1 for scene 0 image 0"),
+    ],
+)
+def test_bad_results_csv_names_file_line_and_field(tmp_path, text, message):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(BopFormatError, match=message):
+        read_results_csv(path)
+
+
+def test_rotations_rounded_to_three_decimals_are_accepted_as_the_nearest_rotation(tmp_path):
+    rotation = Rotation.from_euler("xyz", [0.3, -1.1, 2.0]).as_matrix()
+    text = " ".join(f"{x:.3f}" for x in rotation.reshape(-1))
+    path = tmp_path / "m_ds-test.csv"
+    # times within bop_toolkit's 1 ms agree; a negative time means "not given" and is not compared
+    path.write_text(HEADER + f"0,0,1,0.5,{text},1 2 300,0.1\n" + f"0,0,2,0.5,{text},1 2 300,0.1004\n"
+                    + f"0,0,3,0.5,{text},1 2 300,-1\n")
+    first = read_results_csv(path)[0]
+    R = first.pose[:3, :3]
+    assert R @ R.T == pytest.approx(np.eye(3), abs=1e-12) and np.linalg.det(R) == pytest.approx(1.0)
+    assert R == pytest.approx(rotation, abs=2e-3) and first.line == 2
+
+
+def test_duplicated_rows_are_reported_with_their_lines(tmp_path):
+    path = tmp_path / "m_ds-test.csv"
+    path.write_text(HEADER + ROW + ROW.replace(",1,1.0,", ",2,1.0,") + ROW)
+    assert duplicate_warnings(read_results_csv(path), path) == [f"{path} line 4: duplicates line 2 (same ids and pose); both are scored"]
