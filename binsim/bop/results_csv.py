@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable
@@ -52,6 +53,17 @@ class Estimate:
     pose: np.ndarray
     time_s: float
     line: int | None = None
+
+
+def bop_results_filename(method: str, dataset: str, split: str) -> str:
+    """``{method}_{dataset}-{split}.csv``, spelt so that bop_toolkit's ``inout.parse_result_filename``
+    reads it back: it splits the stem on ``_`` (method first) and the rest on ``-`` (dataset, split),
+    and the name on ``.``; so ``_`` and ``.`` in a method name become ``-``, and the dataset and
+    split keep only letters and digits (``xyz_ibd`` -> ``xyzibd``; an empty dataset name -> ``binsim``)."""
+    method_part = re.sub(r"[^A-Za-z0-9-]+", "-", method).strip("-") or "method"
+    dataset_part = re.sub(r"[^A-Za-z0-9]+", "", dataset).lower() or "binsim"
+    split_part = re.sub(r"[^A-Za-z0-9]+", "", split) or "test"
+    return f"{method_part}_{dataset_part}-{split_part}.csv"
 
 
 def nearest_rotation(rotation: np.ndarray) -> np.ndarray:

@@ -1,4 +1,8 @@
-"""``binsim eval``: run methods on a BOP dataset and write records, metrics, results CSV and tables."""
+"""``binsim eval``: run methods on a BOP dataset and write records, metrics, BOP results CSVs and tables.
+
+Each method's CSV is named ``{method}_{dataset}-{split}.csv`` as bop_toolkit parses it, and
+``summary.md`` shows its BOP AR (scored as bop_toolkit does) beside binsim's pair AR
+(:mod:`binsim.report.bop_files`)."""
 
 from __future__ import annotations
 
@@ -29,7 +33,9 @@ def run_eval(args: argparse.Namespace) -> int:
     from binsim.bop.results_csv import format_results_csv
     from binsim.cli.progress import progress_bar
     from binsim.records import bop_estimates
+    from binsim.report.bop_files import bop_files_markdown, method_files
     from binsim.report.summary_table import markdown_summary
+    from binsim.runner.score_csv import score_results
     from binsim.runner.evaluate import EvalOptions, evaluate_dataset
     from binsim.runner.summaries import method_summaries
 
@@ -42,9 +48,15 @@ def run_eval(args: argparse.Namespace) -> int:
         )
     summaries = method_summaries(records)
     write_bytes_atomic(out / "metrics.json", json_bytes(summaries))
-    for method in args.methods:
-        write_bytes_atomic(out / f"results_{method}.csv", format_results_csv(bop_estimates(records, method)).encode())
+    files = method_files(args.methods, args.dataset.resolve().name, args.split)
+    scores = {}
+    for method, name in files.items():
+        estimates = bop_estimates(records, method)
+        write_bytes_atomic(out / name, format_results_csv(estimates).encode())
+        scores[method] = score_results(args.dataset, args.split, estimates, sensor=args.sensor, vsd=False if args.no_vsd else None,
+                                       workers=args.workers)
     table = markdown_summary(summaries, title=f"{args.dataset.name} ({args.split})")
+    table += "\n" + bop_files_markdown(summaries, files, scores)
     write_bytes_atomic(out / "summary.md", table.encode())
     print(table)
     return 0

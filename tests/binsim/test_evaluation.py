@@ -104,12 +104,19 @@ def test_cli_eval_score_and_prench(dataset, records, tmp_path, capsys):
     assert oracle_row.split(" | ")[1:8] == [str(pairs), "-", "-", "100.0", "100.0", "100.0", "100.0"]
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["oracle"]["overall"]["n_targets"] == pairs and metrics["oracle"]["overall"]["ar_vsd"] is None
-    assert binsim_main(["score", "--dataset", str(dataset), "--results", str(run / "results_oracle.csv"),
+    # bop_toolkit's name: METHOD_DATASET-SPLIT.csv, the dataset name without BOP's separators
+    csv_path = run / f"oracle_{dataset.name.replace('-', '')}-test.csv"
+    assert binsim_main(["score", "--dataset", str(dataset), "--results", str(csv_path),
                         "--out", str(tmp_path / "s"), "--no-vsd"]) == 0
     scores = json.loads((tmp_path / "s" / "scores.json").read_text())
     # every pair's estimate is exact; the anchors carry none: recall = pairs / all valid instances
     assert scores["AR_VSD"] is None and scores["vsd_evaluated"] is False
     assert scores["AR_MSSD"] == pytest.approx(pairs / scores["n_targets"]) == scores["AR_MSPD"] == scores["AR"]
+    # summary.md shows both numbers side by side, with their definitions
+    summary = (run / "summary.md").read_text()
+    row = next(line for line in summary.splitlines() if line.startswith(f"| oracle | {csv_path.name} |"))
+    assert row.rstrip(" |").split(" | ")[2:6] == [str(pairs), "100.0", str(scores["n_targets"]), f"{100 * scores['AR']:.1f}"]
+    assert "the anchors have no row and count as misses" in summary
     assert binsim_main(["eval", str(dataset), "--method", "nope", "--out", str(run)]) == 2
     assert "unknown method 'nope'" in capsys.readouterr().err
 

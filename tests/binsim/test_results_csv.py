@@ -86,3 +86,35 @@ def test_duplicated_rows_are_reported_with_their_lines(tmp_path):
     path = tmp_path / "m_ds-test.csv"
     path.write_text(HEADER + ROW + ROW.replace(",1,1.0,", ",2,1.0,") + ROW)
     assert duplicate_warnings(read_results_csv(path), path) == [f"{path} line 4: duplicates line 2 (same ids and pose); both are scored"]
+
+
+def _parse_like_bop_toolkit(name):
+    """bop_toolkit's inout.parse_result_filename, from its documented format."""
+    stem = name.split(".")[0]
+    parts = stem.split("_")
+    dataset_info = parts[1].split("-")
+    return parts[0], dataset_info[0], dataset_info[1]
+
+
+@pytest.mark.parametrize(
+    "method, dataset, split, expected",
+    [
+        ("prose", "xyzibd", "test", ("prose", "xyzibd", "test")),
+        ("prose-paper-coarse", "icbin", "test", ("prose-paper-coarse", "icbin", "test")),
+        ("my_method.v2", "xyz_ibd-like", "test", ("my-method-v2", "xyzibdlike", "test")),
+        ("oracle", "eval-ds0", "val_1", ("oracle", "evalds0", "val1")),
+    ],
+)
+def test_results_file_names_parse_back_as_bop_toolkit_reads_them(method, dataset, split, expected):
+    from binsim.bop.results_csv import bop_results_filename
+
+    name = bop_results_filename(method, dataset, split)
+    assert name.endswith(".csv") and _parse_like_bop_toolkit(name) == expected
+
+
+def test_two_methods_with_one_bop_file_name_are_refused():
+    from binsim.report.bop_files import method_files
+
+    assert method_files(["prose", "oracle"], "ds", "test") == {"prose": "prose_ds-test.csv", "oracle": "oracle_ds-test.csv"}
+    with pytest.raises(BopFormatError, match=r"methods \['a-b', 'a_b'\] share the BOP results file name 'a-b_ds-test.csv'"):
+        method_files(["a_b", "a-b"], "ds", "test")
