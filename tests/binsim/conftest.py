@@ -43,3 +43,15 @@ def nut_asset(collision_cache):
 @pytest.fixture(scope="session")
 def can_asset(collision_cache):
     return ap.recipe("soda_can").build(None, np.random.default_rng(0), cache_dir=collision_cache)
+
+
+@pytest.fixture(scope="session")
+def check_dataset():
+    """:func:`bop_format_checker.check_dataset` (this folder is not on sys.path under --import-mode=importlib)."""
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("tests_binsim_bop_format_checker", Path(__file__).with_name("bop_format_checker.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.check_dataset

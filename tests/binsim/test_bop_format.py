@@ -1,0 +1,77 @@
+"""Generated datasets pass a checker written from BOP's format documentation (tests/binsim/bop_format_checker.py)."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+
+import pytest
+
+from binsim.bop.reader import BopScene
+from binsim.bop.results_csv import Estimate
+from binsim.runner.score_csv import score_results
+from binsim.generate import GenerateOptions, generate_dataset
+
+
+@pytest.fixture(scope="module")
+def classic(tmp_path_factory, tiny_scenario):
+    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
+    root = tmp_path_factory.mktemp("classic")
+    generate_dataset(tiny_scenario(images_per_scene=2), root, scenes=2)
+    return root
+
+
+@pytest.fixture(scope="module")
+def xyz(tmp_path_factory, tiny_scenario):
+    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
+    root = tmp_path_factory.mktemp("xyz")
+    scenario = tiny_scenario(sensor={"name": "xyz_alm"})
+    generate_dataset(scenario, root, scenes=1, options=GenerateOptions(bop_sensor="xyz"))
+    return root
+
+
+def test_the_classic_layout_conforms(classic, check_dataset):
+    assert check_dataset(classic) == []
+    camera = json.loads((classic / "camera.json").read_text())
+    scene_camera = json.loads((classic / "test" / "000000" / "scene_camera.json").read_text())["0"]
+    assert [camera[k] for k in ("fx", "cx", "fy", "cy")] == [scene_camera["cam_K"][i] for i in (0, 2, 4, 5)]
+    assert (camera["width"], camera["height"]) == (160, 120)
+
+
+def test_the_xyz_ibd_layout_conforms_and_reads_back(xyz, check_dataset):
+    assert check_dataset(xyz, camtype="xyz") == []
+    scene = xyz / "test" / "000000"
+    assert {p.name for p in scene.iterdir()} >= {"gray_xyz", "depth_xyz", "mask_xyz", "mask_visib_xyz",
+                                                "scene_gt_xyz.json", "scene_camera_xyz.json", "scene_gt_info_xyz.json"}
+    assert not (scene / "scene_gt.json").exists() and (xyz / "camera_xyz.json").is_file()
+    obs = BopScene(xyz, "test", 0, sensor="xyz").observation(0)
+    assert obs.image.ndim == 2 and len(obs.obj_ids) == len(obs.masks_visib) > 0
+    exact = [Estimate(0, 0, int(o), 1.0, pose, 0.1) for o, pose in zip(obs.obj_ids, obs.poses)]
+    assert score_results(xyz, "test", exact, sensor="xyz")["AR"] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    "damage, problem",
+    [
+        (lambda root: (root / "camera.json").unlink(), "missing .*camera.json"),
+        (lambda root: shutil.rmtree(root / "models_eval"), "missing .*models_eval"),
+        (lambda root: (root / "test" / "000000" / "mask_visib" / "000000_000000.png").unlink(), "missing or unreadable"),
+        (lambda root: _edit(root / "test_targets_bop19.json", lambda t: [{**t[0], "inst_count": 9}, *t[1:]]),
+         "inst_count 9 but"),
+        (lambda root: _edit(root / "test" / "000000" / "scene_gt_info.json",
+                            lambda d: {**d, "0": [{**d["0"][0], "visib_fract": 0.5, "px_count_visib": 1}, *d["0"][1:]]}),
+         r"visib_fract 0.5 != px_count_visib / px_count_all"),
+    ],
+)
+def test_the_checker_finds_damage(classic, tmp_path, damage, problem, check_dataset):
+    copy = tmp_path / "copy"
+    shutil.copytree(classic, copy)
+    damage(copy)
+    problems = check_dataset(copy)
+    assert any(re.search(problem, p) for p in problems), problems
+
+
+def _edit(path, change):
+    path.write_text(json.dumps(change(json.loads(path.read_text()))))
