@@ -50,22 +50,32 @@ def bop_bbox(xs: np.ndarray, ys: np.ndarray) -> list[int]:
     return [int(xs.min()), int(ys.min()), int(xs.max() - xs.min()), int(ys.max() - ys.min())]
 
 
-def render_large(renderer: RaycastDepthRenderer, pose_m: np.ndarray, K: np.ndarray, width: int, height: int) -> np.ndarray:
-    """(RENDER_SCALE * height, RENDER_SCALE * width) float32 depth (metres) of one object,
-    the test image occupying rows ``height .. 2 height`` and columns ``width .. 2 width``."""
+def render_large(renderer: RaycastDepthRenderer, pose_m: np.ndarray, K: np.ndarray, width: int, height: int):
+    """One object rendered as calc_gt_info renders it, cropped to its silhouette's pixel window.
+
+    Returns
+    -------
+    u0, v0 : int
+        Top-left pixel of the crop in test-image coordinates (negative left of / above the image).
+    (h, w) float32
+        Depth (metres, 0 = no object) of the crop, inside the (RENDER_SCALE * height,
+        RENDER_SCALE * width) image whose middle third is the test image.
+    """
     K_large = np.array(K, dtype=np.float64)
     K_large[0, 2] += width
     K_large[1, 2] += height
-    return renderer.depth(pose_m, K_large, RENDER_SCALE * width, RENDER_SCALE * height)
+    u0, v0, crop = renderer.depth_window(pose_m, K_large, RENDER_SCALE * width, RENDER_SCALE * height)
+    return u0 - width, v0 - height, crop
 
 
-def gt_info_entry(depth_large_m: np.ndarray, dist_test_m: np.ndarray, K: np.ndarray, *, delta_m: float = VSD_DELTA_M) -> dict[str, Any]:
+def gt_info_entry(render, dist_test_m: np.ndarray, K: np.ndarray, *, delta_m: float = VSD_DELTA_M) -> dict[str, Any]:
     """One BOP ``scene_gt_info.json`` entry.
 
     Parameters
     ----------
-    depth_large_m : (3 H, 3 W) float
-        The object alone at its GT pose, from :func:`render_large`, metres, 0 = no object.
+    render : (u0, v0, (h, w) float32)
+        The object alone at its GT pose, from :func:`render_large`: crop origin in test-image
+        pixels and depth in metres (0 = no object).
     dist_test_m : (H, W) float64
         Distance image of the test depth as written (:func:`binsim.eval.geometry.depth_to_distance`), metres.
     K : (3, 3) float64
@@ -73,23 +83,33 @@ def gt_info_entry(depth_large_m: np.ndarray, dist_test_m: np.ndarray, K: np.ndar
     delta_m : float
         Visibility tolerance, metres (bop_toolkit: 15 mm).
     """
+    u0, v0, crop = render
     height, width = dist_test_m.shape
-    depth_gt = depth_large_m[height : 2 * height, width : 2 * width]
-    dist_gt = depth_to_distance(depth_gt, K)
-    visib = visible_mask(dist_test_m, dist_gt, delta_m, "bop19")
-    px_all = int(np.count_nonzero(depth_large_m > 0))
+    silhouette = crop > 0
+    # the crop's part inside the test image, in test-image coordinates [x0, x1) x [y0, y1);
+    # the depth test runs there only (distances do not depend on the window, K is shifted)
+    x0, y0 = max(u0, 0), max(v0, 0)
+    x1, y1 = min(u0 + crop.shape[1], width), min(v0 + crop.shape[0], height)
+    x1, y1 = max(x1, x0), max(y1, y0)
+    K_window = np.array(K, dtype=np.float64)
+    K_window[0, 2] -= x0
+    K_window[1, 2] -= y0
+    dist_gt = depth_to_distance(crop[y0 - v0 : y1 - v0, x0 - u0 : x1 - u0], K_window)
+    dist_test = dist_test_m[y0:y1, x0:x1]
+    visib = visible_mask(dist_test, dist_gt, delta_m, "bop19")
+    px_all = int(np.count_nonzero(silhouette))
     px_visib = int(np.count_nonzero(visib))
     bbox_obj, bbox_visib = list(EMPTY_BBOX), list(EMPTY_BBOX)
     if px_visib > 0:
-        ys, xs = np.nonzero(depth_large_m > 0)
-        bbox_obj = bop_bbox(xs - width, ys - height)
+        ys, xs = np.nonzero(silhouette)
+        bbox_obj = bop_bbox(xs + u0, ys + v0)
         ys, xs = np.nonzero(visib)
-        bbox_visib = bop_bbox(xs, ys)
+        bbox_visib = bop_bbox(xs + x0, ys + y0)
     return {
         "bbox_obj": bbox_obj,
         "bbox_visib": bbox_visib,
         "px_count_all": px_all,
-        "px_count_valid": int(np.count_nonzero(dist_test_m[dist_gt > 0] > 0)),
+        "px_count_valid": int(np.count_nonzero(dist_test[dist_gt > 0] > 0)),
         "px_count_visib": px_visib,
         "visib_fract": px_visib / px_all if px_all > 0 else 0.0,
     }

@@ -15,10 +15,8 @@ K = np.array([[100.0, 0.0, 4.5], [0.0, 100.0, 3.5], [0.0, 0.0, 1.0]])
 
 
 def _object_cut_by_the_left_border():
-    """A 6 x 4 px plate at 1 m, columns -2..3 and rows 2..5 of the test image."""
-    large = np.zeros((3 * HEIGHT, 3 * WIDTH), np.float32)
-    large[HEIGHT + 2 : HEIGHT + 6, WIDTH - 2 : WIDTH + 4] = 1.0
-    return large
+    """A 6 x 4 px plate at 1 m, columns -2..3 and rows 2..5 of the test image (a render_large crop)."""
+    return -2, 2, np.ones((4, 6), np.float32)
 
 
 def test_depth_test_counts_the_cut_off_part_holes_and_occluders():
@@ -59,9 +57,11 @@ def test_large_render_puts_the_test_image_in_the_middle():
     renderer = RaycastDepthRenderer(square, np.array([[0, 1, 2], [0, 2, 3]]))
     pose = np.eye(4)
     pose[:3, 3] = [-0.045, 0.0, 1.0]  # centred on column 0: half of the square is left of the image
-    large = render_large(renderer, pose, K, WIDTH, HEIGHT)
+    u0, v0, crop = render_large(renderer, pose, K, WIDTH, HEIGHT)
+    large = np.zeros((3 * HEIGHT, 3 * WIDTH), np.float32)
+    large[v0 + HEIGHT : v0 + HEIGHT + crop.shape[0], u0 + WIDTH : u0 + WIDTH + crop.shape[1]] = crop
     small = renderer.depth(pose, K, WIDTH, HEIGHT)
-    assert large.shape == (3 * HEIGHT, 3 * WIDTH)
+    assert u0 < 0 <= v0
     np.testing.assert_array_equal(large[HEIGHT : 2 * HEIGHT, WIDTH : 2 * WIDTH], small)
     assert np.count_nonzero(large) > np.count_nonzero(small) > 0
 
