@@ -55,3 +55,20 @@ def check_dataset():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module.check_dataset
+
+
+@pytest.fixture(scope="session")
+def generated_dataset(tmp_path_factory):
+    """Factory ``generated_dataset(name, scenario, scenes, **generate_options) -> Path``: a fresh dataset folder."""
+    import os
+
+    from binsim.generate import GenerateOptions, generate_dataset
+
+    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
+
+    def make(name, scenario, scenes, **options):
+        root = tmp_path_factory.mktemp(name)
+        generate_dataset(scenario, root, scenes=scenes, options=GenerateOptions(**options))
+        return root
+
+    return make

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 
@@ -12,24 +11,16 @@ import pytest
 from binsim.bop.reader import BopScene
 from binsim.bop.results_csv import Estimate
 from binsim.runner.score_csv import score_results
-from binsim.generate import GenerateOptions, generate_dataset
 
 
 @pytest.fixture(scope="module")
-def classic(tmp_path_factory, tiny_scenario):
-    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
-    root = tmp_path_factory.mktemp("classic")
-    generate_dataset(tiny_scenario(images_per_scene=2), root, scenes=2)
-    return root
+def classic(generated_dataset, tiny_scenario):
+    return generated_dataset("classic", tiny_scenario(images_per_scene=2), 2)
 
 
 @pytest.fixture(scope="module")
-def xyz(tmp_path_factory, tiny_scenario):
-    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
-    root = tmp_path_factory.mktemp("xyz")
-    scenario = tiny_scenario(sensor={"name": "xyz_alm"})
-    generate_dataset(scenario, root, scenes=1, options=GenerateOptions(bop_sensor="xyz"))
-    return root
+def xyz(generated_dataset, tiny_scenario):
+    return generated_dataset("xyz", tiny_scenario(sensor={"name": "xyz_alm"}), 1, bop_sensor="xyz")
 
 
 def test_the_classic_layout_conforms(classic, check_dataset):

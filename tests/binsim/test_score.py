@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
 
 import numpy as np
@@ -12,16 +11,12 @@ import pytest
 from binsim.bop.reader import BopScene
 from binsim.bop.results_csv import Estimate, format_results_csv
 from binsim.cli import main as binsim_main
-from binsim.generate import generate_dataset
 from binsim.runner.score_csv import score_results
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory, tiny_scenario):
-    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
-    root = tmp_path_factory.mktemp("score-ds")
-    generate_dataset(tiny_scenario(instances=[3, 4]), root, scenes=2)
-    return root
+def dataset(generated_dataset, tiny_scenario):
+    return generated_dataset("score-ds", tiny_scenario(instances=[3, 4]), 2)
 
 
 def _shifted_gt(dataset, shift_m=(0.002, 0.0, 0.0)):
