@@ -85,9 +85,11 @@ def score_scene(
     by_target = defaultdict(list)
     for est in estimates:
         by_target[(est.im_id, est.obj_id)].append(est)
-    out = []
+    out, truths = [], {}
     for im_id, obj_id, inst_count in targets:
-        truth = scene.ground_truth(im_id)
+        if im_id not in truths:  # an image may hold targets of several objects
+            truths[im_id] = scene.ground_truth(im_id)
+        truth = truths[im_id]
         if not truth.gt_info:
             raise BopFormatError(f"{scene.folder / suffixed('scene_gt_info', options.sensor)}.json: needed to score "
                                  f"(visib_fract of image {im_id}); missing or without that image")
