@@ -86,11 +86,12 @@ def _numbers(row: dict, key: str, count: int, where: str) -> list[float]:
 
 
 def _estimate(row: dict, where: str, line: int) -> Estimate:
-    try:
-        ids = [int(row[k]) for k in ("scene_id", "im_id", "obj_id")]
-    except ValueError:
-        bad = next(k for k in ("scene_id", "im_id", "obj_id") if not row[k].strip().lstrip("-").isdigit())
-        raise BopFormatError(f"{where}: field {bad} {row[bad]!r} is not an integer") from None
+    ids = []
+    for key in ("scene_id", "im_id", "obj_id"):
+        try:
+            ids.append(int(row[key]))
+        except ValueError:
+            raise BopFormatError(f"{where}: field {key} {row[key]!r} is not an integer") from None
     score, time_s = (_numbers(row, k, 1, where)[0] for k in ("score", "time"))
     rotation = np.asarray(_numbers(row, "R", 9, where)).reshape(3, 3)
     nearest = nearest_rotation(rotation)
