@@ -2,10 +2,11 @@
 
 What bop_toolkit's ``eval_calc_errors.py`` computes for ``eval_bop19_pose.py`` (MSSD, MSPD and
 VSD with their bounding-sphere shortcuts, :mod:`binsim.eval.estimate_errors`), batched: each
-estimate and each GT pose is rendered once (not once per pair), only inside the pixels its
-silhouette can cover, and VSD of a pair runs on the union of the two crops, which gives the
-same value as on the whole image (pixels outside both silhouettes are in neither visibility
-mask). ADD, ADI, RE and TE, which BOP19 does not score, are not computed.
+estimate and each GT pose is rendered and turned into a distance image once (not once per
+pair), only inside the pixels its silhouette can cover, the test image's distance image is
+computed once, and VSD of a pair (all taus at once) runs on the union of the two crops, which
+gives the same value as on the whole image (pixels outside both silhouettes are in neither
+visibility mask). ADD, ADI, RE and TE, which BOP19 does not score, are not computed.
 """
 
 from __future__ import annotations
@@ -14,26 +15,33 @@ import numpy as np
 
 from binsim.eval import pose_error
 from binsim.eval.estimate_errors import EvalModel
+from binsim.eval.geometry import depth_to_distance
 from binsim.eval.params import MSPD_REFERENCE_WIDTH_PX, VSD_DELTA_M, VSD_TAUS
 
 
-def _crop_vsd(est, gt, depth_test_m, K, *, diameter_m, taus, delta_m) -> np.ndarray:
-    """VSD per tau of two (u0, v0, depth crop) renders on the union of their crops."""
+def _distance_crop(renderer, pose, K, width, height):
+    """(u0, v0, (h, w) float64 distance image in metres) of one render, computed once per pose."""
+    u0, v0, depth = renderer.depth_window(pose, K, width, height)
+    K_crop = np.array(K, dtype=np.float64)
+    K_crop[0, 2] -= u0
+    K_crop[1, 2] -= v0
+    return u0, v0, depth_to_distance(depth, K_crop)
+
+
+def _crop_vsd(est, gt, dist_test_m, *, diameter_m, taus, delta_m) -> np.ndarray:
+    """VSD per tau of two (u0, v0, distance crop) renders on the union of their crops."""
     boxes = [(u0, v0, u0 + d.shape[1], v0 + d.shape[0]) for u0, v0, d in (est, gt) if d.size]
     if not boxes:
         return np.ones(len(taus))
     u0, v0 = min(b[0] for b in boxes), min(b[1] for b in boxes)
     u1, v1 = max(b[2] for b in boxes), max(b[3] for b in boxes)
     union = []
-    for cu, cv, depth in (est, gt):
-        canvas = np.zeros((v1 - v0, u1 - u0), dtype=np.float32)
-        canvas[cv - v0 : cv - v0 + depth.shape[0], cu - u0 : cu - u0 + depth.shape[1]] = depth
+    for cu, cv, dist in (est, gt):
+        canvas = np.zeros((v1 - v0, u1 - u0))
+        canvas[cv - v0 : cv - v0 + dist.shape[0], cu - u0 : cu - u0 + dist.shape[1]] = dist
         union.append(canvas)
-    K_crop = np.array(K, dtype=np.float64)
-    K_crop[0, 2] -= u0
-    K_crop[1, 2] -= v0
-    return pose_error.vsd(
-        union[0], union[1], depth_test_m[v0:v1, u0:u1], K_crop, diameter_m=diameter_m, taus=taus, delta_m=delta_m
+    return pose_error.vsd_from_distances(
+        union[0], union[1], dist_test_m[v0:v1, u0:u1], diameter_m=diameter_m, taus=taus, delta_m=delta_m
     )
 
 
@@ -83,8 +91,9 @@ def image_error_matrices(
     out = {"mssd": mssd, "mspd": mspd}
     if renderer is None:
         return out
-    depth_test = np.asarray(depth_test_m)
-    height, width = depth_test.shape
+    height, width = np.shape(depth_test_m)
+    dist_test = depth_to_distance(depth_test_m, K)
+    taus = np.asarray(taus, dtype=np.float64)
     vsd = np.ones((*shape, len(taus)))
     renders_est: dict[int, tuple] = {}
     renders_gt: dict[int, tuple] = {}
@@ -93,9 +102,10 @@ def image_error_matrices(
             if not pose_error.projected_spheres_overlap(pose_est, pose_gt, model.diameter_m):
                 continue
             if e not in renders_est:
-                renders_est[e] = renderer.depth_window(pose_est, K, width, height)
+                renders_est[e] = _distance_crop(renderer, pose_est, K, width, height)
             if g not in renders_gt:
-                renders_gt[g] = renderer.depth_window(pose_gt, K, width, height)
-            vsd[e, g] = _crop_vsd(renders_est[e], renders_gt[g], depth_test, K, diameter_m=model.diameter_m, taus=taus, delta_m=delta_m)
+                renders_gt[g] = _distance_crop(renderer, pose_gt, K, width, height)
+            vsd[e, g] = _crop_vsd(renders_est[e], renders_gt[g], dist_test, diameter_m=model.diameter_m, taus=taus,
+                                  delta_m=delta_m)
     out["vsd"] = vsd
     return out

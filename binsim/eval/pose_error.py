@@ -111,18 +111,26 @@ def vsd(
     K = as_intrinsics(K)
     diameter_m = as_positive(diameter_m, "diameter_m")
     taus = as_array(taus, "taus", (None,))
-    dist_test = depth_to_distance(depth_test, K)
-    dist_gt = depth_to_distance(depth_gt, K)
-    dist_est = depth_to_distance(depth_est, K)
+    return vsd_from_distances(
+        depth_to_distance(depth_est, K), depth_to_distance(depth_gt, K), depth_to_distance(depth_test, K),
+        diameter_m=diameter_m, taus=taus, delta_m=delta_m, visib_mode=visib_mode,
+    )
 
-    visib_gt = visible_mask(dist_test, dist_gt, delta_m, visib_mode)
-    visib_est = visible_mask(dist_test, dist_est, delta_m, visib_mode) | (visib_gt & (dist_est > 0))
+
+def vsd_from_distances(dist_est_m, dist_gt_m, dist_test_m, *, diameter_m, taus, delta_m, visib_mode="bop19"):
+    """:func:`vsd` on distance images (camera centre to surface, metres, 0 = none), unchecked.
+
+    For callers that share distance images between pairs (:mod:`binsim.eval.image_errors`);
+    ``taus`` a (T,) float64 array. Returns (T,) float64.
+    """
+    visib_gt = visible_mask(dist_test_m, dist_gt_m, delta_m, visib_mode)
+    visib_est = visible_mask(dist_test_m, dist_est_m, delta_m, visib_mode) | (visib_gt & (dist_est_m > 0))
     inter = visib_gt & visib_est
     union_count = np.count_nonzero(visib_gt | visib_est)
     if union_count == 0:
         return np.ones(len(taus))
     complement_count = union_count - np.count_nonzero(inter)
-    dists = np.abs(dist_gt[inter] - dist_est[inter]) / diameter_m
+    dists = np.abs(dist_gt_m[inter] - dist_est_m[inter]) / diameter_m
     costs = np.count_nonzero(dists[None, :] >= taus[:, None], axis=1)
     return (costs + complement_count) / float(union_count)
 
