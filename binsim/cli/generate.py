@@ -19,6 +19,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     scale_out.add_arguments(gen)
     gen.add_argument("--renderer", choices=sorted(BACKENDS), default="mujoco")
     gen.add_argument("--ideal-depth-exr", action="store_true", help="also write noise-free depth as EXR")
+    gen.add_argument("--bop-sensor", default=None, metavar="SENSOR",
+                     help="write BOP's sensor-suffixed layout (e.g. xyz: gray_xyz/, depth_xyz/, scene_gt_xyz.json, "
+                          "camera_xyz.json as XYZ-IBD); read it back with --sensor SENSOR")
     gen.set_defaults(run=run_generate)
 
     prev = sub.add_parser("preview", help="contact sheet of one scene: image, depth, masks, GT axes")
@@ -50,7 +53,7 @@ def run_generate(args: argparse.Namespace) -> int:
     if changes:
         scenario = scenario.with_overrides(**changes)
     check_scene_memory(scenario, workers=args.workers)
-    options = GenerateOptions(renderer=args.renderer, write_ideal_exr=args.ideal_depth_exr)
+    options = GenerateOptions(renderer=args.renderer, write_ideal_exr=args.ideal_depth_exr, bop_sensor=args.bop_sensor)
     with scale_out.opened_executor(args) as executor:
         check_workers_see(executor, check_writable_folder(args.out).resolve(), write=True)
         with progress_bar(args.scenes, f"generate {scenario.name}") as bar:

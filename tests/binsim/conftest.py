@@ -48,15 +48,28 @@ def can_asset(collision_cache):
 
 
 @pytest.fixture(scope="session")
-def dataset_factory(tmp_path_factory):
-    """``make(name, scenes, **scenario overrides)``: a generated tiny dataset in a fresh folder,
-    with the user cache pointed at a per-worker temporary folder."""
-    from binsim.generate import generate_dataset
+def check_dataset():
+    """:func:`bop_format_checker.check_dataset` (this folder is not on sys.path under --import-mode=importlib)."""
+    import importlib.util
+    from pathlib import Path
 
-    def make(name: str, scenes: int, **overrides):
-        os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
+    spec = importlib.util.spec_from_file_location("tests_binsim_bop_format_checker", Path(__file__).with_name("bop_format_checker.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.check_dataset
+
+
+@pytest.fixture(scope="session")
+def generated_dataset(tmp_path_factory):
+    """Factory ``generated_dataset(name, scenario, scenes, **generate_options) -> Path``: a fresh dataset
+    folder, with the user cache pointed at a per-worker temporary folder."""
+    from binsim.generate import GenerateOptions, generate_dataset
+
+    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
+
+    def make(name, scenario, scenes, **options):
         root = tmp_path_factory.mktemp(name)
-        generate_dataset(tiny_scenario(**overrides), root, scenes=scenes)
+        generate_dataset(scenario, root, scenes=scenes, options=GenerateOptions(**options))
         return root
 
     return make

@@ -102,8 +102,8 @@ def test_a_bad_sweep_file_fails_with_one_line(tmp_path, capsys, text, expected):
 
 
 @pytest.fixture(scope="module")
-def dataset(dataset_factory):
-    return dataset_factory("bad-inputs-ds", 1, instances=[3, 3])
+def dataset(generated_dataset, tiny_scenario):
+    return generated_dataset("bad-inputs-ds", tiny_scenario(instances=[3, 3]), 1)
 
 
 def _edit_json(relative: str, change):

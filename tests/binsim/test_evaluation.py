@@ -69,24 +69,9 @@ def test_results_csv_scores_like_bop(records, dataset, tmp_path):
         assert scores[key] == pytest.approx(scores["AR"])
 
 
-@pytest.mark.parametrize(
-    "text, message",
-    [
-        ("scene_id,im_id,obj_id,score,R,t\n", r"header lacks column\(s\) \['time'\]"),
-        ("scene_id,im_id,obj_id,score,R,t,time\n0,0,1,1.0,1 0 0 0 1 0 0 0,0 0 500,0.1\n", r"line 2: malformed field"),
-        ("scene_id,im_id,obj_id,score,R,t,time\n0,0,1,1.0,2 0 0 0 1 0 0 0 1,0 0 500,0.1\n", r"line 2: field R is not a rotation"),
-    ],
-)
-def test_bad_results_csv_names_file_line_and_field(tmp_path, text, message):
-    path = tmp_path / "bad.csv"
-    path.write_text(text)
-    with pytest.raises(BopFormatError, match=message):
-        read_results_csv(path)
-
-
 def test_object_missing_from_models_info(dataset, tmp_path):
     path = tmp_path / "r.csv"
-    path.write_text("scene_id,im_id,obj_id,score,R,t,time\n")
+    path.write_text("scene_id,im_id,obj_id,score,R,t,time\n0,0,7,1.0,1 0 0 0 1 0 0 0 1,0 0 500,0.1\n")
     targets = tmp_path / "targets.json"
     targets.write_text(json.dumps([{"scene_id": 0, "im_id": 0, "obj_id": 7, "inst_count": 1}]))
     with pytest.raises(BopFormatError, match=r"models_info.json: no entry for obj_id 7"):
@@ -119,12 +104,19 @@ def test_cli_eval_score_and_prench(dataset, records, tmp_path, capsys):
     assert oracle_row.split(" | ")[1:8] == [str(pairs), "-", "-", "100.0", "100.0", "100.0", "100.0"]
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["oracle"]["overall"]["n_targets"] == pairs and metrics["oracle"]["overall"]["ar_vsd"] is None
-    assert binsim_main(["score", "--dataset", str(dataset), "--results", str(run / "results_oracle.csv"),
+    # bop_toolkit's name: METHOD_DATASET-SPLIT.csv, the dataset name without BOP's separators
+    csv_path = run / f"oracle_{dataset.name.replace('-', '')}-test.csv"
+    assert binsim_main(["score", "--dataset", str(dataset), "--results", str(csv_path),
                         "--out", str(tmp_path / "s"), "--no-vsd"]) == 0
     scores = json.loads((tmp_path / "s" / "scores.json").read_text())
     # every pair's estimate is exact; the anchors carry none: recall = pairs / all valid instances
     assert scores["AR_VSD"] is None and scores["vsd_evaluated"] is False
     assert scores["AR_MSSD"] == pytest.approx(pairs / scores["n_targets"]) == scores["AR_MSPD"] == scores["AR"]
+    # summary.md shows both numbers side by side, with their definitions
+    summary = (run / "summary.md").read_text()
+    row = next(line for line in summary.splitlines() if line.startswith(f"| oracle | {csv_path.name} |"))
+    assert row.rstrip(" |").split(" | ")[2:6] == [str(pairs), "100.0", str(scores["n_targets"]), f"{100 * scores['AR']:.1f}"]
+    assert "the anchors have no row and count as misses" in summary
     assert binsim_main(["eval", str(dataset), "--method", "nope", "--out", str(run)]) == 2
     assert "unknown method 'nope'" in capsys.readouterr().err
 

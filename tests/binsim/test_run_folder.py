@@ -34,8 +34,8 @@ sys.exit(main(sys.argv[1:]))
 
 
 @pytest.fixture(scope="module")
-def dataset(dataset_factory):
-    return dataset_factory("run-folder-ds", 4, instances=[3, 3])
+def dataset(generated_dataset, tiny_scenario):
+    return generated_dataset("run-folder-ds", tiny_scenario(instances=[3, 3]), 4)
 
 
 def _batches_so_far(path):
@@ -62,13 +62,13 @@ def test_a_rerun_with_other_options_is_refused_and_force_starts_fresh(dataset, t
     assert json.loads((tmp_path / FINGERPRINT_FILE).read_text())["vsd"] is True
 
 
-def test_a_new_method_joins_the_run_and_another_dataset_is_refused(dataset, tmp_path, dataset_factory):
+def test_a_new_method_joins_the_run_and_another_dataset_is_refused(dataset, tmp_path, generated_dataset, tiny_scenario):
     options = EvalOptions(vsd=False)
     evaluate_dataset(dataset, ["identity"], tmp_path, scenes=[0], options=options)
     both = evaluate_dataset(dataset, ["identity", "oracle"], tmp_path, scenes=[0], options=options)
     assert {r.method for r in both} == {"identity", "oracle"}
     assert set(json.loads((tmp_path / FINGERPRINT_FILE).read_text())["methods"]) == {"identity", "oracle"}
-    other = dataset_factory("other-ds", 1, instances=[3, 3], seed=5)
+    other = generated_dataset("other-ds", tiny_scenario(instances=[3, 3], seed=5), 1)
     with pytest.raises(RunMismatchError, match=r"dataset\.name: .*dataset\.scenario_fingerprint"):
         evaluate_dataset(other, ["identity"], tmp_path, scenes=[0], options=options)
 
