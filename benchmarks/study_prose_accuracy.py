@@ -95,6 +95,8 @@ VARIANTS = {
     "prev-default-view10mm-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "verification": "view",
                                      "verification_tolerance": 0.01},
     "default-view10mm-coarse": {"sync": False, "verification_tolerance": 0.01},
+    "default-modalities-coarse": {"sync": False, "hypothesis_sources": "modalities"},
+    "default-modalities": {"hypothesis_sources": "modalities"},
     **{f"default-view{tol}mm-margin{margin}-conf5-coarse": {
         "sync": False, "ransac_confidence": 0.99999, "verification_tolerance": tol / 1000,
         "verification_margin": margin / 100}

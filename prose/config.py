@@ -15,6 +15,7 @@ GEOMETRY_DESCRIPTORS = ("fpfh", "onnx")
 RANSAC_BACKENDS = ("numpy", "open3d")
 REGISTRATIONS = ("ransac", "consistent")
 VERIFICATIONS = ("inliers", "view")
+HYPOTHESIS_SOURCES = ("input", "modalities")
 
 #: The fields that :meth:`prose.pipeline.ProseEstimator.frame_features` reads: two configs
 #: equal on them give the same features, so matching and registration options can be
@@ -173,6 +174,9 @@ class ProseConfig:
     verification_margin : float
         Agreement scores within this of the best are equal; the most inliers decides among
         them (poses related by a symmetry of the shape explain the depth alike).
+    hypothesis_sources : {"input", "modalities"}
+        With view verification, where hypotheses come from: RANSAC on the registration input
+        only, or also on each single modality's matches (fused mode), all verified together.
     icp : bool
         Refine each pose with point-to-point ICP on the full clouds (off = paper).
     icp_max_distance : float
@@ -232,6 +236,7 @@ class ProseConfig:
     verification_hypotheses: int = 32
     verification_tolerance: float = 0.005
     verification_margin: float = 0.0
+    hypothesis_sources: str = "input"
     icp: bool = False
     icp_max_distance: float = 0.005
     icp_iterations: int = 30
@@ -304,6 +309,7 @@ class ProseConfig:
         check_int(p + "verification_hypotheses", self.verification_hypotheses, minimum=1)
         check_positive(p + "verification_tolerance", self.verification_tolerance)
         check_positive(p + "verification_margin", self.verification_margin, allow_zero=True)
+        check_choice(p + "hypothesis_sources", self.hypothesis_sources, HYPOTHESIS_SOURCES)
         if self.verification == "view" and (self.registration, self.ransac_backend) != ("ransac", "numpy"):
             raise ValueError(
                 f"{p}verification='view' needs registration='ransac' with ransac_backend='numpy'; got "

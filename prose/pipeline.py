@@ -315,7 +315,10 @@ def relative_poses(
                 pair_agreement, source_points=samples[anchor], target_points=samples[j], source=anchor, target=j,
                 view=view, tolerance_m=config.verification_tolerance,
             )
-        result = _register(samples[anchor][corr.source], samples[j][corr.target], j, config, verify)
+        extra = ()
+        if verify is not None and config.hypothesis_sources == "modalities":
+            extra = [(samples[anchor][m.source], samples[j][m.target]) for m in modality_matches[j].values()]
+        result = _register(samples[anchor][corr.source], samples[j][corr.target], j, config, verify, extra)
         T = result.T
         if config.icp:
             T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance, max_iterations=config.icp_iterations)
@@ -355,11 +358,14 @@ def _check_solver_inputs(samples, features, anchor) -> None:
             raise ValueError(f"features[{i}] must have shape ({pts.shape[0]}, F); got {feats.shape}")
 
 
-def _register(src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConfig, verify=None) -> RansacResult:
+def _register(
+    src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConfig, verify=None, extra_sources=()
+) -> RansacResult:
     """The configured registration; the numpy RANSAC is seeded per (seed, instance).
 
     ``verify`` (hypotheses (b, 4, 4) -> scores (b,)) picks the pose among RANSAC's result
-    and its pool of distinct hypotheses (ties: the RANSAC result).
+    and its pool of distinct hypotheses (ties: the RANSAC result), with those of
+    ``extra_sources`` (:func:`prose.verification.verified_ransac`).
     """
     if config.registration == "consistent":
         return consistent_registration(
@@ -379,8 +385,8 @@ def _register(src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConf
     if verify is None:
         return ransac(src, dst, rng=rng, **options)
     return verified_ransac(
-        src, dst, verify, hypotheses=config.verification_hypotheses, margin=config.verification_margin, rng=rng,
-        **options,
+        src, dst, verify, hypotheses=config.verification_hypotheses, margin=config.verification_margin,
+        extra_sources=extra_sources, rng=rng, **options,
     )
 
 

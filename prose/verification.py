@@ -11,7 +11,7 @@ space). The same holds from j back to the anchor under the inverse pose.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -130,6 +130,7 @@ def verified_ransac(
     hypotheses: int = 32,
     margin: float = 0.0,
     threshold: float = 0.005,
+    extra_sources: Sequence[tuple[np.ndarray, np.ndarray]] = (),
     rng: np.random.Generator,
     **ransac_options,
 ) -> RansacResult:
@@ -138,26 +139,31 @@ def verified_ransac(
     :func:`prose.registration.ransac` runs as usual and fills a
     :class:`~prose.registration.HypothesisPool` of ``hypotheses`` poses; the pose is the one
     of the pool's poses with at least :data:`MIN_SUPPORT_RATIO` of RANSAC's inliers (and
-    RANSAC's own result) that ``verify`` scores highest (up to ``margin``; ties go to
-    the most inliers), e.g.
-    :func:`pair_agreement` with the frame. The support floor keeps poses from three chance
-    matches out: verification picks among what the correspondences support.
+    RANSAC's own result) that ``verify`` scores highest, e.g. :func:`pair_agreement` with the
+    frame. The support floor keeps poses from three chance matches out: verification picks
+    among what the correspondences support. With ``extra_sources`` (e.g. each modality's own
+    matches), RANSAC also runs on each of them and their hypotheses join the candidates: a
+    pose that one modality's matches find but the joined set hides can still be chosen.
 
     Parameters
     ----------
     src, dst : (m, 3) float64
-        Correspondences, metres.
+        Correspondences, metres (what the returned inliers refer to).
     verify : callable
         Hypotheses (b, 4, 4) -> scores (b,), higher = better.
     hypotheses : int, optional
-        Pool size.
+        Pool size (per source).
     margin : float, optional
-        Scores within ``margin`` of the best count as equal, and among them the pose with
-        the most inliers wins: the frame cannot tell poses related by a symmetry of the
-        shape apart (a box turned over explains the depth as well), the features can.
+        Scores within ``margin`` of the best count as equal, and among them the earliest
+        candidate wins: RANSAC's result on ``src``/``dst``, then its pool by support, then the
+        extra sources' in their order. The frame cannot tell poses related by a symmetry of
+        the shape apart (a box turned over explains the depth as well); the support can.
     threshold : float, optional
         Inlier distance, metres.
+    extra_sources : sequence of ((k, 3), (k, 3)) float64 pairs, optional
+        Further correspondence sets to draw hypotheses from.
     rng : numpy.random.Generator
+        Used by every RANSAC run in turn.
     **ransac_options
         Passed to :func:`prose.registration.ransac` (max_iterations, confidence, batch_size,
         local_refits).
@@ -165,15 +171,18 @@ def verified_ransac(
     Returns
     -------
     RansacResult
-        The chosen pose (refitted on its inliers as RANSAC's is), its inliers at
-        ``threshold`` and RANSAC's iteration count.
+        The chosen pose (refitted on its inliers among ``src``/``dst``, as RANSAC's is), those
+        inliers at ``threshold`` and the iterations of all RANSAC runs.
     """
-    pool = HypothesisPool(hypotheses, src.mean(axis=0), 2.0 * threshold)
-    result = ransac(src, dst, threshold=threshold, pool=pool, rng=rng, **ransac_options)
-    poses, counts = pool.poses()
-    supported = poses[counts >= MIN_SUPPORT_RATIO * result.n_inliers]
-    candidates = np.concatenate([result.T[None], supported])  # most inliers first
+    candidates, iterations = [], 0
+    for source, target in [(src, dst), *(s for s in extra_sources if len(s[0]) >= 3)]:
+        pool = HypothesisPool(hypotheses, source.mean(axis=0), 2.0 * threshold)
+        result = ransac(source, target, threshold=threshold, pool=pool, rng=rng, **ransac_options)
+        poses, counts = pool.poses()
+        candidates += [result.T[None], poses[counts >= MIN_SUPPORT_RATIO * result.n_inliers]]
+        iterations += result.iterations
+    candidates = np.concatenate(candidates)
     scores = verify(candidates)
     chosen = int(np.flatnonzero(scores >= scores.max() - margin)[0])
     T, inliers = refit_on_inliers(candidates[chosen], src, dst, threshold)
-    return RansacResult(T=T, inliers=inliers, iterations=result.iterations)
+    return RansacResult(T=T, inliers=inliers, iterations=iterations)

@@ -189,6 +189,7 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(fpfh_voxel=-0.01), "ProseConfig.fpfh_voxel must be a finite number >= 0; got -0.01"),
         (dict(ransac_local_refits=-1), "ProseConfig.ransac_local_refits must be an integer >= 0; got -1"),
         (dict(verification="depth"), "ProseConfig.verification must be one of"),
+        (dict(hypothesis_sources="all"), "ProseConfig.hypothesis_sources must be one of"),
         (dict(verification="view", registration="consistent"), "verification='view' needs registration='ransac'"),
     ],
 )
@@ -218,6 +219,7 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     dict(sync_readout="top", registration="consistent", verification="inliers"),
     dict(fusion="paper", sync_readout="threshold"),
     dict(sync=False, ransac_local_refits=3, verification="view"),
+    dict(sync=False, hypothesis_sources="modalities"),
 ])
 def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
     _, obs = _scene(synth, n=3, seed=1)

@@ -115,3 +115,23 @@ def test_margin_lets_the_inliers_choose_among_poses_the_frame_explains_alike(two
     by_inliers = verified_ransac(src, dst, verify, margin=2.0, rng=np.random.default_rng(1))
     assert _offset_m(by_frame.T, T_flip, a) < 0.005 and 35 <= by_frame.n_inliers <= 50
     assert _offset_m(by_inliers.T, T_true, a) < 0.005 and by_inliers.n_inliers >= 65
+
+
+def test_extra_sources_offer_a_pose_the_joined_matches_hide(two_boxes):
+    view, (a, b), T_true, poses = two_boxes
+    T_wrong = _turned(T_true, poses[0], a)
+    rng = np.random.default_rng(3)
+    src = a[rng.permutation(len(a))[:300]]
+    noise = rng.normal(scale=0.0005, size=(300, 3))
+    joined = np.concatenate([  # 3 % right: RANSAC on these alone does not find the pose
+        _apply(T_true, src[:9]), _apply(T_wrong, src[9:99]), b[rng.integers(0, len(b), size=201)],
+    ]) + noise
+    modality = np.concatenate([_apply(T_true, src[:60]), b[rng.integers(0, len(b), size=40)]]) + noise[:100]
+
+    def verify(T):
+        return pair_agreement(T, a, b, 0, 1, view, tolerance_m=0.004)
+
+    alone = verified_ransac(src, joined, verify, rng=np.random.default_rng(1))
+    helped = verified_ransac(src, joined, verify, extra_sources=[(src[:100], modality)], rng=np.random.default_rng(1))
+    assert _offset_m(alone.T, T_true, a) > 0.02
+    assert _offset_m(helped.T, T_true, a) < 0.005 and helped.iterations > alone.iterations
