@@ -80,7 +80,6 @@ def test_fpfh_radii_are_the_nominal_ones_at_any_density():
     # The same surface sampled at two densities must get (nearly) the same descriptors when the
     # voxel grid sets the density; with tight neighbour caps and no grid the dense cloud's
     # effective radius shrinks and its descriptors drift away.
-    rng = np.random.default_rng(0)
     sparse, dense = _bumpy_patch(n=3000, seed=1), _bumpy_patch(n=30000, seed=2)
     size = object_size([dense])
     probe = sparse[::50]
