@@ -32,11 +32,30 @@ def camera_json_bytes(K: np.ndarray, depth_scale_mm: float, width: int, height: 
 
 
 def write_models_eval(models_dir: Path, eval_dir: Path) -> None:
-    """``models_eval/`` atomically: the PLYs and ``models_info.json`` of ``models/`` (textures and sidecars left out)."""
+    """``models_eval/`` atomically: the PLYs and ``models_info.json`` of ``models/``, with the
+    texture images the PLYs name (bop_toolkit's renderer opens a PLY's ``TextureFile``
+    beside it and fails without it); other sidecars are left out."""
+    models_dir = Path(models_dir)
     with staged_folder(Path(eval_dir)) as staging:
-        for path in sorted(Path(models_dir).glob("obj_*.ply")):
+        for path in sorted(models_dir.glob("obj_*.ply")):
             shutil.copyfile(path, staging / path.name)
-        shutil.copyfile(Path(models_dir) / "models_info.json", staging / "models_info.json")
+            for texture in ply_texture_files(path):
+                shutil.copyfile(models_dir / texture, staging / texture)
+        shutil.copyfile(models_dir / "models_info.json", staging / "models_info.json")
+
+
+def ply_texture_files(path: Path) -> list[str]:
+    """File names a PLY header names in ``comment TextureFile NAME`` lines (beside the PLY)."""
+    names = []
+    with open(path, "rb") as ply:
+        for raw in ply:
+            line = raw.decode("ascii", errors="replace").strip()
+            if line == "end_header":
+                break
+            parts = line.split()
+            if len(parts) >= 3 and parts[:2] == ["comment", "TextureFile"]:
+                names.append(parts[2])
+    return names
 
 
 def image_targets(

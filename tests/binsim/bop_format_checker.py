@@ -71,6 +71,9 @@ def _check_models(folder: Path, problems: list[str]) -> set[int]:
         for prop in ("x", "y", "z", "nx", "ny", "nz"):
             if not re.search(rf"property \w+ {prop}\n", header):
                 problems.append(f"{ply}: no vertex property {prop} (models include normals)")
+        for texture in re.findall(r"comment TextureFile (\S+)", header):
+            if not (folder / texture).is_file():
+                problems.append(f"{ply}: names texture {texture}, which is not beside it")
     return ids
 
 

@@ -66,3 +66,18 @@ def test_the_checker_finds_damage(classic, tmp_path, damage, problem, check_data
 
 def _edit(path, change):
     path.write_text(json.dumps(change(json.loads(path.read_text()))))
+
+
+def test_models_eval_carries_the_textures_its_plys_name(tmp_path):
+    from binsim.bop.dataset_files import write_models_eval
+
+    models = tmp_path / "models"
+    models.mkdir()
+    header = "ply\nformat ascii 1.0\ncomment TextureFile obj_000001.png\nelement vertex 0\nend_header\n"
+    (models / "obj_000001.ply").write_text(header)
+    (models / "obj_000001.png").write_bytes(b"png bytes")
+    (models / "models_info.json").write_text("{}")
+    write_models_eval(models, tmp_path / "models_eval")
+    assert (tmp_path / "models_eval" / "obj_000001.png").read_bytes() == b"png bytes"
+    assert sorted(p.name for p in (tmp_path / "models_eval").iterdir()) == [
+        "models_info.json", "obj_000001.ply", "obj_000001.png"]
