@@ -42,15 +42,11 @@ def make_executor(workers: int, scheduler: str | None = None) -> Executor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=exit_with_parent)
 
 
-def executor_slots(executor: Executor, workers: int) -> int:
-    """Calls that run at once on ``executor``: a Dask cluster's worker threads, else ``workers``."""
-    return getattr(executor, "slots", workers)
-
-
 def submission_window(executor: Executor, workers: int) -> int:
-    """Calls to keep submitted at once: twice the slots, or 1 in-process (each result recorded
-    before the next call runs, so that a kill loses only the call in flight)."""
-    slots = executor_slots(executor, workers)
+    """Calls to keep submitted at once: twice the calls ``executor`` runs at once (a Dask
+    cluster's worker threads, else ``workers``), or 1 in-process (each result recorded before
+    the next call runs, so that a kill loses only the call in flight)."""
+    slots = getattr(executor, "slots", workers)
     return 2 * slots if slots > 1 else 1
 
 

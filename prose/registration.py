@@ -198,7 +198,7 @@ def ransac(
         if local_refits:
             polish = np.sort(np.argsort(-scores, kind="stable")[:local_refits])
             R[polish], t[polish], scores[polish] = local_optimisation(
-                R[polish], t[polish], point_terms, src_c, dst_c, threshold
+                R[polish], t[polish], scores[polish], point_terms, src_c, dst_c, threshold
             )
         if pool is not None:
             offered = np.argsort(-scores, kind="stable")[:POOL_OFFERS_PER_BATCH]
@@ -245,6 +245,7 @@ class HypothesisPool:
         self.separation_m = separation_m
         self.min_cos = np.cos(np.radians(separation_deg))
         self._T = np.zeros((0, 4, 4))
+        self._moved = np.zeros((0, 3))  # where each kept pose moves the centre
         self._counts = np.zeros(0, dtype=np.int64)
 
     def offer(self, T: np.ndarray, inliers: np.ndarray) -> None:
@@ -257,22 +258,22 @@ class HypothesisPool:
 
     def _offer_one(self, T: np.ndarray, count: int) -> None:
         moved = T[:3, :3] @ self.centre + T[:3, 3]
-        kept_moved = self._T[:, :3, :3] @ self.centre + self._T[:, :3, 3]
         cos = (np.einsum("hij,ij->h", self._T[:, :3, :3], T[:3, :3]) - 1.0) / 2.0
-        same = np.flatnonzero((np.linalg.norm(kept_moved - moved, axis=1) < self.separation_m) & (cos > self.min_cos))
+        same = np.flatnonzero((np.linalg.norm(self._moved - moved, axis=1) < self.separation_m) & (cos > self.min_cos))
         if same.size:
             k = int(same[0])
             if count > self._counts[k]:
-                self._T[k], self._counts[k] = T, count
+                self._T[k], self._moved[k], self._counts[k] = T, moved, count
                 self._sort()
             return
         self._T = np.concatenate([self._T, T[None]])
+        self._moved = np.concatenate([self._moved, moved[None]])
         self._counts = np.append(self._counts, count)
         self._sort()
 
     def _sort(self) -> None:
         order = np.argsort(-self._counts, kind="stable")[: self.size]
-        self._T, self._counts = self._T[order], self._counts[order]
+        self._T, self._moved, self._counts = self._T[order], self._moved[order], self._counts[order]
 
     def poses(self) -> tuple[np.ndarray, np.ndarray]:
         """The kept poses, most inliers first: (h, 4, 4) float64, and their inlier counts (h,) int64."""
@@ -284,7 +285,13 @@ LOCAL_REFIT_SCHEDULE = (3.0, 2.0, 1.5, 1.0, 1.0)
 
 
 def local_optimisation(
-    R: np.ndarray, t: np.ndarray, point_terms: np.ndarray, src: np.ndarray, dst: np.ndarray, threshold: float
+    R: np.ndarray,
+    t: np.ndarray,
+    counts: np.ndarray,
+    point_terms: np.ndarray,
+    src: np.ndarray,
+    dst: np.ndarray,
+    threshold: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Iterated least-squares refits of hypotheses on their inliers (LO-RANSAC's inner step).
 
@@ -298,6 +305,8 @@ def local_optimisation(
     R : (b, 3, 3) float64
     t : (b, 3) float64
         Hypotheses in the coordinates of ``src`` / ``dst``.
+    counts : (b,) int64
+        Their inliers at ``threshold``.
     point_terms : (m, 17) float64
         :func:`_point_terms` of ``src`` and ``dst``.
     src, dst : (m, 3) float64
@@ -312,13 +321,11 @@ def local_optimisation(
     counts : (b,) int64
         Inliers at ``threshold`` of the returned poses.
     """
-    def counts_of(R_, t_):
-        return np.count_nonzero(_squared_residuals(point_terms, R_, t_) < threshold**2, axis=0)
-
-    best_R, best_t, best_counts = R.copy(), t.copy(), counts_of(R, t)
+    best_R, best_t, best_counts = R.copy(), t.copy(), np.array(counts, dtype=np.int64)
     cur_R, cur_t = R, t
+    squared = _squared_residuals(point_terms, cur_R, cur_t)  # (m, b)
     for k in LOCAL_REFIT_SCHEDULE:
-        band = (_squared_residuals(point_terms, cur_R, cur_t) < (k * threshold) ** 2).T.astype(np.float64)  # (b, m)
+        band = (squared < (k * threshold) ** 2).T.astype(np.float64)  # (b, m)
         usable = band.sum(axis=1) >= 3
         if not usable.any():
             break
@@ -327,7 +334,8 @@ def local_optimisation(
         dst_b = np.broadcast_to(dst, (int(usable.sum()), *dst.shape))
         new_R[usable], new_t[usable] = kabsch_batch(src_b, dst_b, band[usable])
         cur_R, cur_t = new_R, new_t
-        counts = counts_of(cur_R, cur_t)
+        squared = _squared_residuals(point_terms, cur_R, cur_t)
+        counts = np.count_nonzero(squared < threshold**2, axis=0)
         better = counts >= best_counts
         best_R[better], best_t[better], best_counts[better] = cur_R[better], cur_t[better], counts[better]
     return best_R, best_t, best_counts

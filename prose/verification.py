@@ -40,8 +40,8 @@ class FrameView:
     def from_masks(cls, depth_m: np.ndarray, K: np.ndarray, masks: np.ndarray) -> "FrameView":
         """Build from an (N, H, W) bool mask stack (the first mask wins where two overlap)."""
         labels = np.full(depth_m.shape, -1, dtype=np.int32)
-        covered = masks.any(axis=0)
-        labels[covered] = np.argmax(masks, axis=0)[covered]
+        for i in range(len(masks) - 1, -1, -1):  # last to first, so the first mask is written last
+            labels[masks[i]] = i
         return cls(depth_m=depth_m, K=K, labels=labels)
 
 

@@ -146,7 +146,8 @@ def evaluate_dataset(
     if progress and len(tasks) < len(wanted) * len(method_names):
         progress(len(wanted) * len(method_names) - len(tasks))
     try:
-        calls = [((s, m), evaluate_scene, (str(Path(dataset).resolve()), s, [m], options)) for s, m in tasks]
+        dataset_path = str(Path(dataset).resolve())
+        calls = [((s, m), evaluate_scene, (dataset_path, s, [m], options)) for s, m in tasks]
         window = submission_window(pool, workers)
         for (scene_id, method), records in ordered_results(pool, calls, window=window, progress=progress):
             append_batch(records_path, records, scene_id=scene_id, methods=[method])
