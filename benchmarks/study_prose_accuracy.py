@@ -97,6 +97,16 @@ VARIANTS = {
     "default-view10mm-coarse": {"sync": False, "verification_tolerance": 0.01},
     "default-modalities-coarse": {"sync": False, "hypothesis_sources": "modalities"},
     "default-modalities": {"hypothesis_sources": "modalities"},
+    **{f"default-feat{w}-coarse": {"sync": False, "verification_feature_weight": w} for w in (0.5, 1, 2, 4, 8)},
+    **{f"default-feat{w}": {"verification_feature_weight": w} for w in (0.5, 1, 2, 4, 8)},
+    "default-debias-coarse": {"sync": False, "appearance_debias": True},
+    "default-debias-rectplane-coarse": {"sync": False, "appearance_debias": True, "crop_rectification": "plane"},
+    "default-debias-top3-hyp128-coarse": {"sync": False, "appearance_debias": True, "match_candidates": 3,
+                                          "verification_hypotheses": 128},
+    "default-rectplane-coarse": {"sync": False, "crop_rectification": "plane"},
+    "default-rectsearch-coarse": {"sync": False, "crop_rectification": "search"},
+    **{f"default-top{k}-hyp{h}-coarse": {"sync": False, "match_candidates": k, "verification_hypotheses": h}
+       for k in (1, 2, 3, 5) for h in (32, 128)},
     **{f"default-view{tol}mm-margin{margin}-conf5-coarse": {
         "sync": False, "ransac_confidence": 0.99999, "verification_tolerance": tol / 1000,
         "verification_margin": margin / 100}

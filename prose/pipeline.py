@@ -19,9 +19,10 @@ import numpy as np
 
 from .config import ProseConfig
 from .consistency import consistent_registration
-from .features.appearance import ViTExtractor, best_rotation
+from .features.appearance import ViTExtractor, best_rotation, subtract_position_mean
 from .features.fuse import fuse_frame
 from .features.geometry import FpfhParams, OnnxPointDescriptor, fpfh, object_size
+from .features.rectify import face_on_view
 from .features.vit_model import default_vit
 from .lift import InstanceCloud, lift_instance
 from .matching import (
@@ -36,7 +37,13 @@ from .observation import Observation, choose_anchor
 from .registration import RansacResult, icp, ransac, ransac_open3d
 from .sampling import farthest_point_sampling
 from .sync import SyncResult, synchronise
-from .verification import FrameView, pair_agreement, verified_ransac
+from .verification import FrameView, pair_score, verified_ransac
+
+
+#: Face-on views (``crop_rectification``): the plane band, in object sizes, and the least
+#: share of an instance's points on its dominant plane for it to count as a face.
+PLANE_BAND_SIZES = 0.02
+MIN_FACE_SHARE = 0.25
 
 
 @dataclass(frozen=True)
@@ -312,8 +319,9 @@ def relative_poses(
         verify = None
         if config.verification == "view":
             verify = functools.partial(
-                pair_agreement, source_points=samples[anchor], target_points=samples[j], source=anchor, target=j,
-                view=view, tolerance_m=config.verification_tolerance,
+                pair_score, source_points=samples[anchor], target_points=samples[j], source=anchor, target=j,
+                view=view, tolerance_m=config.verification_tolerance, source_features=features[anchor],
+                target_features=features[j], feature_weight=config.verification_feature_weight,
             )
         extra = ()
         if verify is not None and config.hypothesis_sources == "modalities":
@@ -488,7 +496,7 @@ class ProseEstimator:
         t0 = time.perf_counter()
         appearance, angles = None, {i: 0.0 for i in ids}
         if c.features != "geometry":
-            appearance, angles = self._appearance(obs, ids, anchor, pixels)
+            appearance, angles = self._appearance(obs, clouds, anchor, pixels)
         timings["appearance"] = time.perf_counter() - t0
 
         t0 = time.perf_counter()
@@ -578,9 +586,9 @@ class ProseEstimator:
         return choose_anchor(obs.visible_pixels(), sorted(clouds))
 
     def _appearance(
-        self, obs: Observation, ids: list[int], anchor: int, pixels: Mapping[int, np.ndarray]
+        self, obs: Observation, clouds: Mapping[int, InstanceCloud], anchor: int, pixels: Mapping[int, np.ndarray]
     ) -> tuple[dict[int, np.ndarray], dict[int, float]]:
-        """ViT features at the sampled pixels, each non-anchor crop at its best in-plane rotation.
+        """ViT features at the sampled pixels, each non-anchor crop at its best-matching rotation (and view).
 
         Returns
         -------
@@ -589,15 +597,46 @@ class ProseEstimator:
             Chosen crop rotation per instance, radians (0 for the anchor).
         """
         c = self.config
+        ids = sorted(clouds)
         angles_rad = tuple(2.0 * np.pi * r / c.appearance_rotations for r in range(c.appearance_rotations))
         vit = self.appearance_model()
-        reference = vit(obs.image, [obs.masks[anchor]], [pixels[anchor]])[0][0]  # the anchor stays upright
+        views = self._face_on_views(obs, clouds) if c.crop_rectification != "none" else dict.fromkeys(ids)
         others = [i for i in ids if i != anchor]
-        crops = vit(obs.image, [obs.masks[i] for i in others], [pixels[i] for i in others], angles_rad)
-        rotated = dict(zip(others, crops))
-        best = {i: best_rotation(reference, rotated[i]) for i in others}
-        features = {i: reference if i == anchor else rotated[i][best[i]] for i in ids}
-        return features, {i: 0.0 if i == anchor else angles_rad[best[i]] for i in ids}
+        # Crop sets: the anchor upright (in its face-on view with "plane"); the other instances
+        # under every rotation, as in the image and/or face-on.
+        sets = [([anchor], (0.0,), [views[anchor] if c.crop_rectification == "plane" else None])]
+        if c.crop_rectification == "search":
+            faced = [i for i in others if views[i] is not None]
+            sets += [(others, angles_rad, [None] * len(others)), (faced, angles_rad, [views[i] for i in faced])]
+        else:
+            sets.append((others, angles_rad, [views[i] for i in others]))
+        grids, boxes = zip(*(vit.crop_grids(obs.image, [obs.masks[i] for i in m], angles, hs) for m, angles, hs in sets))
+        if c.appearance_debias:
+            grids = subtract_position_mean(grids)
+        candidates: dict[int, list[np.ndarray]] = {i: [] for i in ids}
+        for (members, angles, hs), g, boxes in zip(sets, grids, boxes):
+            for i, f in zip(members, vit.sample(g, boxes, [pixels[i] for i in members], angles, hs)):
+                candidates[i].append(f)
+        reference = candidates[anchor][0][0]
+        stacked = {i: np.concatenate(candidates[i]) for i in others}
+        best = {i: best_rotation(reference, stacked[i]) for i in others}
+        features = {i: reference if i == anchor else stacked[i][best[i]] for i in ids}
+        return features, {i: 0.0 if i == anchor else angles_rad[best[i] % len(angles_rad)] for i in ids}
+
+    def _face_on_views(self, obs: Observation, clouds: Mapping[int, InstanceCloud]) -> dict[int, np.ndarray | None]:
+        """Per instance, the homography to the view facing its dominant plane (None: keep the image)."""
+        c = self.config
+        size = object_size([cl.points for cl in clouds.values()])
+        views = {}
+        for i, cloud in clouds.items():
+            rows, cols = np.nonzero(obs.masks[i])
+            corners = np.array([[cols.min(), rows.min()], [cols.max(), rows.min()], [cols.min(), rows.max()],
+                                [cols.max(), rows.max()]], dtype=np.float64)
+            views[i] = face_on_view(
+                obs.K, cloud.points, corners, distance_m=PLANE_BAND_SIZES * size, min_inlier_share=MIN_FACE_SHARE,
+                max_turn_rad=np.deg2rad(c.rectification_max_turn_deg), rng=np.random.default_rng([c.seed, 2, i]),
+            )
+        return views
 
     def _geometry(self, clouds: Mapping[int, InstanceCloud]) -> dict[int, np.ndarray]:
         """Geometric descriptors of every point of every instance, (n_i, G) float32 each."""

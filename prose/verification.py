@@ -6,6 +6,12 @@ one. The frame itself offers a check that no feature enters: move the anchor's o
 points by the hypothesis into instance j; where the camera sees them, they must land on
 instance j's observed surface, and none may float in front of what the camera saw (free
 space). The same holds from j back to the anchor under the inverse pose.
+
+The depth cannot tell apart poses related by a symmetry of the shape (a box turned over, a
+cup turned about its axis); the features can, but not as nearest-neighbour votes:
+:func:`feature_agreement` scores a pose by how similar the features of *all* the points it
+makes coincide are, so the right pose wins on the whole co-visible surface even when few of
+its points were each other's nearest neighbours.
 """
 
 from __future__ import annotations
@@ -14,6 +20,7 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .registration import HypothesisPool, RansacResult, ransac, refit_on_inliers
 
@@ -116,6 +123,76 @@ def pair_agreement(
     return surface_agreement(T, source_points, target, view, tolerance_m) + surface_agreement(
         np.linalg.inv(T), target_points, source, view, tolerance_m
     )
+
+
+#: Radius within which a moved sample meets a target sample, in target sample spacings
+#: (median nearest-neighbour distance among the target's samples).
+MEETING_RADIUS_SPACINGS = 1.5
+
+
+def feature_agreement(
+    T: np.ndarray, source_points: np.ndarray, source_features: np.ndarray,
+    target_points: np.ndarray, target_features: np.ndarray,
+) -> np.ndarray:
+    """Mean feature similarity of the samples a hypothesis brings together.
+
+    Every source sample is moved by ``T``; where it lands within
+    :data:`MEETING_RADIUS_SPACINGS` sample spacings of a target sample, the two features'
+    dot product counts, elsewhere 0 (not co-visible under ``T``). With centred, unit
+    features a random pairing scores about 0.
+
+    Parameters
+    ----------
+    T : (b, 4, 4) float64
+        Hypotheses ``X_target ≈ T X_source``, metres.
+    source_points : (n, 3) float64
+    source_features : (n, F) float32
+        Unit features of the source samples.
+    target_points : (m, 3) float64, m >= 2
+    target_features : (m, F) float32
+
+    Returns
+    -------
+    (b,) float64
+        Sum of the met pairs' similarities / n, in [-1, 1].
+    """
+    tree = cKDTree(target_points)
+    spacing_m = float(np.median(tree.query(target_points, k=2)[0][:, 1]))
+    moved = np.einsum("bij,nj->bni", T[:, :3, :3], source_points) + T[:, None, :3, 3]
+    distance, nearest = tree.query(moved.reshape(-1, 3), distance_upper_bound=MEETING_RADIUS_SPACINGS * spacing_m)
+    met = np.isfinite(distance)
+    n = source_points.shape[0]
+    similarity = np.zeros(distance.shape)
+    similarity[met] = np.einsum(
+        "kf,kf->k", source_features[np.flatnonzero(met) % n].astype(np.float64), target_features[nearest[met]]
+    )
+    return similarity.reshape(len(T), n).sum(axis=1) / max(n, 1)
+
+
+def pair_score(
+    T: np.ndarray, source_points: np.ndarray, target_points: np.ndarray, source: int, target: int,
+    view: FrameView, tolerance_m: float, source_features: np.ndarray | None = None,
+    target_features: np.ndarray | None = None, feature_weight: float = 0.0,
+) -> np.ndarray:
+    """:func:`pair_agreement` plus ``feature_weight`` x :func:`feature_agreement` of both directions.
+
+    Parameters as :func:`pair_agreement`; ``source_features`` (n, F) and ``target_features``
+    (m, F) are needed when ``feature_weight > 0``.
+
+    Returns
+    -------
+    (b,) float64
+        Higher = better explained, in [-2 (1 + feature_weight), 2 (1 + feature_weight)].
+    """
+    score = pair_agreement(T, source_points, target_points, source, target, view, tolerance_m)
+    if feature_weight > 0:
+        if source_features is None or target_features is None:
+            raise ValueError("source_features and target_features must be given when feature_weight > 0")
+        score = score + feature_weight * (
+            feature_agreement(T, source_points, source_features, target_points, target_features)
+            + feature_agreement(np.linalg.inv(T), target_points, target_features, source_points, source_features)
+        )
+    return score
 
 
 #: Inliers a pooled hypothesis needs, as a share of RANSAC's best, to be verified.

@@ -189,6 +189,10 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(fpfh_voxel=-0.01), "ProseConfig.fpfh_voxel must be a finite number >= 0; got -0.01"),
         (dict(ransac_local_refits=-1), "ProseConfig.ransac_local_refits must be an integer >= 0; got -1"),
         (dict(verification="depth"), "ProseConfig.verification must be one of"),
+        (dict(crop_rectification="homography"), "ProseConfig.crop_rectification must be one of"),
+        (dict(rectification_max_turn_deg=90), "rectification_max_turn_deg must be below 90"),
+        (dict(appearance_debias=1), "appearance_debias must be True or False"),
+        (dict(verification_feature_weight=-1.0), "verification_feature_weight"),
         (dict(hypothesis_sources="all"), "ProseConfig.hypothesis_sources must be one of"),
         (dict(verification="view", registration="consistent"), "verification='view' needs registration='ransac'"),
     ],
@@ -220,6 +224,9 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     dict(fusion="paper", sync_readout="threshold"),
     dict(sync=False, ransac_local_refits=3, verification="view"),
     dict(sync=False, hypothesis_sources="modalities"),
+    dict(sync=False, verification_feature_weight=1.0),
+    dict(sync=False, crop_rectification="plane", appearance_debias=True),
+    dict(sync=False, crop_rectification="search"),
 ])
 def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
     _, obs = _scene(synth, n=3, seed=1)

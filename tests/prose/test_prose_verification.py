@@ -4,7 +4,14 @@ from scipy.spatial.transform import Rotation
 
 from prose.lift import lift_mask
 from prose.registration import HypothesisPool, ransac, to_matrix
-from prose.verification import FrameView, pair_agreement, surface_agreement, verified_ransac
+from prose.verification import (
+    FrameView,
+    feature_agreement,
+    pair_agreement,
+    pair_score,
+    surface_agreement,
+    verified_ransac,
+)
 
 
 @pytest.fixture(scope="module")
@@ -44,6 +51,56 @@ def test_the_true_pose_is_explained_best(two_boxes):
     assert scores[0] > 0.3 and np.argmax(scores) == 0 and scores[1:].max() < scores[0] - 0.2, scores
     # Moved 2 cm towards the camera, the points float in free space: contradicted.
     assert surface_agreement(shifted[None], a, 1, view, 0.004)[0] < 0
+
+
+def _surface_features(points, rng, dim=16):
+    """Unit features that vary smoothly over the surface (random Fourier features of position)."""
+    frequencies = rng.normal(scale=60.0, size=(3, dim))
+    f = np.cos(points @ frequencies + rng.uniform(0, 2 * np.pi, dim))
+    f -= f.mean(axis=0)
+    return (f / np.linalg.norm(f, axis=1, keepdims=True)).astype(np.float32)
+
+
+def test_features_tell_apart_poses_the_depth_explains_alike(two_boxes):
+    """A box turned 180 deg about its own axis fits the depth as well; its texture does not."""
+    view, (a, b), T_true, poses = two_boxes
+    rng = np.random.default_rng(0)
+    # One texture for the object: features are functions of the point in the object frame.
+    to_object = [np.linalg.inv(p) for p in poses]
+    frequencies = rng.normal(scale=60.0, size=(3, 16)), rng.uniform(0, 2 * np.pi, 16)
+    def texture(points, inverse_pose):
+        f = np.cos(_apply(inverse_pose, points) @ frequencies[0] + frequencies[1])
+        return (f / np.linalg.norm(f, axis=1, keepdims=True)).astype(np.float32)
+    fa, fb = texture(a, to_object[0]), texture(b, to_object[1])
+    box_axes = poses[0][:3, :3]
+    flip = np.eye(4)
+    flip[:3, :3] = box_axes @ Rotation.from_euler("z", 180, degrees=True).as_matrix() @ box_axes.T
+    flip[:3, 3] = poses[0][:3, 3] - flip[:3, :3] @ poses[0][:3, 3]  # about the box centre: same shape
+    hypotheses = np.stack([T_true, T_true @ flip])
+    # Both fit the depth; here the turned box even fits it better (it brings the anchor's
+    # visible faces onto faces the camera sees of the other box).
+    depth_only = pair_agreement(hypotheses, a, b, 0, 1, view, tolerance_m=0.004)
+    assert depth_only.min() > 0.3, depth_only
+    agreement = feature_agreement(hypotheses, a, fa, b, fb)
+    assert agreement[0] > 0.15 and agreement[0] > agreement[1] + 0.15, agreement
+    scores = pair_score(hypotheses, a, b, 0, 1, view, 0.004, source_features=fa, target_features=fb,
+                        feature_weight=2.0)
+    assert np.argmax(scores) == 0 and np.argmax(depth_only) == 1, (scores, depth_only)
+
+
+def test_feature_agreement_is_zero_where_nothing_meets():
+    rng = np.random.default_rng(1)
+    points = rng.uniform(-0.05, 0.05, (200, 3))
+    features = _surface_features(points, rng)
+    far = to_matrix(np.eye(3), [1.0, 0.0, 0.0])[None]
+    assert feature_agreement(far, points, features, points, features)[0] == 0.0
+    assert feature_agreement(np.eye(4)[None], points, features, points, features)[0] == pytest.approx(1.0, abs=1e-5)
+
+
+def test_pair_score_needs_the_features_it_weighs(two_boxes):
+    view, (a, b), T_true, _ = two_boxes
+    with pytest.raises(ValueError, match="source_features and target_features must be given"):
+        pair_score(T_true[None], a, b, 0, 1, view, 0.004, feature_weight=1.0)
 
 
 def test_points_off_the_image_count_neither_way(two_boxes):
