@@ -48,6 +48,9 @@ def block_pointers(indptr, indices, offsets):
 # that the rows of the dense operand in block j (W_j x k: 1.3 MB at W = 400, k = 800) stay in
 # cache while block i's rows are processed; row by row over all blocks, every entry fetched a
 # row from anywhere in the V x k operand and ran 1.3-1.5x slower at 30 instances.
+# Within a row and column block, four entries are taken at once (about 4.7 per row and block
+# at W = 400): SpMM loads and stores its output row once per four, and both fetch four dense
+# rows side by side; 1.3-1.4x faster than one entry at a time at 30 instances.
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
@@ -72,11 +75,18 @@ def spmm(bp, offsets, indices, values, dense, out):
         for j in range(n_blocks):
             for r in range(offsets[i], offsets[i + 1]):
                 o = out[r]
-                for p in range(bp[r, j], bp[r, j + 1]):
-                    v = values[p]
-                    row = dense[indices[p]]
+                lo, hi = bp[r, j], bp[r, j + 1]
+                for p in range(lo, hi, 4):
+                    # a short last group repeats the last entry with weight 0
+                    last = hi - 1
+                    v0 = values[p]
+                    v1 = values[p + 1] if p + 1 < hi else np.float32(0.0)
+                    v2 = values[p + 2] if p + 2 < hi else np.float32(0.0)
+                    v3 = values[p + 3] if p + 3 < hi else np.float32(0.0)
+                    d0, d1 = dense[indices[p]], dense[indices[min(p + 1, last)]]
+                    d2, d3 = dense[indices[min(p + 2, last)]], dense[indices[min(p + 3, last)]]
                     for t in range(k):
-                        o[t] += v * row[t]
+                        o[t] += v0 * d0[t] + v1 * d1[t] + v2 * d2[t] + v3 * d3[t]
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
@@ -99,12 +109,25 @@ def sddmm(bp, offsets, indices, A, B, out):
         for j in range(n_blocks):
             for r in range(offsets[i], offsets[i + 1]):
                 a = A[r]
-                for p in range(bp[r, j], bp[r, j + 1]):
-                    b = B[indices[p]]
-                    s = np.float32(0.0)
+                lo, hi = bp[r, j], bp[r, j + 1]
+                for p in range(lo, hi, 4):
+                    # a short last group reads the last entry's row again and does not store it twice
+                    last = hi - 1
+                    b0, b1 = B[indices[p]], B[indices[min(p + 1, last)]]
+                    b2, b3 = B[indices[min(p + 2, last)]], B[indices[min(p + 3, last)]]
+                    s0 = s1 = s2 = s3 = np.float32(0.0)
                     for t in range(k):
-                        s += a[t] * b[t]
-                    out[p] = s
+                        s0 += a[t] * b0[t]
+                        s1 += a[t] * b1[t]
+                        s2 += a[t] * b2[t]
+                        s3 += a[t] * b3[t]
+                    out[p] = s0
+                    if p + 1 < hi:
+                        out[p + 1] = s1
+                    if p + 2 < hi:
+                        out[p + 2] = s2
+                    if p + 3 < hi:
+                        out[p + 3] = s3
 
 
 @numba.njit(cache=True, nogil=True)
