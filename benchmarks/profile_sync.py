@@ -8,8 +8,9 @@ matches: one nearest-neighbour entry per row and ordered pair, as PROSE's S), th
 solver runs ``--iterations`` iterations under cProfile at each rank (multiples of W).
 Printed per row, in CPU seconds: building the candidate set (with the values of W on it and
 the block pointers of the kernels), then per iteration the SpMM
-and SDDMM kernels, the k x k ridge inverses, and the rest of the loop (BLAS Gram matrices
-and V x k x k products, element-wise updates); and the projection to 40 iterations.
+and SDDMM kernels, the two ridge solves (k x k Cholesky and the triangular solves with the
+V x k right-hand sides), and the rest of the loop (BLAS Gram matrices, element-wise updates);
+and the projection to 40 iterations.
 CPU time, not wall time: on a loaded shared machine the wall clock mostly measures the
 other processes.
 """
@@ -46,7 +47,7 @@ def main(argv=None) -> int:
     print(describe_machine(("numpy", "scipy", "numba")), flush=True)
     S, off, _ = pp.planted(instances=3, universe=100, visible=40, seed=0)
     synchronise(S, off, max_iterations=1, rng=np.random.default_rng(0))  # compile / load the kernels
-    print(f"{'N':>3} {'V':>6} {'rank':>5} {'nnz':>9} {'pattern':>8} {'spmm/it':>8} {'sddmm/it':>8} {'inv/it':>7} "
+    print(f"{'N':>3} {'V':>6} {'rank':>5} {'nnz':>9} {'pattern':>8} {'spmm/it':>8} {'sddmm/it':>8} {'ridge/it':>7} "
           f"{'blas+rest/it':>12} {'s/it':>6} {'40 it':>6} {'cpu/wall':>8}", flush=True)
     for n in args.counts:
         S, off, _ = pp.planted(instances=n, universe=1000, visible=400, wrong=0.8, seed=0)
@@ -62,11 +63,11 @@ def main(argv=None) -> int:
             stats = pstats.Stats(profile)
             pattern = sum(_seconds(stats, name) for name in ("candidate_pattern", "gather", "block_pointers"))
             spmm, sddmm = _seconds(stats, "spmm") / args.iterations, _seconds(stats, "sddmm") / args.iterations
-            inverse = _seconds(stats, "ridge_inverse") / args.iterations
+            ridge = _seconds(stats, "ridge_solve") / args.iterations
             rest = _seconds(stats, "_solve", own=True) / args.iterations
-            per_iteration = spmm + sddmm + inverse + rest
+            per_iteration = spmm + sddmm + ridge + rest
             print(f"{n:>3} {int(off[-1]):>6} {result.rank:>5} {result.candidates:>9} {pattern:>8.2f} {spmm:>8.2f} "
-                  f"{sddmm:>8.2f} {inverse:>7.2f} {rest:>12.2f} {per_iteration:>6.2f} {pattern + 40 * per_iteration:>6.0f} "
+                  f"{sddmm:>8.2f} {ridge:>7.2f} {rest:>12.2f} {per_iteration:>6.2f} {pattern + 40 * per_iteration:>6.0f} "
                   f"{cpu / wall:>8.2f}", flush=True)
     return 0
 

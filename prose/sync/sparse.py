@@ -30,7 +30,7 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from . import _kernels
-from ._common import adapt_penalty, ridge_inverse, symmetrised
+from ._common import adapt_penalty, ridge_solve, symmetrised
 from .candidates import DIAGONAL, OTHER_BLOCK, OWN_BLOCK, candidate_pattern
 from ..matching import Correspondences, row_argmax
 
@@ -140,10 +140,10 @@ def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng
         q = z - (y - w) / np.float32(mu)
         _kernels.spmm(bp, offsets, indices, q[transpose], A, xta)
         xta -= shift * A.sum(axis=0, dtype=np.float32)
-        B = xta @ ridge_inverse(A.T @ A, ridge)
+        B = ridge_solve(xta, A.T @ A, ridge)
         _kernels.spmm(bp, offsets, indices, q, B, xtb)
         xtb -= shift * B.sum(axis=0, dtype=np.float32)
-        A = xtb @ ridge_inverse(B.T @ B, ridge)
+        A = ridge_solve(xtb, B.T @ B, ridge)
         _kernels.sddmm(bp, offsets, indices, A, B, x)
 
         u = x + y / np.float32(mu)

@@ -18,6 +18,7 @@ from prose.sync import (
     default_rank,
     synchronise,
 )
+from prose.sync._common import ridge_solve
 from prose.sync.candidates import DIAGONAL, OTHER_BLOCK, OWN_BLOCK, candidate_pattern
 
 
@@ -34,7 +35,7 @@ def _symmetric_w(pp, **kw):
 
 def test_kernels_match_dense_products():
     rng = np.random.default_rng(0)
-    off = block_offsets([5, 7, 6])
+    off = block_offsets([5, 7, 6, 23])  # rows of 0 to > 8 entries per block: full and short groups of four
     n, k = int(off[-1]), 9
     M = sp.random(n, n, density=0.3, format="csr", dtype=np.float32, random_state=1)
     M = (M + M.T).tocsr()
@@ -42,7 +43,7 @@ def test_kernels_match_dense_products():
     bp = _kernels.block_pointers(M.indptr.astype(np.int64), M.indices, off)
     rows = np.repeat(np.arange(n), np.diff(M.indptr))
     for r in range(n):  # row r's entries in block j lie in bp[r, j]:bp[r, j + 1]
-        for j in range(3):
+        for j in range(4):
             cols = M.indices[bp[r, j] : bp[r, j + 1]]
             assert np.all((cols >= off[j]) & (cols < off[j + 1]))
     assert np.array_equal(bp[:, 0], M.indptr[:-1]) and np.array_equal(bp[:, -1], M.indptr[1:])
@@ -54,6 +55,18 @@ def test_kernels_match_dense_products():
     x = np.empty(M.nnz, np.float32)
     _kernels.sddmm(bp, off, M.indices, A, B, x)
     np.testing.assert_allclose(x, (A @ B.T)[rows, M.indices], rtol=1e-5)
+
+
+def test_ridge_solve_applies_the_ridge_inverse_in_place():
+    rng = np.random.default_rng(0)
+    F = rng.random((300, 40), dtype=np.float32)
+    rhs = rng.standard_normal((300, 40), dtype=np.float32)
+    expected = rhs @ np.linalg.inv(F.T.astype(np.float64) @ F + 0.7 * np.eye(40))
+    out = ridge_solve(rhs, F.T @ F, 0.7)
+    assert out is rhs
+    np.testing.assert_allclose(out, expected, rtol=1e-4, atol=1e-5 * np.abs(expected).max())
+    with pytest.raises(ValueError, match="C-contiguous float32"):
+        ridge_solve(rhs.T, F.T @ F, 0.7)
 
 
 def test_candidate_pattern_is_symmetric_and_holds_diagonal_matches_and_votes(pp):
