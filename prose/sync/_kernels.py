@@ -140,7 +140,7 @@ def two_hop_votes(indptr, indices, values, offsets, rows_lo, rows_hi, votes, out
 
     Parameters
     ----------
-    indptr, indices, values : CSR of W, (V, V) float32, non-negative
+    indptr, indices, values : CSR of W, (V, V) float32, positive (no explicit zeros)
     offsets : (N + 1,) int64
         Column block offsets.
     rows_lo, rows_hi : int
@@ -158,7 +158,6 @@ def two_hop_votes(indptr, indices, values, offsets, rows_lo, rows_hi, votes, out
     n = indptr.shape[0] - 1
     n_blocks = offsets.shape[0] - 1
     acc = np.zeros(n, dtype=np.float64)
-    seen = np.zeros(n, dtype=np.bool_)
     touched = np.empty(n, dtype=np.int64)
     best_val = np.zeros((n_blocks, votes), dtype=np.float64)
     best_col = np.full((n_blocks, votes), -1, dtype=np.int64)
@@ -172,26 +171,26 @@ def two_hop_votes(indptr, indices, values, offsets, rows_lo, rows_hi, votes, out
             l, w_rl = indices[p], values[p]
             for q in range(indptr[l], indptr[l + 1]):
                 c = indices[q]
-                if not seen[c]:
-                    seen[c] = True
-                    touched[n_touched] = c
-                    n_touched += 1
+                # c joins the touched list on its first path (acc[c] is 0 until then: the
+                # products are positive); without a branch, 1.5x faster at 30 instances
+                touched[n_touched] = c
+                n_touched += acc[c] == 0.0
                 acc[c] += w_rl * values[q]
         for t in range(n_touched):
             c = touched[t]
             v = acc[c]
             acc[c] = 0.0
-            seen[c] = False
-            if v <= 0.0 or c == r:
+            if c == r:
                 continue
-            vals, cols = best_val[block_of[c]], best_col[block_of[c]]
+            b = block_of[c]
             pos = votes
-            while pos > 0 and (cols[pos - 1] < 0 or v > vals[pos - 1] or (v == vals[pos - 1] and c < cols[pos - 1])):
+            while pos > 0 and (best_col[b, pos - 1] < 0 or v > best_val[b, pos - 1]
+                               or (v == best_val[b, pos - 1] and c < best_col[b, pos - 1])):
                 pos -= 1
             if pos < votes:
                 for s in range(votes - 1, pos, -1):
-                    vals[s], cols[s] = vals[s - 1], cols[s - 1]
-                vals[pos], cols[pos] = v, c
+                    best_val[b, s], best_col[b, s] = best_val[b, s - 1], best_col[b, s - 1]
+                best_val[b, pos], best_col[b, pos] = v, c
         for b in range(n_blocks):
             for s in range(votes):
                 if best_col[b, s] >= 0:

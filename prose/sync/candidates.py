@@ -88,7 +88,8 @@ def candidate_pattern(W: sp.csr_matrix, offsets: np.ndarray, *, votes: int) -> P
     Pattern
     """
     n = W.shape[0]
-    W = sp.csr_matrix(W, dtype=np.float32)
+    W = sp.csr_matrix(W, dtype=np.float32, copy=True)
+    W.eliminate_zeros()  # the vote kernel takes positive values
     W.sort_indices()
     indptr, indices = W.indptr.astype(np.int64), W.indices.astype(np.int64)
     rows = [np.arange(n, dtype=np.int64), np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))]
