@@ -9,7 +9,7 @@ solver runs ``--iterations`` iterations under cProfile at each rank (multiples o
 Printed per row, in CPU seconds: building the candidate set (with the values of W on it and
 the block pointers of the kernels), then per iteration the SpMM
 and SDDMM kernels, the two ridge solves (k x k Cholesky and the triangular solves with the
-V x k right-hand sides), and the rest of the loop (BLAS Gram matrices, element-wise updates);
+V x k right-hand sides), and the rest of the loop (BLAS Gram matrices, the element-wise kernels);
 and the projection to 40 iterations.
 CPU time, not wall time: on a loaded shared machine the wall clock mostly measures the
 other processes.
@@ -64,7 +64,8 @@ def main(argv=None) -> int:
             pattern = sum(_seconds(stats, name) for name in ("candidate_pattern", "gather", "block_pointers"))
             spmm, sddmm = _seconds(stats, "spmm") / args.iterations, _seconds(stats, "sddmm") / args.iterations
             ridge = _seconds(stats, "ridge_solve") / args.iterations
-            rest = _seconds(stats, "_solve", own=True) / args.iterations
+            rest = (_seconds(stats, "_solve", own=True) + _seconds(stats, "penalised_target")
+                    + _seconds(stats, "project_and_update")) / args.iterations
             per_iteration = spmm + sddmm + ridge + rest
             print(f"{n:>3} {int(off[-1]):>6} {result.rank:>5} {result.candidates:>9} {pattern:>8.2f} {spmm:>8.2f} "
                   f"{sddmm:>8.2f} {ridge:>7.2f} {rest:>12.2f} {per_iteration:>6.2f} {pattern + 40 * per_iteration:>6.0f} "

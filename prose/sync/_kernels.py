@@ -9,6 +9,8 @@ one (FACTS.md section 8), so the solver pins BLAS to one thread as well.
 - :func:`spmm`: ``out = M D`` for a sparse M on the pattern and a dense D (V x k);
 - :func:`sddmm`: ``out[p] = A[r] . B[c]`` for every pattern entry p = (r, c)
   (sampled dense-dense product: X = A B^T evaluated on the pattern only);
+- :func:`penalised_target` and :func:`project_and_update`: the element-wise steps of the
+  ADMM iteration on the pattern, one pass each;
 - :func:`two_hop_votes`: the strongest two-hop entries of W W per row and column block.
 """
 
@@ -128,6 +130,73 @@ def sddmm(bp, offsets, indices, A, B, out):
                         out[p + 2] = s2
                     if p + 3 < hi:
                         out[p + 3] = s3
+
+
+@numba.njit(cache=True, nogil=True)
+def penalised_target(z, y, w, mu, transpose, q, q_transposed):
+    """q = Z - (Y - W) / mu on the pattern, and q at the transposed entries.
+
+    Parameters
+    ----------
+    z, y, w : (nnz,) float32
+        ADMM variable, multiplier and data on the pattern.
+    mu : float
+        Penalty.
+    transpose : (nnz,) int64
+        Entry (c, r) of every entry (r, c).
+    q, q_transposed : (nnz,) float32
+        Overwritten with q and ``q[transpose]``.
+    """
+    mu32 = np.float32(mu)
+    for p in range(z.shape[0]):
+        q[p] = z[p] - (y[p] - w[p]) / mu32
+    for p in range(z.shape[0]):
+        q_transposed[p] = q[transpose[p]]
+
+
+@numba.njit(cache=True, nogil=True)
+def project_and_update(x, x_prev, y, own, diagonal, mu, z):
+    """Projection, multiplier update and residual sums on the pattern, in one pass.
+
+    z = proj(x + y / mu) (1 on the diagonal, 0 in the rest of the diagonal blocks, else
+    clipped to [0, 1]); then y += mu (x - z).
+
+    Parameters
+    ----------
+    x, x_prev : (nnz,) float32
+        X = A B^T on the pattern, this iteration and the last.
+    y : (nnz,) float32
+        Multiplier, updated in place.
+    own, diagonal : (nnz,) bool
+        Entries in a diagonal block off the diagonal; entries on the diagonal.
+    mu : float
+        Penalty.
+    z : (nnz,) float32
+        Overwritten.
+
+    Returns
+    -------
+    (float, float)
+        sum (x - z)^2 and sum (x - x_prev)^2 (float64 sums of float32 squares).
+    """
+    mu32 = np.float32(mu)
+    primal = 0.0
+    dual = 0.0
+    for p in range(x.shape[0]):
+        xp = x[p]
+        if diagonal[p]:
+            zp = np.float32(1.0)
+        elif own[p]:
+            zp = np.float32(0.0)
+        else:
+            zp = min(max(xp + y[p] / mu32, np.float32(0.0)), np.float32(1.0))
+        z[p] = zp
+        d = xp - zp
+        y[p] += mu32 * d
+        primal += d * d
+        e = xp - x_prev[p]
+        dual += e * e
+    return primal, dual
 
 
 @numba.njit(cache=True, nogil=True)

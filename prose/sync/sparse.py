@@ -127,8 +127,9 @@ def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng
     own = pattern.kind == OWN_BLOCK
     w = pattern.gather(W)
     z, y, x_prev = w.copy(), np.zeros_like(w), w.copy()
-    x = np.empty_like(w)
+    x, q, q_transposed = np.empty_like(w), np.empty_like(w), np.empty_like(w)
     A = rng.random((n, k), dtype=np.float32)
+    # the ridge solves work in place: B lives in xta, A (after the first iteration) in xtb
     xta, xtb = np.empty((n, k), np.float32), np.empty((n, k), np.float32)
     mu = float(mu)
     r_p = r_d = float("inf")
@@ -137,8 +138,8 @@ def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng
     for iteration in range(1, max_iterations + 1):
         ridge = lambda_ / mu
         shift = np.float32(alpha / mu)
-        q = z - (y - w) / np.float32(mu)
-        _kernels.spmm(bp, offsets, indices, q[transpose], A, xta)
+        _kernels.penalised_target(z, y, w, mu, transpose, q, q_transposed)
+        _kernels.spmm(bp, offsets, indices, q_transposed, A, xta)
         xta -= shift * A.sum(axis=0, dtype=np.float32)
         B = ridge_solve(xta, A.T @ A, ridge)
         _kernels.spmm(bp, offsets, indices, q, B, xtb)
@@ -146,13 +147,9 @@ def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng
         A = ridge_solve(xtb, B.T @ B, ridge)
         _kernels.sddmm(bp, offsets, indices, A, B, x)
 
-        u = x + y / np.float32(mu)
-        z = np.clip(u, 0.0, 1.0)
-        z[own] = 0.0
-        z[diagonal] = 1.0
-        y += np.float32(mu) * (x - z)
-        r_p = float(np.sqrt(np.sum(np.square(x - z), dtype=np.float64))) / n
-        r_d = mu * float(np.sqrt(np.sum(np.square(x - x_prev), dtype=np.float64))) / n
+        primal, dual = _kernels.project_and_update(x, x_prev, y, own, diagonal, mu, z)
+        r_p = float(np.sqrt(primal)) / n
+        r_d = mu * float(np.sqrt(dual)) / n
         x_prev, x = x, x_prev
         if r_p < tol and r_d < tol:
             converged = True
