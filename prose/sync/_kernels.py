@@ -6,7 +6,8 @@ with the other processes and OpenBLAS measured 1.5-2.4x slower with two threads 
 one (FACTS.md section 8), so the solver pins BLAS to one thread as well.
 
 - :func:`block_pointers`: where each row's entries of each column block start;
-- :func:`spmm`: ``out = M D`` for a sparse M on the pattern and a dense D (V x k);
+- :func:`spmm`: ``out = M D + 1 c^T`` for a sparse M on the pattern, a dense D (V x k) and a
+  row c (k,);
 - :func:`sddmm`: ``out[p] = A[r] . B[c]`` for every pattern entry p = (r, c)
   (sampled dense-dense product: X = A B^T evaluated on the pattern only);
 - :func:`penalised_target` and :func:`project_and_update`: the element-wise steps of the
@@ -56,8 +57,8 @@ def block_pointers(indptr, indices, offsets):
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def spmm(bp, offsets, indices, values, dense, out):
-    """out = M @ dense for M = the pattern with ``values``.
+def spmm(bp, offsets, indices, values, dense, row, out):
+    """out = M @ dense + 1 row^T for M = the pattern with ``values``.
 
     Parameters
     ----------
@@ -67,12 +68,14 @@ def spmm(bp, offsets, indices, values, dense, out):
     indices : (nnz,) int32
     values : (nnz,) float32
     dense : (V, k) float32, C-contiguous
+    row : (k,) float32
+        Added to every row of the product (the solver's rank-one correction).
     out : (V, k) float32
         Overwritten.
     """
     k = out.shape[1]
     n_blocks = offsets.shape[0] - 1
-    out[:] = 0.0
+    out[:] = row
     for i in range(n_blocks):
         for j in range(n_blocks):
             for r in range(offsets[i], offsets[i + 1]):

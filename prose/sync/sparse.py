@@ -139,11 +139,9 @@ def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng
         ridge = lambda_ / mu
         shift = np.float32(alpha / mu)
         _kernels.penalised_target(z, y, w, mu, transpose, q, q_transposed)
-        _kernels.spmm(bp, offsets, indices, q_transposed, A, xta)
-        xta -= shift * A.sum(axis=0, dtype=np.float32)
+        _kernels.spmm(bp, offsets, indices, q_transposed, A, -shift * A.sum(axis=0, dtype=np.float32), xta)
         B = ridge_solve(xta, A.T @ A, ridge)
-        _kernels.spmm(bp, offsets, indices, q, B, xtb)
-        xtb -= shift * B.sum(axis=0, dtype=np.float32)
+        _kernels.spmm(bp, offsets, indices, q, B, -shift * B.sum(axis=0, dtype=np.float32), xtb)
         A = ridge_solve(xtb, B.T @ B, ridge)
         _kernels.sddmm(bp, offsets, indices, A, B, x)
 
