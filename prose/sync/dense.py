@@ -84,6 +84,8 @@ class DenseSyncResult:
         sj = slice(self.offsets[j], self.offsets[j + 1])
         if i == j:
             return np.eye(si.stop - si.start, dtype=np.float32)
+        if i > j:  # the transpose of block (j, i) bit for bit (BLAS rounds the two products differently)
+            return np.ascontiguousarray(self.block(j, i).T)
         c = 0.5 * (self.A[si] @ self.B[sj].T + self.B[si] @ self.A[sj].T)
         return np.clip(c, 0.0, 1.0)
 
