@@ -17,8 +17,9 @@ reads, with Q = Z - (Y - W) / mu on Omega (0 outside) and 1 the all-ones vector,
 
 and C* = (X + X^T) / 2 on Omega, clipped to [0, 1]; 0 outside. Per iteration: two sparse
 products and one sampled product over nnz(Omega) entries of length k (compiled kernels,
-:mod:`prose.sync._kernels`), two V x k x k Gram matrices and two V x k by k x k products
-(BLAS), no V x V state. Memory: O(nnz(Omega) + V k).
+:mod:`prose.sync._kernels`), two V x k x k Gram matrices and two pairs of k x k triangular
+solves with V x k right-hand sides (BLAS; :func:`prose.sync._common.ridge_solve`), no V x V
+state. Memory: O(nnz(Omega) + V k).
 """
 
 from __future__ import annotations
