@@ -6,9 +6,12 @@ with the other processes and OpenBLAS measured 1.5-2.4x slower with two threads 
 one (FACTS.md section 8), so the solver pins BLAS to one thread as well.
 
 - :func:`block_pointers`: where each row's entries of each column block start;
-- :func:`spmm`: ``out = M D`` for a sparse M on the pattern and a dense D (V x k);
+- :func:`spmm`: ``out = M D + 1 c^T`` for a sparse M on the pattern, a dense D (V x k) and a
+  row c (k,);
 - :func:`sddmm`: ``out[p] = A[r] . B[c]`` for every pattern entry p = (r, c)
   (sampled dense-dense product: X = A B^T evaluated on the pattern only);
+- :func:`penalised_target` and :func:`project_and_update`: the element-wise steps of the
+  ADMM iteration on the pattern, one pass each;
 - :func:`two_hop_votes`: the strongest two-hop entries of W W per row and column block.
 """
 
@@ -48,11 +51,14 @@ def block_pointers(indptr, indices, offsets):
 # that the rows of the dense operand in block j (W_j x k: 1.3 MB at W = 400, k = 800) stay in
 # cache while block i's rows are processed; row by row over all blocks, every entry fetched a
 # row from anywhere in the V x k operand and ran 1.3-1.5x slower at 30 instances.
+# Within a row and column block, four entries are taken at once (about 4.7 per row and block
+# at W = 400): SpMM loads and stores its output row once per four, and both fetch four dense
+# rows side by side; 1.3-1.4x faster than one entry at a time at 30 instances.
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def spmm(bp, offsets, indices, values, dense, out):
-    """out = M @ dense for M = the pattern with ``values``.
+def spmm(bp, offsets, indices, values, dense, row, out):
+    """out = M @ dense + 1 row^T for M = the pattern with ``values``.
 
     Parameters
     ----------
@@ -62,21 +68,30 @@ def spmm(bp, offsets, indices, values, dense, out):
     indices : (nnz,) int32
     values : (nnz,) float32
     dense : (V, k) float32, C-contiguous
+    row : (k,) float32
+        Added to every row of the product (the solver's rank-one correction).
     out : (V, k) float32
         Overwritten.
     """
     k = out.shape[1]
     n_blocks = offsets.shape[0] - 1
-    out[:] = 0.0
+    out[:] = row
     for i in range(n_blocks):
         for j in range(n_blocks):
             for r in range(offsets[i], offsets[i + 1]):
                 o = out[r]
-                for p in range(bp[r, j], bp[r, j + 1]):
-                    v = values[p]
-                    row = dense[indices[p]]
+                lo, hi = bp[r, j], bp[r, j + 1]
+                for p in range(lo, hi, 4):
+                    # a short last group repeats the last entry with weight 0
+                    last = hi - 1
+                    v0 = values[p]
+                    v1 = values[p + 1] if p + 1 < hi else np.float32(0.0)
+                    v2 = values[p + 2] if p + 2 < hi else np.float32(0.0)
+                    v3 = values[p + 3] if p + 3 < hi else np.float32(0.0)
+                    d0, d1 = dense[indices[p]], dense[indices[min(p + 1, last)]]
+                    d2, d3 = dense[indices[min(p + 2, last)]], dense[indices[min(p + 3, last)]]
                     for t in range(k):
-                        o[t] += v * row[t]
+                        o[t] += v0 * d0[t] + v1 * d1[t] + v2 * d2[t] + v3 * d3[t]
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
@@ -99,12 +114,92 @@ def sddmm(bp, offsets, indices, A, B, out):
         for j in range(n_blocks):
             for r in range(offsets[i], offsets[i + 1]):
                 a = A[r]
-                for p in range(bp[r, j], bp[r, j + 1]):
-                    b = B[indices[p]]
-                    s = np.float32(0.0)
+                lo, hi = bp[r, j], bp[r, j + 1]
+                for p in range(lo, hi, 4):
+                    # a short last group reads the last entry's row again and does not store it twice
+                    last = hi - 1
+                    b0, b1 = B[indices[p]], B[indices[min(p + 1, last)]]
+                    b2, b3 = B[indices[min(p + 2, last)]], B[indices[min(p + 3, last)]]
+                    s0 = s1 = s2 = s3 = np.float32(0.0)
                     for t in range(k):
-                        s += a[t] * b[t]
-                    out[p] = s
+                        s0 += a[t] * b0[t]
+                        s1 += a[t] * b1[t]
+                        s2 += a[t] * b2[t]
+                        s3 += a[t] * b3[t]
+                    out[p] = s0
+                    if p + 1 < hi:
+                        out[p + 1] = s1
+                    if p + 2 < hi:
+                        out[p + 2] = s2
+                    if p + 3 < hi:
+                        out[p + 3] = s3
+
+
+@numba.njit(cache=True, nogil=True)
+def penalised_target(z, y, w, mu, transpose, q, q_transposed):
+    """q = Z - (Y - W) / mu on the pattern, and q at the transposed entries.
+
+    Parameters
+    ----------
+    z, y, w : (nnz,) float32
+        ADMM variable, multiplier and data on the pattern.
+    mu : float
+        Penalty.
+    transpose : (nnz,) int64
+        Entry (c, r) of every entry (r, c).
+    q, q_transposed : (nnz,) float32
+        Overwritten with q and ``q[transpose]``.
+    """
+    mu32 = np.float32(mu)
+    for p in range(z.shape[0]):
+        q[p] = z[p] - (y[p] - w[p]) / mu32
+    for p in range(z.shape[0]):
+        q_transposed[p] = q[transpose[p]]
+
+
+@numba.njit(cache=True, nogil=True)
+def project_and_update(x, x_prev, y, own, diagonal, mu, z):
+    """Projection, multiplier update and residual sums on the pattern, in one pass.
+
+    z = proj(x + y / mu) (1 on the diagonal, 0 in the rest of the diagonal blocks, else
+    clipped to [0, 1]); then y += mu (x - z).
+
+    Parameters
+    ----------
+    x, x_prev : (nnz,) float32
+        X = A B^T on the pattern, this iteration and the last.
+    y : (nnz,) float32
+        Multiplier, updated in place.
+    own, diagonal : (nnz,) bool
+        Entries in a diagonal block off the diagonal; entries on the diagonal.
+    mu : float
+        Penalty.
+    z : (nnz,) float32
+        Overwritten.
+
+    Returns
+    -------
+    (float, float)
+        sum (x - z)^2 and sum (x - x_prev)^2 (float64 sums of float32 squares).
+    """
+    mu32 = np.float32(mu)
+    primal = 0.0
+    dual = 0.0
+    for p in range(x.shape[0]):
+        xp = x[p]
+        if diagonal[p]:
+            zp = np.float32(1.0)
+        elif own[p]:
+            zp = np.float32(0.0)
+        else:
+            zp = min(max(xp + y[p] / mu32, np.float32(0.0)), np.float32(1.0))
+        z[p] = zp
+        d = xp - zp
+        y[p] += mu32 * d
+        primal += d * d
+        e = xp - x_prev[p]
+        dual += e * e
+    return primal, dual
 
 
 @numba.njit(cache=True, nogil=True)
@@ -117,7 +212,7 @@ def two_hop_votes(indptr, indices, values, offsets, rows_lo, rows_hi, votes, out
 
     Parameters
     ----------
-    indptr, indices, values : CSR of W, (V, V) float32, non-negative
+    indptr, indices, values : CSR of W, (V, V) float32, positive (no explicit zeros)
     offsets : (N + 1,) int64
         Column block offsets.
     rows_lo, rows_hi : int
@@ -135,7 +230,6 @@ def two_hop_votes(indptr, indices, values, offsets, rows_lo, rows_hi, votes, out
     n = indptr.shape[0] - 1
     n_blocks = offsets.shape[0] - 1
     acc = np.zeros(n, dtype=np.float64)
-    seen = np.zeros(n, dtype=np.bool_)
     touched = np.empty(n, dtype=np.int64)
     best_val = np.zeros((n_blocks, votes), dtype=np.float64)
     best_col = np.full((n_blocks, votes), -1, dtype=np.int64)
@@ -149,26 +243,26 @@ def two_hop_votes(indptr, indices, values, offsets, rows_lo, rows_hi, votes, out
             l, w_rl = indices[p], values[p]
             for q in range(indptr[l], indptr[l + 1]):
                 c = indices[q]
-                if not seen[c]:
-                    seen[c] = True
-                    touched[n_touched] = c
-                    n_touched += 1
+                # c joins the touched list on its first path (acc[c] is 0 until then: the
+                # products are positive); without a branch, 1.5x faster at 30 instances
+                touched[n_touched] = c
+                n_touched += acc[c] == 0.0
                 acc[c] += w_rl * values[q]
         for t in range(n_touched):
             c = touched[t]
             v = acc[c]
             acc[c] = 0.0
-            seen[c] = False
-            if v <= 0.0 or c == r:
+            if c == r:
                 continue
-            vals, cols = best_val[block_of[c]], best_col[block_of[c]]
+            b = block_of[c]
             pos = votes
-            while pos > 0 and (cols[pos - 1] < 0 or v > vals[pos - 1] or (v == vals[pos - 1] and c < cols[pos - 1])):
+            while pos > 0 and (best_col[b, pos - 1] < 0 or v > best_val[b, pos - 1]
+                               or (v == best_val[b, pos - 1] and c < best_col[b, pos - 1])):
                 pos -= 1
             if pos < votes:
                 for s in range(votes - 1, pos, -1):
-                    vals[s], cols[s] = vals[s - 1], cols[s - 1]
-                vals[pos], cols[pos] = v, c
+                    best_val[b, s], best_col[b, s] = best_val[b, s - 1], best_col[b, s - 1]
+                best_val[b, pos], best_col[b, pos] = v, c
         for b in range(n_blocks):
             for s in range(votes):
                 if best_col[b, s] >= 0:

@@ -17,8 +17,9 @@ reads, with Q = Z - (Y - W) / mu on Omega (0 outside) and 1 the all-ones vector,
 
 and C* = (X + X^T) / 2 on Omega, clipped to [0, 1]; 0 outside. Per iteration: two sparse
 products and one sampled product over nnz(Omega) entries of length k (compiled kernels,
-:mod:`prose.sync._kernels`), two V x k x k Gram matrices and two V x k by k x k products
-(BLAS), no V x V state. Memory: O(nnz(Omega) + V k).
+:mod:`prose.sync._kernels`), two V x k x k Gram matrices and two pairs of k x k triangular
+solves with V x k right-hand sides (BLAS; :func:`prose.sync._common.ridge_solve`), no V x V
+state. Memory: O(nnz(Omega) + V k).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from . import _kernels
-from ._common import adapt_penalty, ridge_inverse, symmetrised
+from ._common import adapt_penalty, ridge_solve, symmetrised
 from .candidates import DIAGONAL, OTHER_BLOCK, OWN_BLOCK, candidate_pattern
 from ..matching import Correspondences, row_argmax
 
@@ -127,8 +128,9 @@ def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng
     own = pattern.kind == OWN_BLOCK
     w = pattern.gather(W)
     z, y, x_prev = w.copy(), np.zeros_like(w), w.copy()
-    x = np.empty_like(w)
+    x, q, q_transposed = np.empty_like(w), np.empty_like(w), np.empty_like(w)
     A = rng.random((n, k), dtype=np.float32)
+    # the ridge solves work in place: B lives in xta, A (after the first iteration) in xtb
     xta, xtb = np.empty((n, k), np.float32), np.empty((n, k), np.float32)
     mu = float(mu)
     r_p = r_d = float("inf")
@@ -137,22 +139,16 @@ def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng
     for iteration in range(1, max_iterations + 1):
         ridge = lambda_ / mu
         shift = np.float32(alpha / mu)
-        q = z - (y - w) / np.float32(mu)
-        _kernels.spmm(bp, offsets, indices, q[transpose], A, xta)
-        xta -= shift * A.sum(axis=0, dtype=np.float32)
-        B = xta @ ridge_inverse(A.T @ A, ridge)
-        _kernels.spmm(bp, offsets, indices, q, B, xtb)
-        xtb -= shift * B.sum(axis=0, dtype=np.float32)
-        A = xtb @ ridge_inverse(B.T @ B, ridge)
+        _kernels.penalised_target(z, y, w, mu, transpose, q, q_transposed)
+        _kernels.spmm(bp, offsets, indices, q_transposed, A, -shift * A.sum(axis=0, dtype=np.float32), xta)
+        B = ridge_solve(xta, A.T @ A, ridge)
+        _kernels.spmm(bp, offsets, indices, q, B, -shift * B.sum(axis=0, dtype=np.float32), xtb)
+        A = ridge_solve(xtb, B.T @ B, ridge)
         _kernels.sddmm(bp, offsets, indices, A, B, x)
 
-        u = x + y / np.float32(mu)
-        z = np.clip(u, 0.0, 1.0)
-        z[own] = 0.0
-        z[diagonal] = 1.0
-        y += np.float32(mu) * (x - z)
-        r_p = float(np.sqrt(np.sum(np.square(x - z), dtype=np.float64))) / n
-        r_d = mu * float(np.sqrt(np.sum(np.square(x - x_prev), dtype=np.float64))) / n
+        primal, dual = _kernels.project_and_update(x, x_prev, y, own, diagonal, mu, z)
+        r_p = float(np.sqrt(primal)) / n
+        r_d = mu * float(np.sqrt(dual)) / n
         x_prev, x = x, x_prev
         if r_p < tol and r_d < tol:
             converged = True
