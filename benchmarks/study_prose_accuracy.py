@@ -103,6 +103,10 @@ VARIANTS = {
     "default-debias-rectplane-coarse": {"sync": False, "appearance_debias": True, "crop_rectification": "plane"},
     "default-debias-top3-hyp128-coarse": {"sync": False, "appearance_debias": True, "match_candidates": 3,
                                           "verification_hypotheses": 128},
+    "default-sift-coarse": {"sync": False, "appearance_descriptor": "vit+sift"},
+    "default-sift-debias-coarse": {"sync": False, "appearance_descriptor": "vit+sift", "appearance_debias": True},
+    **{f"default-sift-top{k}-hyp{h}-coarse": {"sync": False, "appearance_descriptor": "vit+sift", "match_candidates": k,
+                                              "verification_hypotheses": h} for k in (1, 3) for h in (32, 128)},
     "default-rectplane-coarse": {"sync": False, "crop_rectification": "plane"},
     "default-rectsearch-coarse": {"sync": False, "crop_rectification": "search"},
     **{f"default-top{k}-hyp{h}-coarse": {"sync": False, "match_candidates": k, "verification_hypotheses": h}

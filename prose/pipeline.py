@@ -20,7 +20,8 @@ import numpy as np
 from .config import ProseConfig
 from .consistency import consistent_registration
 from .features.appearance import ViTExtractor, best_rotation, subtract_position_mean
-from .features.fuse import fuse_frame
+from .features.fuse import centre_modality, fuse_frame
+from .features.keypoint import SIFT_SIZE_FRACTION, sift_descriptors, to_gray
 from .features.geometry import FpfhParams, OnnxPointDescriptor, fpfh, object_size
 from .features.rectify import face_on_view
 from .features.vit_model import default_vit
@@ -621,7 +622,26 @@ class ProseEstimator:
         stacked = {i: np.concatenate(candidates[i]) for i in others}
         best = {i: best_rotation(reference, stacked[i]) for i in others}
         features = {i: reference if i == anchor else stacked[i][best[i]] for i in ids}
+        if c.appearance_descriptor == "vit+sift":
+            features = self._with_sift(obs, features, anchor, pixels, np.degrees(angles_rad))
         return features, {i: 0.0 if i == anchor else angles_rad[best[i] % len(angles_rad)] for i in ids}
+
+    @staticmethod
+    def _with_sift(
+        obs: Observation, vit_features: dict[int, np.ndarray], anchor: int, pixels: Mapping[int, np.ndarray],
+        angles_deg: np.ndarray,
+    ) -> dict[int, np.ndarray]:
+        """ViT features joined by SIFT descriptors (best orientation per instance), each centred; (W_i, A + 128)."""
+        gray = to_gray(obs.image)
+        described = {
+            i: sift_descriptors(gray, pixels[i], SIFT_SIZE_FRACTION * np.sqrt(obs.masks[i].sum()),
+                                (0.0,) if i == anchor else angles_deg)
+            for i in vit_features
+        }
+        reference = described[anchor][0]
+        sift = centre_modality({i: d[0] if i == anchor else d[best_rotation(reference, d)] for i, d in described.items()})
+        vit = centre_modality(vit_features)
+        return {i: np.concatenate([vit[i], sift[i]], axis=1) / np.float32(np.sqrt(2.0)) for i in vit_features}
 
     def _face_on_views(self, obs: Observation, clouds: Mapping[int, InstanceCloud]) -> dict[int, np.ndarray | None]:
         """Per instance, the homography to the view facing its dominant plane (None: keep the image)."""

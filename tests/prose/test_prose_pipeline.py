@@ -192,6 +192,7 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(crop_rectification="homography"), "ProseConfig.crop_rectification must be one of"),
         (dict(rectification_max_turn_deg=90), "rectification_max_turn_deg must be below 90"),
         (dict(appearance_debias=1), "appearance_debias must be True or False"),
+        (dict(appearance_descriptor="sift"), "ProseConfig.appearance_descriptor must be one of"),
         (dict(verification_feature_weight=-1.0), "verification_feature_weight"),
         (dict(hypothesis_sources="all"), "ProseConfig.hypothesis_sources must be one of"),
         (dict(verification="view", registration="consistent"), "verification='view' needs registration='ransac'"),
@@ -226,7 +227,7 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     dict(sync=False, hypothesis_sources="modalities"),
     dict(sync=False, verification_feature_weight=1.0),
     dict(sync=False, crop_rectification="plane", appearance_debias=True),
-    dict(sync=False, crop_rectification="search"),
+    dict(sync=False, crop_rectification="search", appearance_descriptor="vit+sift"),
 ])
 def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
     _, obs = _scene(synth, n=3, seed=1)
