@@ -52,6 +52,9 @@ SHIPPED_FPFH = dict(fpfh_normal_max_nn=30, fpfh_feature_max_nn=100, fpfh_voxel=0
 #: The registration of the defaults before LO and view verification (stop 17).
 PREVIOUS_REGISTRATION = dict(ransac_local_refits=0, verification="inliers")
 
+#: The defaults of stop 18 (before the 128-hypothesis pool).
+STOP18 = dict(verification_hypotheses=32)
+
 #: Variant name -> ProseConfig overrides.
 VARIANTS = {
     "shipped-coarse": {**PAPER, **SHIPPED_FPFH, "sync": False},
@@ -62,6 +65,8 @@ VARIANTS = {
     "+top5-coarse": {**PAPER, "sync": False, "match_candidates": 5},
     "+consistent-coarse": {**PAPER, "sync": False, "registration": "consistent"},
     "default-coarse": {"sync": False},
+    "stop18-default-coarse": {**STOP18, "sync": False},
+    "stop18-default": {**STOP18},
     "prev-default-coarse": {**PREVIOUS_REGISTRATION, "sync": False},
     "prev-default": {**PREVIOUS_REGISTRATION},
     "default": {},

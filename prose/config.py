@@ -258,7 +258,7 @@ class ProseConfig:
     ransac_batch_size: int = 1000
     ransac_local_refits: int = 5
     verification: str = "view"
-    verification_hypotheses: int = 32
+    verification_hypotheses: int = 128
     verification_tolerance: float = 0.005
     verification_margin: float = 0.0
     verification_feature_weight: float = 0.0
