@@ -8,10 +8,10 @@ instance j's observed surface, and none may float in front of what the camera sa
 space). The same holds from j back to the anchor under the inverse pose.
 
 The depth cannot tell apart poses related by a symmetry of the shape (a box turned over, a
-cup turned about its axis); the features can, but not as nearest-neighbour votes:
-:func:`feature_agreement` scores a pose by how similar the features of *all* the points it
-makes coincide are, so the right pose wins on the whole co-visible surface even when few of
-its points were each other's nearest neighbours.
+cup turned about its axis). :func:`feature_agreement` scores a pose by how similar the
+features of all the points it makes coincide are (option ``verification_feature_weight``);
+measured, it chose worse than the depth alone (docs/prose_accuracy.md, "Stop 19"): the wrong
+poses the matches support are those whose points look alike, so their features agree too.
 """
 
 from __future__ import annotations
