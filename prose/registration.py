@@ -482,3 +482,58 @@ def icp(
         reg.ICPConvergenceCriteria(max_iteration=max_iterations),
     )
     return np.asarray(result.transformation, dtype=np.float64).copy()
+
+
+#: Matched pairs a hypothesis needs in an ICP step to be moved (below: kept as it is).
+MIN_ICP_PAIRS = 3
+
+
+def icp_batch(
+    T_init: np.ndarray,
+    source: np.ndarray,
+    target: np.ndarray,
+    *,
+    max_distance: float,
+    iterations: int,
+) -> np.ndarray:
+    """Point-to-point ICP of many hypotheses at once (numpy; deterministic).
+
+    Each step pairs every moved source point with its nearest target point, keeps the pairs
+    closer than ``max_distance`` and replaces each hypothesis by the least-squares transform
+    of its pairs (:func:`kabsch_batch`). A hypothesis with fewer than
+    :data:`MIN_ICP_PAIRS` pairs stays where it is.
+
+    Parameters
+    ----------
+    T_init : (b, 4, 4) float64
+        Hypotheses, ``target ≈ R source + t``.
+    source : (n, 3) float64
+        Points to move, metres.
+    target : (m, 3) float64
+        Points to move them onto, metres.
+    max_distance : float
+        Pairing distance, metres.
+    iterations : int
+        ICP steps (a fixed count: no early stop, so every hypothesis gets the same work).
+
+    Returns
+    -------
+    (b, 4, 4) float64
+        Refined hypotheses.
+    """
+    from scipy.spatial import cKDTree
+
+    T = np.array(T_init, dtype=np.float64, copy=True)
+    tree = cKDTree(target)
+    b, n = len(T), len(source)
+    for _ in range(iterations):
+        moved = np.einsum("bij,nj->bni", T[:, :3, :3], source) + T[:, None, :3, 3]
+        distance, nearest = tree.query(moved.reshape(-1, 3), distance_upper_bound=max_distance)
+        paired = np.isfinite(distance).reshape(b, n)
+        movable = paired.sum(axis=1) >= MIN_ICP_PAIRS
+        if not movable.any():
+            break
+        matched = target[np.where(paired.ravel(), nearest, 0)].reshape(b, n, 3)
+        R, t = kabsch_batch(np.broadcast_to(source, (b, n, 3))[movable], matched[movable], paired[movable].astype(np.float64))
+        T[movable, :3, :3], T[movable, :3, 3] = R, t
+    return T

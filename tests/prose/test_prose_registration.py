@@ -3,7 +3,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from prose.registration import (
-    icp, inlier_mask, kabsch, kabsch_batch, ransac, ransac_open3d, required_iterations, to_matrix,
+    icp, icp_batch, inlier_mask, kabsch, kabsch_batch, ransac, ransac_open3d, required_iterations, to_matrix,
 )
 
 
@@ -87,6 +87,22 @@ def test_icp_refines_a_close_pose():
     nudge = to_matrix(Rotation.from_rotvec([0.01, -0.01, 0.005]).as_matrix(), [0.001, 0, -0.001])
     refined = icp(cloud, target, nudge @ T, max_distance=0.005, max_iterations=50)
     assert np.abs(_apply(refined, cloud) - target).max() < np.abs(_apply(nudge @ T, cloud) - target).max() / 5
+
+
+def test_icp_batch_refines_close_poses_and_leaves_unpaired_ones():
+    rng = np.random.default_rng(4)
+    cloud = rng.uniform(-0.03, 0.03, size=(2000, 3)) * [1, 0.6, 0.3] + [0, 0, 0.6]
+    T = _pose(4)
+    target = _apply(T, cloud)
+    nudges = [to_matrix(Rotation.from_rotvec(v).as_matrix(), u) for v, u in (
+        ([0.01, -0.01, 0.005], [0.001, 0, -0.001]), ([0.005, 0.005, -0.005], [0, 0, 0.001]), ([0, 0.012, 0], [-0.001, 0, 0]))]
+    far = to_matrix(np.eye(3), [1.0, 0.0, 0.0]) @ T  # 1 m away: no pairs within 5 mm
+    start = np.stack([n @ T for n in nudges] + [far])
+    refined = icp_batch(start, cloud, target, max_distance=0.005, iterations=30)
+    for before, after in zip(start[:3], refined[:3]):
+        assert np.abs(_apply(after, cloud) - _apply(T, cloud)).max() < np.abs(_apply(before, cloud) - _apply(T, cloud)).max() / 5
+    np.testing.assert_array_equal(refined[3], far)
+    np.testing.assert_array_equal(refined, icp_batch(start, cloud, target, max_distance=0.005, iterations=30))
 
 
 def test_weighted_kabsch_with_a_mask_equals_kabsch_on_the_subset():
