@@ -16,13 +16,15 @@ poses the matches support are those whose points look alike, so their features a
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
+from scipy.ndimage import gaussian_filter, map_coordinates
 from scipy.spatial import cKDTree
 
-from .registration import HypothesisPool, RansacResult, ransac, refit_on_inliers
+from .registration import HypothesisPool, RansacResult, inlier_mask, ransac, refit_on_inliers
 
 
 @dataclass(frozen=True)
@@ -37,19 +39,36 @@ class FrameView:
         Camera matrix.
     labels : (H, W) int32
         0-based instance index of every pixel, -1 where no instance mask is.
+    gray : (H, W) float32 or None
+        Intensity in [0, 255] (the mean of RGB), for :func:`photometric_agreement`; None when
+        no image was given.
     """
 
     depth_m: np.ndarray
     K: np.ndarray
     labels: np.ndarray
+    gray: np.ndarray | None = None
 
     @classmethod
-    def from_masks(cls, depth_m: np.ndarray, K: np.ndarray, masks: np.ndarray) -> "FrameView":
-        """Build from an (N, H, W) bool mask stack (the first mask wins where two overlap)."""
+    def from_masks(
+        cls, depth_m: np.ndarray, K: np.ndarray, masks: np.ndarray, image: np.ndarray | None = None
+    ) -> "FrameView":
+        """Build from an (N, H, W) bool mask stack (the first mask wins where two overlap) and,
+        optionally, the (H, W, 3) RGB or (H, W) gray uint8 image."""
         labels = np.full(depth_m.shape, -1, dtype=np.int32)
         for i in range(len(masks) - 1, -1, -1):  # last to first, so the first mask is written last
             labels[masks[i]] = i
-        return cls(depth_m=depth_m, K=K, labels=labels)
+        gray = None
+        if image is not None:
+            image = np.asarray(image, dtype=np.float32)
+            gray = image.mean(axis=2) if image.ndim == 3 else image
+        return cls(depth_m=depth_m, K=K, labels=labels, gray=gray)
+
+    def smoothed(self, sigma_px: float) -> "FrameView":
+        """The same view with its gray image blurred by a Gaussian of ``sigma_px`` pixels."""
+        if self.gray is None:
+            raise ValueError("the view has no image: build it with FrameView.from_masks(..., image=...)")
+        return dataclasses.replace(self, gray=gaussian_filter(self.gray, sigma_px).astype(np.float32))
 
 
 def surface_agreement(
@@ -169,20 +188,101 @@ def feature_agreement(
     return similarity.reshape(len(T), n).sum(axis=1) / max(n, 1)
 
 
-def pair_score(
-    T: np.ndarray, source_points: np.ndarray, target_points: np.ndarray, source: int, target: int,
-    view: FrameView, tolerance_m: float, source_features: np.ndarray | None = None,
-    target_features: np.ndarray | None = None, feature_weight: float = 0.0,
-) -> np.ndarray:
-    """:func:`pair_agreement` plus ``feature_weight`` x :func:`feature_agreement` of both directions.
+#: Pixels of an instance a photometric check moves at most (an even stride over its mask).
+PHOTOMETRIC_MAX_PIXELS = 3000
+#: Co-visible pixels below which a hypothesis's photometric score is 0 (too few to correlate).
+PHOTOMETRIC_MIN_PIXELS = 30
 
-    Parameters as :func:`pair_agreement`; ``source_features`` (n, F) and ``target_features``
-    (m, F) are needed when ``feature_weight > 0``.
+
+def instance_pixels(view: FrameView, index: int, max_pixels: int = PHOTOMETRIC_MAX_PIXELS):
+    """Pixels of instance ``index`` with depth, thinned to at most ``max_pixels`` by an even stride.
+
+    Returns
+    -------
+    u, v : (n,) int64
+        Column and row of each pixel.
+    points : (n, 3) float64
+        Their back-projected points, camera frame, metres.
+    """
+    v, u = np.nonzero((view.labels == index) & (view.depth_m > 0))
+    step = max(1, -(-len(u) // max_pixels))
+    u, v = u[::step], v[::step]
+    z = view.depth_m[v, u].astype(np.float64)
+    K = view.K
+    points = np.stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z], axis=1)
+    return u, v, points
+
+
+def photometric_agreement(T: np.ndarray, source: int, target: int, view: FrameView, tolerance_m: float) -> np.ndarray:
+    """Normalised cross-correlation of the image where a hypothesis makes two instances coincide.
+
+    The pixels of instance ``source`` (with depth; :func:`instance_pixels`) are moved by each
+    hypothesis and projected; where they land on instance ``target`` within ``tolerance_m``
+    of its measured depth (co-visible), the gray value at the source pixel is paired with
+    the (bilinear) gray value where it lands. The score is the correlation of the pairs:
+    robust to a gain and offset of the shading between the two instances, near 0 for a pose
+    that puts one print on an unrelated part of the other (a box turned over puts its front
+    on the other's back).
+
+    Parameters
+    ----------
+    T : (b, 4, 4) float64
+        Hypotheses ``X_target ≈ T X_source``, metres.
+    source, target : int
+        Instance indices in ``view.labels``.
+    view : FrameView
+        With ``gray`` (typically :meth:`FrameView.smoothed`).
+    tolerance_m : float
+        Depth agreement band, metres.
 
     Returns
     -------
     (b,) float64
-        Higher = better explained, in [-2 (1 + feature_weight), 2 (1 + feature_weight)].
+        In [-1, 1]; 0 where fewer than :data:`PHOTOMETRIC_MIN_PIXELS` pixels are co-visible.
+    """
+    if view.gray is None:
+        raise ValueError("photometric_agreement needs view.gray: build the view with FrameView.from_masks(..., image=...)")
+    u0, v0, points = instance_pixels(view, source)
+    moved = np.einsum("bij,nj->bni", T[:, :3, :3], points) + T[:, None, :3, 3]
+    z = moved[..., 2]
+    height, width = view.depth_m.shape
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = view.K[0, 0] * moved[..., 0] / z + view.K[0, 2]
+        v = view.K[1, 1] * moved[..., 1] / z + view.K[1, 2]
+    inside = (z > 0) & (u >= 0) & (u <= width - 1) & (v >= 0) & (v <= height - 1)
+    u, v = np.where(inside, u, 0.0), np.where(inside, v, 0.0)
+    ui, vi = np.rint(u).astype(np.int64), np.rint(v).astype(np.int64)
+    measured = view.depth_m[vi, ui]
+    weight = (inside & (view.labels[vi, ui] == target) & (measured > 0) & (np.abs(z - measured) < tolerance_m)).astype(np.float64)
+    landed = map_coordinates(view.gray, [v.ravel(), u.ravel()], order=1).reshape(u.shape).astype(np.float64)
+    here = np.broadcast_to(view.gray[v0, u0].astype(np.float64), landed.shape)
+    count = weight.sum(axis=1)
+    safe = np.maximum(count, 1.0)[:, None]
+    da = here - (weight * here).sum(axis=1, keepdims=True) / safe
+    db = landed - (weight * landed).sum(axis=1, keepdims=True) / safe
+    cov = (weight * da * db).sum(axis=1)
+    spread = np.sqrt((weight * da * da).sum(axis=1) * (weight * db * db).sum(axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ncc = np.where(spread > 0, cov / spread, 0.0)
+    return np.where(count >= PHOTOMETRIC_MIN_PIXELS, ncc, 0.0)
+
+
+def pair_score(
+    T: np.ndarray, source_points: np.ndarray, target_points: np.ndarray, source: int, target: int,
+    view: FrameView, tolerance_m: float, source_features: np.ndarray | None = None,
+    target_features: np.ndarray | None = None, feature_weight: float = 0.0, photometric_weight: float = 0.0,
+) -> np.ndarray:
+    """:func:`pair_agreement` plus ``feature_weight`` x :func:`feature_agreement` of both directions
+    plus ``photometric_weight`` x the mean :func:`photometric_agreement` of both directions.
+
+    Parameters as :func:`pair_agreement`; ``source_features`` (n, F) and ``target_features``
+    (m, F) are needed when ``feature_weight > 0``, ``view.gray`` when ``photometric_weight > 0``.
+
+    Returns
+    -------
+    (b,) float64
+        Higher = better explained, in
+        [-2 (1 + feature_weight) - photometric_weight, 2 (1 + feature_weight) + photometric_weight].
     """
     score = pair_agreement(T, source_points, target_points, source, target, view, tolerance_m)
     if feature_weight > 0:
@@ -191,6 +291,11 @@ def pair_score(
         score = score + feature_weight * (
             feature_agreement(T, source_points, source_features, target_points, target_features)
             + feature_agreement(np.linalg.inv(T), target_points, target_features, source_points, source_features)
+        )
+    if photometric_weight > 0:
+        score = score + 0.5 * photometric_weight * (
+            photometric_agreement(T, source, target, view, tolerance_m)
+            + photometric_agreement(np.linalg.inv(T), target, source, view, tolerance_m)
         )
     return score
 
@@ -208,6 +313,7 @@ def verified_ransac(
     margin: float = 0.0,
     threshold: float = 0.005,
     extra_sources: Sequence[tuple[np.ndarray, np.ndarray]] = (),
+    refine: Callable[[np.ndarray], np.ndarray] | None = None,
     rng: np.random.Generator,
     **ransac_options,
 ) -> RansacResult:
@@ -239,6 +345,10 @@ def verified_ransac(
         Inlier distance, metres.
     extra_sources : sequence of ((k, 3), (k, 3)) float64 pairs, optional
         Further correspondence sets to draw hypotheses from.
+    refine : callable, optional
+        Hypotheses (b, 4, 4) -> refined hypotheses (b, 4, 4), applied to every candidate
+        before ``verify`` (e.g. ICP on the two instances' points,
+        :func:`prose.registration.icp_batch`); the chosen refined pose is returned as it is.
     rng : numpy.random.Generator
         Used by every RANSAC run in turn.
     **ransac_options
@@ -248,8 +358,8 @@ def verified_ransac(
     Returns
     -------
     RansacResult
-        The chosen pose (refitted on its inliers among ``src``/``dst``, as RANSAC's is), those
-        inliers at ``threshold`` and the iterations of all RANSAC runs.
+        The chosen pose (refitted on its inliers among ``src``/``dst``, as RANSAC's is, unless
+        ``refine`` is given), its inliers at ``threshold`` and the iterations of all RANSAC runs.
     """
     candidates, iterations = [], 0
     for source, target in [(src, dst), *(s for s in extra_sources if len(s[0]) >= 3)]:
@@ -259,7 +369,12 @@ def verified_ransac(
         candidates += [result.T[None], poses[counts >= MIN_SUPPORT_RATIO * result.n_inliers]]
         iterations += result.iterations
     candidates = np.concatenate(candidates)
+    if refine is not None:
+        candidates = refine(candidates)
     scores = verify(candidates)
     chosen = int(np.flatnonzero(scores >= scores.max() - margin)[0])
+    if refine is not None:
+        T = candidates[chosen]
+        return RansacResult(T=T, inliers=inlier_mask(T, src, dst, threshold), iterations=iterations)
     T, inliers = refit_on_inliers(candidates[chosen], src, dst, threshold)
     return RansacResult(T=T, inliers=inliers, iterations=iterations)

@@ -3,12 +3,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from prose.lift import lift_mask
-from prose.registration import HypothesisPool, ransac, to_matrix
+from prose.registration import HypothesisPool, inlier_mask, ransac, to_matrix
 from prose.verification import (
     FrameView,
     feature_agreement,
     pair_agreement,
     pair_score,
+    photometric_agreement,
     surface_agreement,
     verified_ransac,
 )
@@ -192,3 +193,87 @@ def test_extra_sources_offer_a_pose_the_joined_matches_hide(two_boxes):
     helped = verified_ransac(src, joined, verify, extra_sources=[(src[:100], modality)], rng=np.random.default_rng(1))
     assert _offset_m(alone.T, T_true, a) > 0.02
     assert _offset_m(helped.T, T_true, a) < 0.005 and helped.iterations > alone.iterations
+
+
+@pytest.fixture(scope="module")
+def twin_prints():
+    """Two square patches of one random print side by side at 0.5 m, facing the camera.
+
+    Returns the view (with the image), the true pose of patch 0 onto patch 1 (a shift of
+    160 px = 0.16 m) and that pose after a half-turn about the optical axis through patch 0's
+    centre: the same footprint and depth, the print upside down.
+    """
+    from scipy.ndimage import gaussian_filter
+
+    K = np.array([[500.0, 0.0, 160.0], [0.0, 500.0, 120.0], [0.0, 0.0, 1.0]])
+    rng = np.random.default_rng(5)
+    texture = gaussian_filter(rng.normal(size=(80, 80)), 2.0)
+    texture = np.clip(128 + 60 * texture / texture.std(), 0, 255).astype(np.uint8)
+    image = np.zeros((240, 320), np.uint8)
+    depth = np.zeros((240, 320), np.float32)
+    masks = np.zeros((2, 240, 320), bool)
+    for i, u0 in enumerate((40, 200)):
+        image[80:160, u0:u0 + 80] = texture
+        depth[80:160, u0:u0 + 80] = 0.5
+        masks[i, 80:160, u0:u0 + 80] = True
+    view = FrameView.from_masks(depth, K, masks, image=np.repeat(image[..., None], 3, axis=2))
+    T_true = to_matrix(np.eye(3), [0.16, 0.0, 0.0])
+    centre = np.array([(79.5 - 160) * 0.5 / 500, (119.5 - 120) * 0.5 / 500, 0.5])
+    half_turn = Rotation.from_euler("z", 180, degrees=True).as_matrix()
+    T_turned = T_true @ to_matrix(np.eye(3), centre) @ to_matrix(half_turn, [0, 0, 0]) @ to_matrix(np.eye(3), -centre)
+    points = [lift_mask(depth, K, m).points for m in masks]
+    return view, T_true, T_turned, points
+
+
+def test_photometric_agreement_tells_apart_poses_the_depth_explains_alike(twin_prints):
+    view, T_true, T_turned, (a, b) = twin_prints
+    hypotheses = np.stack([T_true, T_turned])
+    depth_only = pair_agreement(hypotheses, a, b, 0, 1, view, tolerance_m=0.004)
+    assert depth_only[0] > 1.9 and depth_only[1] > 1.9, depth_only  # both put the patch on the patch
+    ncc = photometric_agreement(hypotheses, 0, 1, view.smoothed(1.0), tolerance_m=0.004)
+    assert ncc[0] > 0.95 and abs(ncc[1]) < 0.3, ncc
+    scores = pair_score(hypotheses, a, b, 0, 1, view.smoothed(1.0), 0.004, photometric_weight=1.0)
+    assert scores[0] > scores[1] + 0.5, scores
+
+
+def test_photometric_agreement_is_zero_where_nothing_is_covisible(twin_prints):
+    view, T_true, _, _ = twin_prints
+    far = to_matrix(np.eye(3), [5.0, 0.0, 0.0])[None]
+    wrong_depth = to_matrix(np.eye(3), [0.0, 0.0, 0.05])[None] @ T_true  # 5 cm behind the patch
+    assert photometric_agreement(far, 0, 1, view, 0.004)[0] == 0.0
+    assert photometric_agreement(wrong_depth, 0, 1, view, 0.004)[0] == 0.0
+
+
+def test_photometric_agreement_needs_the_image(two_boxes):
+    view, (a, b), T_true, _ = two_boxes
+    bare = FrameView(depth_m=view.depth_m, K=view.K, labels=view.labels)
+    with pytest.raises(ValueError, match="image"):
+        photometric_agreement(T_true[None], 0, 1, bare, 0.004)
+    with pytest.raises(ValueError, match="image"):
+        bare.smoothed(2.0)
+    with pytest.raises(ValueError, match="image"):
+        pair_score(T_true[None], a, b, 0, 1, bare, 0.004, photometric_weight=1.0)
+
+
+def test_verified_ransac_scores_and_returns_the_refined_candidates(two_boxes):
+    """With ``refine``, every candidate is moved before it is scored, and the chosen one is not refitted."""
+    view, (a, b), T_true, poses = two_boxes
+    T_wrong = _turned(T_true, poses[0], a)
+    rng = np.random.default_rng(4)
+    src = a[rng.permutation(len(a))[:150]]
+    dst = _apply(T_wrong, src) + rng.normal(scale=0.0005, size=src.shape)  # every match supports the wrong pose
+    seen = []
+
+    def verify(T):
+        seen.append(T.copy())
+        return pair_agreement(T, a, b, 0, 1, view, tolerance_m=0.004)
+
+    def refine(T):
+        return np.broadcast_to(T_true, T.shape).copy()  # a refinement that always finds the truth
+
+    plain = verified_ransac(src, dst, verify, rng=np.random.default_rng(1))
+    refined = verified_ransac(src, dst, verify, refine=refine, rng=np.random.default_rng(1))
+    assert _offset_m(plain.T, T_wrong, a) < 0.005
+    np.testing.assert_array_equal(refined.T, T_true)
+    np.testing.assert_array_equal(seen[-1], np.broadcast_to(T_true, seen[-1].shape))
+    np.testing.assert_array_equal(refined.inliers, inlier_mask(T_true, src, dst, 0.005))
