@@ -112,6 +112,17 @@ VARIANTS = {
     "default-sift-debias-coarse": {"sync": False, "appearance_descriptor": "vit+sift", "appearance_debias": True},
     **{f"default-sift-top{k}-hyp{h}-coarse": {"sync": False, "appearance_descriptor": "vit+sift", "match_candidates": k,
                                               "verification_hypotheses": h} for k in (1, 3) for h in (32, 128)},
+    **{f"default-icp{it}-coarse": {"sync": False, "verification_refine_iterations": it} for it in (10, 20)},
+    **{f"default-icp20-{mm}mm-photo{w}-coarse": {"sync": False, "verification_refine_iterations": 20,
+                                                 "verification_refine_distance": mm / 1000,
+                                                 "verification_photometric_weight": w}
+       for mm in (5, 20) for w in (0.5,)},
+    **{f"default-icp20-photo{w}-coarse": {"sync": False, "verification_refine_iterations": 20,
+                                          "verification_photometric_weight": w} for w in (0.25, 0.5, 1, 2)},
+    **{f"default-icp20-photo0.5-sigma{px}-coarse": {"sync": False, "verification_refine_iterations": 20,
+                                                    "verification_photometric_weight": 0.5,
+                                                    "verification_photometric_sigma_px": px} for px in (1, 4)},
+    **{f"default-photo{w}-coarse": {"sync": False, "verification_photometric_weight": w} for w in (0.25, 0.5, 1)},
     "default-rectplane-coarse": {"sync": False, "crop_rectification": "plane"},
     "default-rectsearch-coarse": {"sync": False, "crop_rectification": "search"},
     **{f"default-top{k}-hyp{h}-coarse": {"sync": False, "match_candidates": k, "verification_hypotheses": h}

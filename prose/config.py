@@ -195,6 +195,18 @@ class ProseConfig:
     verification_feature_weight : float
         Weight of the features' agreement on the co-visible surface
         (:func:`prose.verification.feature_agreement`) in the view score; 0 = depth and masks only.
+    verification_refine_iterations : int
+        With view verification, point-to-point ICP steps on the two instances' samples applied
+        to every candidate before it is scored (:func:`prose.registration.icp_batch`); the chosen
+        refined pose is the result. 0 = candidates as RANSAC gives them.
+    verification_refine_distance : float
+        Pairing distance of that ICP, metres.
+    verification_photometric_weight : float
+        Weight of the image's agreement where a pose makes the two instances coincide
+        (:func:`prose.verification.photometric_agreement`, normalised cross-correlation of the
+        gray values, mean of both directions) in the view score; 0 = depth and masks only.
+    verification_photometric_sigma_px : float
+        Gaussian blur of the gray image before that correlation, pixels.
     hypothesis_sources : {"input", "modalities"}
         With view verification, where hypotheses come from: RANSAC on the registration input
         only, or also on each single modality's matches (fused mode), all verified together.
@@ -262,6 +274,10 @@ class ProseConfig:
     verification_tolerance: float = 0.005
     verification_margin: float = 0.0
     verification_feature_weight: float = 0.0
+    verification_refine_iterations: int = 0
+    verification_refine_distance: float = 0.01
+    verification_photometric_weight: float = 0.0
+    verification_photometric_sigma_px: float = 2.0
     hypothesis_sources: str = "input"
     icp: bool = False
     icp_max_distance: float = 0.005
@@ -344,6 +360,10 @@ class ProseConfig:
         check_positive(p + "verification_tolerance", self.verification_tolerance)
         check_positive(p + "verification_margin", self.verification_margin, allow_zero=True)
         check_positive(p + "verification_feature_weight", self.verification_feature_weight, allow_zero=True)
+        check_int(p + "verification_refine_iterations", self.verification_refine_iterations, minimum=0)
+        check_positive(p + "verification_refine_distance", self.verification_refine_distance)
+        check_positive(p + "verification_photometric_weight", self.verification_photometric_weight, allow_zero=True)
+        check_positive(p + "verification_photometric_sigma_px", self.verification_photometric_sigma_px)
         check_choice(p + "hypothesis_sources", self.hypothesis_sources, HYPOTHESIS_SOURCES)
         if self.verification == "view" and (self.registration, self.ransac_backend) != ("ransac", "numpy"):
             raise ValueError(

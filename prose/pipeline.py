@@ -35,7 +35,7 @@ from .matching import (
     union,
 )
 from .observation import Observation, choose_anchor
-from .registration import RansacResult, icp, ransac, ransac_open3d
+from .registration import RansacResult, icp, icp_batch, ransac, ransac_open3d
 from .sampling import farthest_point_sampling
 from .sync import SyncResult, synchronise
 from .verification import FrameView, pair_score, verified_ransac
@@ -262,9 +262,17 @@ def relative_poses(
             "view must be given when config.verification is 'view' (the default): pass "
             "view=prose.FrameView.from_masks(depth, K, masks), or config verification='inliers'"
         )
+    if config.verification == "view" and config.verification_photometric_weight > 0 and view.gray is None:
+        raise ValueError(
+            "view must carry the image when config.verification_photometric_weight > 0: pass "
+            "view=prose.FrameView.from_masks(depth, K, masks, image=image)"
+        )
     instances = tuple(sorted(samples))
     others = [j for j in instances if j != anchor]
     timings: dict[str, float] = {}
+    scoring_view = view
+    if config.verification == "view" and config.verification_photometric_weight > 0:
+        scoring_view = view.smoothed(config.verification_photometric_sigma_px)
 
     t0 = time.perf_counter()
     coarse = {j: nearest_neighbours(features[anchor], features[j]) for j in others}
@@ -317,17 +325,23 @@ def relative_poses(
         if len(corr) < 3:
             failed.append(Failure(j, f"too few correspondences with the anchor for RANSAC: {len(corr)} < 3"))
             continue
-        verify = None
+        verify, refine = None, None
         if config.verification == "view":
             verify = functools.partial(
                 pair_score, source_points=samples[anchor], target_points=samples[j], source=anchor, target=j,
-                view=view, tolerance_m=config.verification_tolerance, source_features=features[anchor],
+                view=scoring_view, tolerance_m=config.verification_tolerance, source_features=features[anchor],
                 target_features=features[j], feature_weight=config.verification_feature_weight,
+                photometric_weight=config.verification_photometric_weight,
             )
+            if config.verification_refine_iterations > 0:
+                refine = functools.partial(
+                    icp_batch, source=samples[anchor], target=samples[j],
+                    max_distance=config.verification_refine_distance, iterations=config.verification_refine_iterations,
+                )
         extra = ()
         if verify is not None and config.hypothesis_sources == "modalities":
             extra = [(samples[anchor][m.source], samples[j][m.target]) for m in modality_matches[j].values()]
-        result = _register(samples[anchor][corr.source], samples[j][corr.target], j, config, verify, extra)
+        result = _register(samples[anchor][corr.source], samples[j][corr.target], j, config, verify, extra, refine)
         T = result.T
         if config.icp:
             T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance, max_iterations=config.icp_iterations)
@@ -368,13 +382,14 @@ def _check_solver_inputs(samples, features, anchor) -> None:
 
 
 def _register(
-    src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConfig, verify=None, extra_sources=()
+    src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConfig, verify=None, extra_sources=(), refine=None
 ) -> RansacResult:
     """The configured registration; the numpy RANSAC is seeded per (seed, instance).
 
     ``verify`` (hypotheses (b, 4, 4) -> scores (b,)) picks the pose among RANSAC's result
     and its pool of distinct hypotheses (ties: the RANSAC result), with those of
-    ``extra_sources`` (:func:`prose.verification.verified_ransac`).
+    ``extra_sources``, each first moved by ``refine`` when given
+    (:func:`prose.verification.verified_ransac`).
     """
     if config.registration == "consistent":
         return consistent_registration(
@@ -395,7 +410,7 @@ def _register(
         return ransac(src, dst, rng=rng, **options)
     return verified_ransac(
         src, dst, verify, hypotheses=config.verification_hypotheses, margin=config.verification_margin,
-        extra_sources=extra_sources, rng=rng, **options,
+        extra_sources=extra_sources, refine=refine, rng=rng, **options,
     )
 
 
@@ -526,7 +541,7 @@ class ProseEstimator:
             features=features,
             modality_features=modality_features,
             crop_angles_rad=angles,
-            view=FrameView.from_masks(obs.depth, obs.K, obs.masks),
+            view=FrameView.from_masks(obs.depth, obs.K, obs.masks, image=obs.image),
             failed=tuple(failed),
             timings=timings,
         )

@@ -194,6 +194,10 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(appearance_debias=1), "appearance_debias must be True or False"),
         (dict(appearance_descriptor="sift"), "ProseConfig.appearance_descriptor must be one of"),
         (dict(verification_feature_weight=-1.0), "verification_feature_weight"),
+        (dict(verification_refine_iterations=-1), "verification_refine_iterations"),
+        (dict(verification_refine_distance=0.0), "verification_refine_distance"),
+        (dict(verification_photometric_weight=-0.5), "verification_photometric_weight"),
+        (dict(verification_photometric_sigma_px=0.0), "verification_photometric_sigma_px"),
         (dict(hypothesis_sources="all"), "ProseConfig.hypothesis_sources must be one of"),
         (dict(verification="view", registration="consistent"), "verification='view' needs registration='ransac'"),
     ],
@@ -226,6 +230,7 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     dict(sync=False, ransac_local_refits=3, verification="view"),
     dict(sync=False, hypothesis_sources="modalities"),
     dict(sync=False, verification_feature_weight=1.0),
+    dict(sync=False, verification_refine_iterations=5, verification_photometric_weight=0.5),
     dict(sync=False, crop_rectification="plane", appearance_debias=True),
     dict(sync=False, crop_rectification="search", appearance_descriptor="vit+sift"),
 ])
@@ -300,3 +305,13 @@ def test_view_verification_needs_the_frame():
     poses, samples, features = _featured_instances(n_inst=2)
     with pytest.raises(ValueError, match="view must be given when config.verification is 'view'"):
         prose.relative_poses(samples, features, 0, prose.ProseConfig(sync=False, verification="view"))
+
+
+def test_photometric_verification_needs_the_image(synth):
+    poses, samples, features = _featured_instances(n_inst=2)
+    scene = synth.render(poses)
+    masks = np.stack([scene.ids == i + 1 for i in range(len(poses))])
+    bare = prose.FrameView.from_masks(scene.depth, scene.K, masks)
+    with pytest.raises(ValueError, match="view must carry the image"):
+        prose.relative_poses(samples, features, 0, prose.ProseConfig(sync=False, verification_photometric_weight=0.5),
+                             view=bare)
