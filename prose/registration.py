@@ -527,7 +527,7 @@ def icp_batch(
     tree = cKDTree(target)
     b, n = len(T), len(source)
     for _ in range(iterations):
-        moved = np.einsum("bij,nj->bni", T[:, :3, :3], source) + T[:, None, :3, 3]
+        moved = np.matmul(source, T[:, :3, :3].transpose(0, 2, 1)) + T[:, None, :3, 3]
         distance, nearest = tree.query(moved.reshape(-1, 3), distance_upper_bound=max_distance)
         paired = np.isfinite(distance).reshape(b, n)
         movable = paired.sum(axis=1) >= MIN_ICP_PAIRS
