@@ -18,11 +18,15 @@ from binsim.report.figures import pyplot, save_figure
 
 
 def _yerr(intervals: Sequence[Mapping]) -> tuple[np.ndarray, np.ndarray]:
-    """Centres and (2, n) asymmetric error bars in percent."""
+    """Centres and (2, n) asymmetric error bars in percent.
+
+    A bar is never negative: a single image's zero-width interval can miss the mean by a
+    rounding error (summed in another order), which matplotlib refuses.
+    """
     value = np.array([i["value"] for i in intervals], dtype=np.float64) * 100
     low = np.array([i["low"] for i in intervals], dtype=np.float64) * 100
     high = np.array([i["high"] for i in intervals], dtype=np.float64) * 100
-    return value, np.vstack([value - low, high - value])
+    return value, np.maximum(np.vstack([value - low, high - value]), 0.0)
 
 
 def _lines(ax, by_method: Mapping[str, Mapping[str, Mapping]], x_of=float) -> None:

@@ -117,3 +117,15 @@ def test_records_of_other_code_are_refused_and_force_evaluates_them_again(tiny_r
     assert _stress(run, "--force") == 0
     assert json.loads(stale.read_text())["methods"]["prose"]["code_sha256"] != "an older prose"
     assert (run / "results.csv").read_text() == (tiny_run / "results.csv").read_text()
+
+
+def test_error_bars_of_a_zero_width_interval_that_misses_its_mean_by_rounding_are_drawn(tmp_path):
+    from binsim.report import plots
+
+    # one image: value and bounds summed in different orders (seen in a synth-prench run)
+    interval = {"value": 0.08958333333333335, "low": 0.08958333333333333, "high": 0.08958333333333333,
+                "n": 8, "confidence": 0.95}
+    value, err = plots._yerr([interval])
+    assert err.shape == (2, 1) and (err >= 0).all() and value[0] == pytest.approx(8.958333333333)
+    results = {"ar_kind": "AR", "pooled": {"by_inst_count": {"prose": {"5": interval}}}}
+    assert plots.ar_vs_instances(results, tmp_path / "ar.png").stat().st_size > 0
