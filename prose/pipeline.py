@@ -247,7 +247,7 @@ def relative_poses(
         diagnostics and, with ``match_union``, for registration.
     view : FrameView, optional
         The frame, required when ``config.verification == "view"`` (instance indices = the
-        keys of ``samples``).
+        keys of ``samples``); built with the image when ``config.verification_photometric_weight > 0``.
 
     Returns
     -------

@@ -12,6 +12,11 @@ cup turned about its axis). :func:`feature_agreement` scores a pose by how simil
 features of all the points it makes coincide are (option ``verification_feature_weight``);
 measured, it chose worse than the depth alone (docs/prose_accuracy.md, "Stop 19"): the wrong
 poses the matches support are those whose points look alike, so their features agree too.
+:func:`photometric_agreement` compares the image itself, pixel by pixel, where a pose makes two
+instances coincide (option ``verification_photometric_weight``); it needs poses aligned to a
+few pixels, which ICP of every candidate before scoring gives (``refine`` of
+:func:`verified_ransac`, option ``verification_refine_iterations``). Measured, the two together
+chose better on printed objects and worse on metal ("Stop 20").
 """
 
 from __future__ import annotations
