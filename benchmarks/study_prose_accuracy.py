@@ -124,6 +124,9 @@ VARIANTS = {
                                                  "hypothesis_sources": "modalities"},
     "default-icp20-photo0.5-hyp256-coarse": {"sync": False, "verification_refine_iterations": 20,
                                              "verification_photometric_weight": 0.5, "verification_hypotheses": 256},
+    **{f"default-icp20-photo0.5-flips{n}-coarse": {"sync": False, "verification_refine_iterations": 20,
+                                                   "verification_photometric_weight": 0.5, "verification_flips": n}
+       for n in (8, 16)},
     **{f"default-icp20-photo0.5-sigma{px}-coarse": {"sync": False, "verification_refine_iterations": 20,
                                                     "verification_photometric_weight": 0.5,
                                                     "verification_photometric_sigma_px": px} for px in (1, 4)},

@@ -207,6 +207,10 @@ class ProseConfig:
         gray values, mean of both directions) in the view score; 0 = depth and masks only.
     verification_photometric_sigma_px : float
         Gaussian blur of the gray image before that correlation, pixels.
+    verification_flips : int
+        With view verification, the most-supported candidates that also enter turned by half a
+        turn about each principal axis of the instance's samples
+        (:func:`prose.verification.principal_flips`); 0 = none.
     hypothesis_sources : {"input", "modalities"}
         With view verification, where hypotheses come from: RANSAC on the registration input
         only, or also on each single modality's matches (fused mode), all verified together.
@@ -278,6 +282,7 @@ class ProseConfig:
     verification_refine_distance: float = 0.01
     verification_photometric_weight: float = 0.0
     verification_photometric_sigma_px: float = 2.0
+    verification_flips: int = 0
     hypothesis_sources: str = "input"
     icp: bool = False
     icp_max_distance: float = 0.005
@@ -364,6 +369,7 @@ class ProseConfig:
         check_positive(p + "verification_refine_distance", self.verification_refine_distance)
         check_positive(p + "verification_photometric_weight", self.verification_photometric_weight, allow_zero=True)
         check_positive(p + "verification_photometric_sigma_px", self.verification_photometric_sigma_px)
+        check_int(p + "verification_flips", self.verification_flips, minimum=0)
         check_choice(p + "hypothesis_sources", self.hypothesis_sources, HYPOTHESIS_SOURCES)
         if self.verification == "view" and (self.registration, self.ransac_backend) != ("ransac", "numpy"):
             raise ValueError(

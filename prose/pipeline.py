@@ -38,7 +38,7 @@ from .observation import Observation, choose_anchor
 from .registration import RansacResult, icp, icp_batch, ransac, ransac_open3d
 from .sampling import farthest_point_sampling
 from .sync import SyncResult, synchronise
-from .verification import FrameView, pair_score, verified_ransac
+from .verification import FrameView, pair_score, principal_flips, verified_ransac
 
 
 #: Face-on views (``crop_rectification``): the plane band, in object sizes, and the least
@@ -325,7 +325,7 @@ def relative_poses(
         if len(corr) < 3:
             failed.append(Failure(j, f"too few correspondences with the anchor for RANSAC: {len(corr)} < 3"))
             continue
-        verify, refine = None, None
+        verify, refine, expand = None, None, None
         if config.verification == "view":
             verify = functools.partial(
                 pair_score, source_points=samples[anchor], target_points=samples[j], source=anchor, target=j,
@@ -333,6 +333,8 @@ def relative_poses(
                 target_features=features[j], feature_weight=config.verification_feature_weight,
                 photometric_weight=config.verification_photometric_weight,
             )
+            if config.verification_flips > 0:
+                expand = functools.partial(principal_flips, target_points=samples[j])
             if config.verification_refine_iterations > 0:
                 refine = functools.partial(
                     icp_batch, source=samples[anchor], target=samples[j],
@@ -341,7 +343,7 @@ def relative_poses(
         extra = ()
         if verify is not None and config.hypothesis_sources == "modalities":
             extra = [(samples[anchor][m.source], samples[j][m.target]) for m in modality_matches[j].values()]
-        result = _register(samples[anchor][corr.source], samples[j][corr.target], j, config, verify, extra, refine)
+        result = _register(samples[anchor][corr.source], samples[j][corr.target], j, config, verify, extra, refine, expand)
         T = result.T
         if config.icp:
             T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance, max_iterations=config.icp_iterations)
@@ -382,14 +384,15 @@ def _check_solver_inputs(samples, features, anchor) -> None:
 
 
 def _register(
-    src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConfig, verify=None, extra_sources=(), refine=None
+    src: np.ndarray, dst: np.ndarray, instance: int, config: ProseConfig, verify=None, extra_sources=(), refine=None,
+    expand=None,
 ) -> RansacResult:
     """The configured registration; the numpy RANSAC is seeded per (seed, instance).
 
     ``verify`` (hypotheses (b, 4, 4) -> scores (b,)) picks the pose among RANSAC's result
     and its pool of distinct hypotheses (ties: the RANSAC result), with those of
-    ``extra_sources``, each first moved by ``refine`` when given
-    (:func:`prose.verification.verified_ransac`).
+    ``extra_sources`` and, from the ``config.verification_flips`` most supported, ``expand``,
+    each first moved by ``refine`` when given (:func:`prose.verification.verified_ransac`).
     """
     if config.registration == "consistent":
         return consistent_registration(
@@ -410,7 +413,8 @@ def _register(
         return ransac(src, dst, rng=rng, **options)
     return verified_ransac(
         src, dst, verify, hypotheses=config.verification_hypotheses, margin=config.verification_margin,
-        extra_sources=extra_sources, refine=refine, rng=rng, **options,
+        extra_sources=extra_sources, refine=refine, expand=expand, expand_count=config.verification_flips,
+        rng=rng, **options,
     )
 
 

@@ -305,6 +305,37 @@ def pair_score(
     return score
 
 
+def principal_flips(T: np.ndarray, target_points: np.ndarray) -> np.ndarray:
+    """Each hypothesis turned by half a turn about each principal axis of the target's points.
+
+    A box, a can or a carton seen in part is nearly unchanged by these turns about its own
+    axes through its centre, so its depth fits both a pose and its turned copies; the image can
+    still tell them apart (:func:`photometric_agreement`).
+
+    Parameters
+    ----------
+    T : (b, 4, 4) float64
+        Hypotheses ``X_target ≈ T X_source``.
+    target_points : (m, 3) float64, m >= 3
+        Observed points of the target instance, metres.
+
+    Returns
+    -------
+    (3 b, 4, 4) float64
+        ``F_k T`` for the three half-turns ``F_k`` about the principal axes through the
+        points' centroid, axis by axis.
+    """
+    centre = target_points.mean(axis=0)
+    axes = np.linalg.svd(target_points - centre, full_matrices=False)[2]
+    turns = []
+    for axis in axes:
+        F = np.eye(4)
+        F[:3, :3] = 2.0 * np.outer(axis, axis) - np.eye(3)
+        F[:3, 3] = centre - F[:3, :3] @ centre
+        turns.append(F @ T)
+    return np.concatenate(turns)
+
+
 #: Inliers a pooled hypothesis needs, as a share of RANSAC's best, to be verified.
 MIN_SUPPORT_RATIO = 0.25
 
@@ -319,6 +350,8 @@ def verified_ransac(
     threshold: float = 0.005,
     extra_sources: Sequence[tuple[np.ndarray, np.ndarray]] = (),
     refine: Callable[[np.ndarray], np.ndarray] | None = None,
+    expand: Callable[[np.ndarray], np.ndarray] | None = None,
+    expand_count: int = 16,
     rng: np.random.Generator,
     **ransac_options,
 ) -> RansacResult:
@@ -354,6 +387,11 @@ def verified_ransac(
         Hypotheses (b, 4, 4) -> refined hypotheses (b, 4, 4), applied to every candidate
         before ``verify`` (e.g. ICP on the two instances' points,
         :func:`prose.registration.icp_batch`); the chosen refined pose is returned as it is.
+    expand : callable, optional
+        Hypotheses (b, 4, 4) -> further hypotheses (c, 4, 4), applied to the first
+        ``expand_count`` candidates (RANSAC's result, then the pool by support) and appended
+        before ``refine`` (e.g. :func:`principal_flips`).
+    expand_count : int, optional
     rng : numpy.random.Generator
         Used by every RANSAC run in turn.
     **ransac_options
@@ -374,6 +412,8 @@ def verified_ransac(
         candidates += [result.T[None], poses[counts >= MIN_SUPPORT_RATIO * result.n_inliers]]
         iterations += result.iterations
     candidates = np.concatenate(candidates)
+    if expand is not None:
+        candidates = np.concatenate([candidates, expand(candidates[:expand_count])])
     if refine is not None:
         candidates = refine(candidates)
     scores = verify(candidates)

@@ -198,6 +198,7 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(verification_refine_distance=0.0), "verification_refine_distance"),
         (dict(verification_photometric_weight=-0.5), "verification_photometric_weight"),
         (dict(verification_photometric_sigma_px=0.0), "verification_photometric_sigma_px"),
+        (dict(verification_flips=-1), "verification_flips"),
         (dict(hypothesis_sources="all"), "ProseConfig.hypothesis_sources must be one of"),
         (dict(verification="view", registration="consistent"), "verification='view' needs registration='ransac'"),
     ],
@@ -230,7 +231,7 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     dict(sync=False, ransac_local_refits=3, verification="view"),
     dict(sync=False, hypothesis_sources="modalities"),
     dict(sync=False, verification_feature_weight=1.0),
-    dict(sync=False, verification_refine_iterations=5, verification_photometric_weight=0.5),
+    dict(sync=False, verification_refine_iterations=5, verification_photometric_weight=0.5, verification_flips=4),
     dict(sync=False, crop_rectification="plane", appearance_debias=True),
     dict(sync=False, crop_rectification="search", appearance_descriptor="vit+sift"),
 ])

@@ -10,6 +10,7 @@ from prose.verification import (
     pair_agreement,
     pair_score,
     photometric_agreement,
+    principal_flips,
     surface_agreement,
     verified_ransac,
 )
@@ -277,3 +278,41 @@ def test_verified_ransac_scores_and_returns_the_refined_candidates(two_boxes):
     np.testing.assert_array_equal(refined.T, T_true)
     np.testing.assert_array_equal(seen[-1], np.broadcast_to(T_true, seen[-1].shape))
     np.testing.assert_array_equal(refined.inliers, inlier_mask(T_true, src, dst, 0.005))
+
+
+def test_principal_flips_turn_a_box_onto_itself():
+    rng = np.random.default_rng(6)
+    R = Rotation.random(random_state=6).as_matrix()
+    centre = np.array([0.05, -0.02, 0.6])
+    box = rng.uniform(-1, 1, size=(3000, 3)) * [0.05, 0.03, 0.01]  # three distinct extents
+    points = box @ R.T + centre
+    T = np.stack([np.eye(4), to_matrix(np.eye(3), [0.01, 0.0, 0.0])])
+    turned = principal_flips(T, points)
+    assert turned.shape == (6, 4, 4)
+    np.testing.assert_allclose(np.linalg.det(turned[:, :3, :3]), 1.0, atol=1e-9)
+    from scipy.spatial import cKDTree
+    tree = cKDTree(points)
+    for F in turned[[0, 2, 4]]:  # the identity's three turns: the box onto itself, about its centre
+        assert np.median(tree.query(_apply(F, points))[0]) < 0.002
+        np.testing.assert_allclose(F @ F, np.eye(4), atol=1e-9)
+        assert not np.allclose(F[:3, :3], np.eye(3))
+    np.testing.assert_allclose(turned[1], turned[0] @ T[1], atol=1e-12)  # F_k T, hypothesis by hypothesis
+
+
+def test_verified_ransac_scores_the_expanded_candidates(two_boxes):
+    view, (a, b), T_true, poses = two_boxes
+    T_wrong = _turned(T_true, poses[0], a)
+    rng = np.random.default_rng(4)
+    src = a[rng.permutation(len(a))[:150]]
+    dst = _apply(T_wrong, src) + rng.normal(scale=0.0005, size=src.shape)  # every match supports the wrong pose
+    offered = []
+
+    def expand(T):
+        offered.append(len(T))
+        return T_true[None]
+
+    def verify(T):
+        return pair_agreement(T, a, b, 0, 1, view, tolerance_m=0.004)
+
+    chosen = verified_ransac(src, dst, verify, expand=expand, expand_count=2, rng=np.random.default_rng(1))
+    assert offered == [2] and _offset_m(chosen.T, T_true, a) < 0.005
