@@ -262,17 +262,17 @@ def relative_poses(
             "view must be given when config.verification is 'view' (the default): pass "
             "view=prose.FrameView.from_masks(depth, K, masks), or config verification='inliers'"
         )
-    if config.verification == "view" and config.verification_photometric_weight > 0 and view.gray is None:
-        raise ValueError(
-            "view must carry the image when config.verification_photometric_weight > 0: pass "
-            "view=prose.FrameView.from_masks(depth, K, masks, image=image)"
-        )
+    scoring_view = view
+    if config.verification == "view" and config.verification_photometric_weight > 0:
+        if view.gray is None:
+            raise ValueError(
+                "view must carry the image when config.verification_photometric_weight > 0: pass "
+                "view=prose.FrameView.from_masks(depth, K, masks, image=image)"
+            )
+        scoring_view = view.smoothed(config.verification_photometric_sigma_px)
     instances = tuple(sorted(samples))
     others = [j for j in instances if j != anchor]
     timings: dict[str, float] = {}
-    scoring_view = view
-    if config.verification == "view" and config.verification_photometric_weight > 0:
-        scoring_view = view.smoothed(config.verification_photometric_sigma_px)
 
     t0 = time.perf_counter()
     coarse = {j: nearest_neighbours(features[anchor], features[j]) for j in others}

@@ -29,6 +29,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter, map_coordinates
 from scipy.spatial import cKDTree
 
+from .lift import lift_mask
 from .registration import HypothesisPool, RansacResult, inlier_mask, ransac, refit_on_inliers
 
 
@@ -76,6 +77,18 @@ class FrameView:
         return dataclasses.replace(self, gray=gaussian_filter(self.gray, sigma_px).astype(np.float32))
 
 
+def _moved_and_projected(T: np.ndarray, points: np.ndarray, K: np.ndarray):
+    """Points moved by each hypothesis and projected.
+
+    Returns depth z (b, n) in metres and pixel coordinates u, v (b, n), unrounded (not finite
+    where z = 0).
+    """
+    moved = np.einsum("bij,nj->bni", T[:, :3, :3], points) + T[:, None, :3, 3]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pix = np.einsum("ij,bnj->bni", K, moved)
+        return moved[..., 2], pix[..., 0] / moved[..., 2], pix[..., 1] / moved[..., 2]
+
+
 def surface_agreement(
     T: np.ndarray, points: np.ndarray, target: int, view: FrameView, tolerance_m: float
 ) -> np.ndarray:
@@ -105,13 +118,9 @@ def surface_agreement(
     (b,) float64
         (confirmed - contradicted) / n, in [-1, 1].
     """
-    moved = np.einsum("bij,nj->bni", T[:, :3, :3], points) + T[:, None, :3, 3]
-    z = moved[..., 2]
+    z, u, v = _moved_and_projected(T, points, view.K)
+    u, v = np.rint(u), np.rint(v)
     height, width = view.depth_m.shape
-    with np.errstate(divide="ignore", invalid="ignore"):
-        pix = np.einsum("ij,bnj->bni", view.K, moved)
-        u = np.rint(pix[..., 0] / z)
-        v = np.rint(pix[..., 1] / z)
     inside = (z > 0) & (u >= 0) & (u < width) & (v >= 0) & (v < height)
     ui = np.where(inside, u, 0).astype(np.int64)
     vi = np.where(inside, v, 0).astype(np.int64)
@@ -200,22 +209,19 @@ PHOTOMETRIC_MIN_PIXELS = 30
 
 
 def instance_pixels(view: FrameView, index: int, max_pixels: int = PHOTOMETRIC_MAX_PIXELS):
-    """Pixels of instance ``index`` with depth, thinned to at most ``max_pixels`` by an even stride.
+    """Pixels of instance ``index`` with depth (:func:`prose.lift.lift_mask`), thinned to at most
+    ``max_pixels`` by an even stride.
 
     Returns
     -------
-    u, v : (n,) int64
-        Column and row of each pixel.
+    pixels : (n, 2) int64
+        Column u and row v of each pixel.
     points : (n, 3) float64
         Their back-projected points, camera frame, metres.
     """
-    v, u = np.nonzero((view.labels == index) & (view.depth_m > 0))
-    step = max(1, -(-len(u) // max_pixels))
-    u, v = u[::step], v[::step]
-    z = view.depth_m[v, u].astype(np.float64)
-    K = view.K
-    points = np.stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z], axis=1)
-    return u, v, points
+    cloud = lift_mask(view.depth_m, view.K, view.labels == index)
+    step = max(1, -(-len(cloud) // max_pixels))
+    return cloud.pixels[::step].astype(np.int64), cloud.points[::step]
 
 
 def photometric_agreement(T: np.ndarray, source: int, target: int, view: FrameView, tolerance_m: float) -> np.ndarray:
@@ -247,20 +253,16 @@ def photometric_agreement(T: np.ndarray, source: int, target: int, view: FrameVi
     """
     if view.gray is None:
         raise ValueError("photometric_agreement needs view.gray: build the view with FrameView.from_masks(..., image=...)")
-    u0, v0, points = instance_pixels(view, source)
-    moved = np.einsum("bij,nj->bni", T[:, :3, :3], points) + T[:, None, :3, 3]
-    z = moved[..., 2]
+    pixels, points = instance_pixels(view, source)
+    z, u, v = _moved_and_projected(T, points, view.K)
     height, width = view.depth_m.shape
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u = view.K[0, 0] * moved[..., 0] / z + view.K[0, 2]
-        v = view.K[1, 1] * moved[..., 1] / z + view.K[1, 2]
     inside = (z > 0) & (u >= 0) & (u <= width - 1) & (v >= 0) & (v <= height - 1)
     u, v = np.where(inside, u, 0.0), np.where(inside, v, 0.0)
     ui, vi = np.rint(u).astype(np.int64), np.rint(v).astype(np.int64)
     measured = view.depth_m[vi, ui]
     weight = (inside & (view.labels[vi, ui] == target) & (measured > 0) & (np.abs(z - measured) < tolerance_m)).astype(np.float64)
     landed = map_coordinates(view.gray, [v.ravel(), u.ravel()], order=1).reshape(u.shape).astype(np.float64)
-    here = np.broadcast_to(view.gray[v0, u0].astype(np.float64), landed.shape)
+    here = np.broadcast_to(view.gray[pixels[:, 1], pixels[:, 0]].astype(np.float64), landed.shape)
     count = weight.sum(axis=1)
     safe = np.maximum(count, 1.0)[:, None]
     da = here - (weight * here).sum(axis=1, keepdims=True) / safe

@@ -256,13 +256,19 @@ def test_photometric_agreement_needs_the_image(two_boxes):
         pair_score(T_true[None], a, b, 0, 1, bare, 0.004, photometric_weight=1.0)
 
 
-def test_verified_ransac_scores_and_returns_the_refined_candidates(two_boxes):
-    """With ``refine``, every candidate is moved before it is scored, and the chosen one is not refitted."""
-    view, (a, b), T_true, poses = two_boxes
+def _matches_of_the_turned_box(two_boxes):
+    """150 matches that all support the anchor box turned 90 deg (``_turned``): (src, dst, T_wrong)."""
+    _, (a, _), T_true, poses = two_boxes
     T_wrong = _turned(T_true, poses[0], a)
     rng = np.random.default_rng(4)
     src = a[rng.permutation(len(a))[:150]]
-    dst = _apply(T_wrong, src) + rng.normal(scale=0.0005, size=src.shape)  # every match supports the wrong pose
+    return src, _apply(T_wrong, src) + rng.normal(scale=0.0005, size=src.shape), T_wrong
+
+
+def test_verified_ransac_scores_and_returns_the_refined_candidates(two_boxes):
+    """With ``refine``, every candidate is moved before it is scored, and the chosen one is not refitted."""
+    view, (a, b), T_true, poses = two_boxes
+    src, dst, T_wrong = _matches_of_the_turned_box(two_boxes)
     seen = []
 
     def verify(T):
@@ -300,11 +306,8 @@ def test_principal_flips_turn_a_box_onto_itself():
 
 
 def test_verified_ransac_scores_the_expanded_candidates(two_boxes):
-    view, (a, b), T_true, poses = two_boxes
-    T_wrong = _turned(T_true, poses[0], a)
-    rng = np.random.default_rng(4)
-    src = a[rng.permutation(len(a))[:150]]
-    dst = _apply(T_wrong, src) + rng.normal(scale=0.0005, size=src.shape)  # every match supports the wrong pose
+    view, (a, b), T_true, _ = two_boxes
+    src, dst, _ = _matches_of_the_turned_box(two_boxes)
     offered = []
 
     def expand(T):
