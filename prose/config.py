@@ -207,10 +207,18 @@ class ProseConfig:
         gray values, mean of both directions) in the view score; 0 = depth and masks only.
     verification_photometric_sigma_px : float
         Gaussian blur of the gray image before that correlation, pixels.
+    verification_photometric_gate : float
+        The photometric term counts for a pair only when one of its candidates reaches this
+        correlation (:func:`prose.verification.pair_score`); 0 = always.
     verification_flips : int
         With view verification, the most-supported candidates that also enter turned by half a
         turn about each principal axis of the instance's samples
         (:func:`prose.verification.principal_flips`); 0 = none.
+    relay_instances : int
+        With view verification, the most confidently posed other instances through which each
+        instance's pose is also composed, ``T_aj ≈ T_cj T_ac`` with ``T_cj`` registered between the
+        two, the choice made by the view score against the anchor and those relays
+        (:func:`prose.relay.relayed_poses`); 0 = direct registration with the anchor only (the paper).
     hypothesis_sources : {"input", "modalities"}
         With view verification, where hypotheses come from: RANSAC on the registration input
         only, or also on each single modality's matches (fused mode), all verified together.
@@ -282,7 +290,9 @@ class ProseConfig:
     verification_refine_distance: float = 0.01
     verification_photometric_weight: float = 0.0
     verification_photometric_sigma_px: float = 2.0
+    verification_photometric_gate: float = 0.0
     verification_flips: int = 0
+    relay_instances: int = 0
     hypothesis_sources: str = "input"
     icp: bool = False
     icp_max_distance: float = 0.005
@@ -369,7 +379,16 @@ class ProseConfig:
         check_positive(p + "verification_refine_distance", self.verification_refine_distance)
         check_positive(p + "verification_photometric_weight", self.verification_photometric_weight, allow_zero=True)
         check_positive(p + "verification_photometric_sigma_px", self.verification_photometric_sigma_px)
+        check_positive(p + "verification_photometric_gate", self.verification_photometric_gate, allow_zero=True)
+        if self.verification_photometric_gate > 1:
+            raise ValueError(f"{p}verification_photometric_gate must be in [0, 1]; got {self.verification_photometric_gate!r}")
         check_int(p + "verification_flips", self.verification_flips, minimum=0)
+        check_int(p + "relay_instances", self.relay_instances, minimum=0)
+        if self.relay_instances > 0 and self.verification != "view":
+            raise ValueError(
+                f"{p}relay_instances > 0 needs verification='view' (relayed poses are chosen by the view score); "
+                f"got relay_instances={self.relay_instances}, verification={self.verification!r}"
+            )
         check_choice(p + "hypothesis_sources", self.hypothesis_sources, HYPOTHESIS_SOURCES)
         if self.verification == "view" and (self.registration, self.ransac_backend) != ("ransac", "numpy"):
             raise ValueError(

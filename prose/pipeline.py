@@ -35,7 +35,8 @@ from .matching import (
     union,
 )
 from .observation import Observation, choose_anchor
-from .registration import RansacResult, icp, icp_batch, ransac, ransac_open3d
+from .registration import RansacResult, icp, icp_batch, inlier_mask, ransac, ransac_open3d
+from .relay import relayed_poses
 from .sampling import farthest_point_sampling
 from .sync import SyncResult, synchronise
 from .verification import FrameView, pair_score, principal_flips, verified_ransac
@@ -114,7 +115,10 @@ class Diagnostics:
         The synchroniser's output (query any pair with ``sync.correspondences(bi, bj)``,
         block indices = positions in ``instances``).
     ransac_iterations : dict of int -> int
-        Hypotheses evaluated per instance.
+        Hypotheses evaluated per instance (direct registration with the anchor).
+    relays : dict of int -> int
+        Instances whose pose was composed through another instance (``relay_instances``):
+        instance -> the relay.
     """
 
     instances: tuple[int, ...] = ()
@@ -129,6 +133,7 @@ class Diagnostics:
     registration_input: dict = field(default_factory=dict)
     registration_inliers: dict = field(default_factory=dict)
     crop_angles_rad: dict = field(default_factory=dict)
+    relays: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -311,45 +316,83 @@ def relative_poses(
     timings["sync"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    poses, failed, iterations, inputs, inliers = [], [], {}, {}, {}
-    for j in others:
-        if config.sync:
-            corr = refined[j]
-        elif config.match_candidates > 1:
-            corr = top_k_candidates(features[anchor], features[j], config.match_candidates)
+
+    def correspondences(i: int, j: int):
+        """The registration input from instance i to instance j (the anchor's are precomputed)."""
+        if i == anchor:
+            corr, single = (refined[j] if config.sync else coarse[j]), modality_matches[j]
         else:
-            corr = coarse[j]
-        if config.match_union and modality_matches[j]:
-            corr = union(corr, *modality_matches[j].values())
-        inputs[j] = corr
-        if len(corr) < 3:
-            failed.append(Failure(j, f"too few correspondences with the anchor for RANSAC: {len(corr)} < 3"))
-            continue
-        verify, refine, expand = None, None, None
-        if config.verification == "view":
-            verify = functools.partial(
-                pair_score, source_points=samples[anchor], target_points=samples[j], source=anchor, target=j,
-                view=scoring_view, tolerance_m=config.verification_tolerance, source_features=features[anchor],
-                target_features=features[j], feature_weight=config.verification_feature_weight,
-                photometric_weight=config.verification_photometric_weight,
+            corr = (read_out(sync_result.block(instances.index(i), instances.index(j)), config.sync_readout,
+                             threshold=config.sync_readout_threshold, fraction=config.sync_readout_fraction)
+                    if config.sync else nearest_neighbours(features[i], features[j]))
+            single = {name: nearest_neighbours(f[i], f[j]) for name, f in (modality_features or {}).items()}
+        if not config.sync and config.match_candidates > 1:
+            corr = top_k_candidates(features[i], features[j], config.match_candidates)
+        if config.match_union and single:
+            corr = union(corr, *single.values())
+        return corr, single
+
+    def checks(i: int, j: int):
+        """verify, refine and expand of the view verification of poses from instance i to j (None: off)."""
+        if config.verification != "view":
+            return None, None, None
+        verify = functools.partial(
+            pair_score, source_points=samples[i], target_points=samples[j], source=i, target=j,
+            view=scoring_view, tolerance_m=config.verification_tolerance, source_features=features[i],
+            target_features=features[j], feature_weight=config.verification_feature_weight,
+            photometric_weight=config.verification_photometric_weight,
+            photometric_gate=config.verification_photometric_gate,
+        )
+        expand = functools.partial(principal_flips, target_points=samples[j]) if config.verification_flips > 0 else None
+        refine = None
+        if config.verification_refine_iterations > 0:
+            refine = functools.partial(
+                icp_batch, source=samples[i], target=samples[j],
+                max_distance=config.verification_refine_distance, iterations=config.verification_refine_iterations,
             )
-            if config.verification_flips > 0:
-                expand = functools.partial(principal_flips, target_points=samples[j])
-            if config.verification_refine_iterations > 0:
-                refine = functools.partial(
-                    icp_batch, source=samples[anchor], target=samples[j],
-                    max_distance=config.verification_refine_distance, iterations=config.verification_refine_iterations,
-                )
+        return verify, refine, expand
+
+    def register(i: int, j: int):
+        """(RansacResult or None, correspondences, verify) of instance i onto instance j."""
+        corr, single = correspondences(i, j)
+        verify, refine, expand = checks(i, j)
+        if len(corr) < 3:
+            return None, corr, verify
         extra = ()
         if verify is not None and config.hypothesis_sources == "modalities":
-            extra = [(samples[anchor][m.source], samples[j][m.target]) for m in modality_matches[j].values()]
-        result = _register(samples[anchor][corr.source], samples[j][corr.target], j, config, verify, extra, refine, expand)
-        T = result.T
+            extra = [(samples[i][m.source], samples[j][m.target]) for m in single.values()]
+        return _register(samples[i][corr.source], samples[j][corr.target], j, config, verify, extra, refine, expand), corr, verify
+
+    poses, failed, iterations, inputs, inliers, results, confidence = [], [], {}, {}, {}, {}, {}
+    for j in others:
+        result, inputs[j], verify = register(anchor, j)
+        if result is None:
+            failed.append(Failure(j, f"too few correspondences with the anchor for RANSAC: {len(inputs[j])} < 3"))
+            continue
+        results[j], iterations[j] = result, result.iterations
+        if config.relay_instances > 0:
+            confidence[j] = float(verify(result.T[None])[0])
+    relayed = {}
+    if config.relay_instances > 0 and len(results) > 1:
+        def register_pose(i: int, j: int):
+            result = register(i, j)[0]
+            return None if result is None else result.T
+
+        def score(i: int, j: int, T: np.ndarray) -> np.ndarray:
+            return checks(i, j)[0](T)
+
+        relayed = relayed_poses({j: r.T for j, r in results.items()}, confidence, register_pose, score,
+                                config.relay_instances)
+    for j, result in results.items():
+        T, through = relayed.get(j, (result.T, None))
+        if through is not None:
+            result = dataclasses.replace(result, T=T, inliers=inlier_mask(
+                T, samples[anchor][inputs[j].source], samples[j][inputs[j].target], config.ransac_threshold))
         if config.icp:
             T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance, max_iterations=config.icp_iterations)
-        iterations[j] = result.iterations
-        inliers[j] = corr.subset(result.inliers)
-        poses.append(RelativePose(j, T, result.n_inliers, len(corr), result.inlier_ratio))
+        inliers[j] = inputs[j].subset(result.inliers)
+        poses.append(RelativePose(j, T, result.n_inliers, len(inputs[j]), result.inlier_ratio))
+    relays = {j: through for j, (_, through) in relayed.items() if through is not None}
     timings["registration"] = time.perf_counter() - t0
 
     diagnostics = Diagnostics(
@@ -363,6 +406,7 @@ def relative_poses(
         modality_matches=modality_matches,
         registration_input=inputs,
         registration_inliers=inliers,
+        relays=relays,
     )
     return Estimate(anchor=anchor, poses=tuple(poses), failed=tuple(failed), timings=timings, diagnostics=diagnostics)
 

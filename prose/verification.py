@@ -278,12 +278,16 @@ def pair_score(
     T: np.ndarray, source_points: np.ndarray, target_points: np.ndarray, source: int, target: int,
     view: FrameView, tolerance_m: float, source_features: np.ndarray | None = None,
     target_features: np.ndarray | None = None, feature_weight: float = 0.0, photometric_weight: float = 0.0,
+    photometric_gate: float = 0.0,
 ) -> np.ndarray:
     """:func:`pair_agreement` plus ``feature_weight`` x :func:`feature_agreement` of both directions
     plus ``photometric_weight`` x the mean :func:`photometric_agreement` of both directions.
 
     Parameters as :func:`pair_agreement`; ``source_features`` (n, F) and ``target_features``
     (m, F) are needed when ``feature_weight > 0``, ``view.gray`` when ``photometric_weight > 0``.
+    The photometric term is left out of all ``b`` scores when none of the hypotheses reaches a
+    mean correlation of ``photometric_gate``: no pose makes the two instances look alike, so
+    the image (untextured, or specular metal whose shading moves with the pose) cannot judge.
 
     Returns
     -------
@@ -300,10 +304,12 @@ def pair_score(
             + feature_agreement(np.linalg.inv(T), target_points, target_features, source_points, source_features)
         )
     if photometric_weight > 0:
-        score = score + 0.5 * photometric_weight * (
+        photometric = 0.5 * (
             photometric_agreement(T, source, target, view, tolerance_m)
             + photometric_agreement(np.linalg.inv(T), target, source, view, tolerance_m)
         )
+        if photometric.max() >= photometric_gate:
+            score = score + photometric_weight * photometric
     return score
 
 

@@ -200,6 +200,9 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(verification_photometric_sigma_px=0.0), "verification_photometric_sigma_px"),
         (dict(verification_flips=-1), "verification_flips"),
         (dict(hypothesis_sources="all"), "ProseConfig.hypothesis_sources must be one of"),
+        (dict(verification_photometric_gate=1.5), r"verification_photometric_gate must be in \[0, 1\]; got 1.5"),
+        (dict(relay_instances=-1), "ProseConfig.relay_instances must be an integer >= 0; got -1"),
+        (dict(relay_instances=2, verification="inliers"), "relay_instances > 0 needs verification='view'"),
         (dict(verification="view", registration="consistent"), "verification='view' needs registration='ransac'"),
     ],
 )
@@ -234,6 +237,9 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     dict(sync=False, verification_refine_iterations=5, verification_photometric_weight=0.5, verification_flips=4),
     dict(sync=False, crop_rectification="plane", appearance_debias=True),
     dict(sync=False, crop_rectification="search", appearance_descriptor="vit+sift"),
+    dict(sync=False, relay_instances=1, verification_refine_iterations=5, verification_photometric_weight=0.5,
+         verification_photometric_gate=0.5),
+    dict(relay_instances=2),
 ])
 def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
     _, obs = _scene(synth, n=3, seed=1)
@@ -255,6 +261,8 @@ def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
             for corr in (d.refined[j] if config.sync else d.coarse[j], *d.modality_matches[j].values()):
                 assert set(zip(corr.source.tolist(), corr.target.tolist())) <= pairs
     assert d.crop_angles_rad[a.anchor] == 0.0
+    assert set(d.relays) <= {p.instance for p in a.poses} and set(d.relays.values()) <= {p.instance for p in a.poses}
+    assert all(j != c for j, c in d.relays.items()) and (config.relay_instances > 0 or not d.relays)
     assert set(d.crop_angles_rad.values()) <= {2 * np.pi * r / config.appearance_rotations for r in range(8)}
 
 

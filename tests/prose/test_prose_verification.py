@@ -237,6 +237,18 @@ def test_photometric_agreement_tells_apart_poses_the_depth_explains_alike(twin_p
     assert scores[0] > scores[1] + 0.5, scores
 
 
+def test_photometric_gate_drops_the_image_when_no_pose_makes_the_instances_look_alike(twin_prints):
+    view, T_true, T_turned, (a, b) = twin_prints
+    smoothed = view.smoothed(1.0)
+    depth_only = pair_agreement(np.stack([T_true, T_turned]), a, b, 0, 1, view, tolerance_m=0.004)
+    gated = dict(photometric_weight=1.0, photometric_gate=0.9)
+    # with the true pose among the candidates the gate opens; with the turned copy alone it stays shut
+    both = pair_score(np.stack([T_true, T_turned]), a, b, 0, 1, smoothed, 0.004, **gated)
+    assert both[0] > both[1] + 0.5, both
+    turned_only = pair_score(T_turned[None], a, b, 0, 1, smoothed, 0.004, **gated)
+    np.testing.assert_array_equal(turned_only, depth_only[1:])
+
+
 def test_photometric_agreement_is_zero_where_nothing_is_covisible(twin_prints):
     view, T_true, _, _ = twin_prints
     far = to_matrix(np.eye(3), [5.0, 0.0, 0.0])[None]
