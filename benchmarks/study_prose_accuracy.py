@@ -39,7 +39,7 @@ from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
 from binsim.eval.correspondences import best_pose_support, covisibility_ceiling, right_targets, stage_precision
 from binsim.eval.target_errors import TargetErrors
-from binsim.eval.scoring import summarize
+from binsim.eval.scoring import summarize, summarize_by
 from binsim.runner.pair_errors import pair_errors
 from binsim.runner.problems import image_problems
 from machine import describe_machine
@@ -127,6 +127,14 @@ VARIANTS = {
     **{f"default-icp20-photo0.5-flips{n}-coarse": {"sync": False, "verification_refine_iterations": 20,
                                                    "verification_photometric_weight": 0.5, "verification_flips": n}
        for n in (8, 16)},
+    **{f"default-icp20-photo0.5-gate{g}-flips8-coarse": {"sync": False, "verification_refine_iterations": 20,
+                                                         "verification_photometric_weight": 0.5,
+                                                         "verification_photometric_gate": g, "verification_flips": 8}
+       for g in (0.5, 0.6)},
+    **{f"default-icp20-photo0.5-flips8-relay{k}-coarse": {"sync": False, "verification_refine_iterations": 20,
+                                                          "verification_photometric_weight": 0.5,
+                                                          "verification_flips": 8, "relay_instances": k}
+       for k in (1, 3)},
     **{f"default-icp20-photo0.5-sigma{px}-coarse": {"sync": False, "verification_refine_iterations": 20,
                                                     "verification_photometric_weight": 0.5,
                                                     "verification_photometric_sigma_px": px} for px in (1, 4)},
@@ -233,6 +241,10 @@ def mean_of(rows, key):
     return float(np.mean(values)) if values else None
 
 
+#: PRENCH difficulty bins, by the pair's overlap with the anchor (easy > 0.6 >= medium >= 0.3 > hard).
+DIFFICULTIES = ("easy", "medium", "hard")
+
+
 def summary_row(rows, targets, seconds, vsd: bool):
     s = summarize(targets)
     out = {key: mean_of(rows, key) for key in (*STAGES, "chance", "ceiling", "gt_wins")}
@@ -241,6 +253,11 @@ def summary_row(rows, targets, seconds, vsd: bool):
         re_median_deg=s.re_median_deg, te_median_mm=1000 * s.te_median_m,
         s_per_image=statistics.median(seconds) if seconds else None,
     )
+    by_difficulty = summarize_by(targets, "difficulty")
+    for name in DIFFICULTIES:
+        group = by_difficulty.get(name)
+        out[f"pairs_{name}"] = group.n_targets if group else 0
+        out[f"ar_{name}"] = (group.ar if vsd else group.ar_without_vsd) if group else None
     return out
 
 
@@ -264,6 +281,8 @@ def main(argv=None):
     header = ("| dataset | variant | pairs | app | geo | coarse | sync | reg in | inliers | chance | ceiling "
               "| GT wins | AR | ADD(S) | RE med | TE med mm | s/img |")
     lines = [header, "|" + "---|" * (header.count("|") - 1)]
+    by_difficulty = ["| dataset | variant | " + " | ".join(f"AR {d} (pairs)" for d in DIFFICULTIES) + " |",
+                     "|" + "---|" * (2 + len(DIFFICULTIES))]
     for dataset in args.datasets:
         scenes = args.scenes if args.scenes is not None else scene_ids(dataset, "test")
         per_variant = run_variants(dataset, args.variant, scenes, args.max_pairs_per_image, args.vsd)
@@ -277,7 +296,11 @@ def main(argv=None):
                 + f" | {fmt(row['s_per_image'], False)} |"
             )
             print(lines[-1], flush=True)
+            by_difficulty.append(f"| {dataset.name} | {name} | " + " | ".join(
+                f"{fmt(row[f'ar_{d}'])} ({row[f'pairs_{d}']})" for d in DIFFICULTIES) + " |")
     print("\n".join(lines))
+    print("\nAR by PRENCH difficulty (overlap with the anchor: easy > 0.6, medium 0.3-0.6, hard < 0.3)")
+    print("\n".join(by_difficulty))
     if args.out:
         args.out.write_text(json.dumps({"args": vars(args) | {"datasets": [str(d) for d in args.datasets],
                                                                 "out": str(args.out)}, "results": results},
