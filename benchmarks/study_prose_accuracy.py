@@ -55,6 +55,10 @@ PREVIOUS_REGISTRATION = dict(ransac_local_refits=0, verification="inliers")
 #: The defaults of stop 18 (before the 128-hypothesis pool).
 STOP18 = dict(verification_hypotheses=32)
 
+#: The defaults of stop 20 (before refine + photometric + gate + flips became defaults in stop 21).
+STOP20 = dict(verification_refine_iterations=0, verification_photometric_weight=0.0, verification_photometric_gate=0.0,
+              verification_flips=0)
+
 #: Variant name -> ProseConfig overrides.
 VARIANTS = {
     "shipped-coarse": {**PAPER, **SHIPPED_FPFH, "sync": False},
@@ -65,6 +69,8 @@ VARIANTS = {
     "+top5-coarse": {**PAPER, "sync": False, "match_candidates": 5},
     "+consistent-coarse": {**PAPER, "sync": False, "registration": "consistent"},
     "default-coarse": {"sync": False},
+    "stop20-default-coarse": {**STOP20, "sync": False},
+    "stop20-default": {**STOP20},
     "stop18-default-coarse": {**STOP18, "sync": False},
     "stop18-default": {**STOP18},
     "prev-default-coarse": {**PREVIOUS_REGISTRATION, "sync": False},
@@ -131,10 +137,9 @@ VARIANTS = {
                                                          "verification_photometric_weight": 0.5,
                                                          "verification_photometric_gate": g, "verification_flips": 8}
        for g in (0.5, 0.6)},
-    **{f"default-icp20-photo0.5-flips8-relay{k}-coarse": {"sync": False, "verification_refine_iterations": 20,
-                                                          "verification_photometric_weight": 0.5,
-                                                          "verification_flips": 8, "relay_instances": k}
-       for k in (1, 3)},
+    **{f"default-icp20-photo0.5-gate0.6-flips8-relay{k}-coarse": {
+        "sync": False, "verification_refine_iterations": 20, "verification_photometric_weight": 0.5,
+        "verification_photometric_gate": 0.6, "verification_flips": 8, "relay_instances": k} for k in (1, 3)},
     **{f"default-icp20-photo0.5-sigma{px}-coarse": {"sync": False, "verification_refine_iterations": 20,
                                                     "verification_photometric_weight": 0.5,
                                                     "verification_photometric_sigma_px": px} for px in (1, 4)},
@@ -148,6 +153,11 @@ VARIANTS = {
         "verification_margin": margin / 100}
        for tol in (5, 10) for margin in (0, 10, 25, 50)},
 }
+
+#: Every variant but the two current-default ones is relative to the defaults of stop 20 (or,
+#: explicitly, earlier), so the figures docs/prose_accuracy.md gives for them reproduce.
+CURRENT_DEFAULTS = ("default", "default-coarse")
+VARIANTS = {name: overrides if name in CURRENT_DEFAULTS else {**STOP20, **overrides} for name, overrides in VARIANTS.items()}
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")
 

@@ -41,6 +41,10 @@ PAPER_SETTINGS = {
     "registration": "ransac",
     "ransac_local_refits": 0,
     "verification": "inliers",
+    "verification_refine_iterations": 0,
+    "verification_photometric_weight": 0.0,
+    "verification_photometric_gate": 0.0,
+    "verification_flips": 0,
 }
 
 
@@ -286,12 +290,12 @@ class ProseConfig:
     verification_tolerance: float = 0.005
     verification_margin: float = 0.0
     verification_feature_weight: float = 0.0
-    verification_refine_iterations: int = 0
+    verification_refine_iterations: int = 20
     verification_refine_distance: float = 0.01
-    verification_photometric_weight: float = 0.0
+    verification_photometric_weight: float = 0.5
     verification_photometric_sigma_px: float = 2.0
-    verification_photometric_gate: float = 0.0
-    verification_flips: int = 0
+    verification_photometric_gate: float = 0.6
+    verification_flips: int = 8
     relay_instances: int = 0
     hypothesis_sources: str = "input"
     icp: bool = False

@@ -221,7 +221,9 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     assert prose.ProseConfig.paper(n_samples=50).n_samples == 50
     changed = {k for k, v in c.to_dict().items() if paper.to_dict()[k] != v}
     assert changed == {
-        "fusion", "appearance_rotations", "match_union", "vit_block", "ransac_local_refits", "verification"
+        "fusion", "appearance_rotations", "match_union", "vit_block", "ransac_local_refits", "verification",
+        "verification_refine_iterations", "verification_photometric_weight", "verification_photometric_gate",
+        "verification_flips",
     } and changed <= set(PAPER_SETTINGS)
 
 
