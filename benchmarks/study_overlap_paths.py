@@ -1,0 +1,89 @@
+"""How many anchor pairs could another instance relay? Overlap paths with ground truth.
+
+For every PRENCH anchor -> instance pair of a binsim (or BOP) dataset, the overlap of every
+two instances of the image (IoU of the model surface samples each observes,
+``binsim.eval.prench``), and the share of pairs whose best path from the anchor keeps every
+step's overlap at or above a threshold: directly, through one other instance, through any
+chain (widest path). It bounds what composing poses through other instances
+(``ProseConfig.relay_instances``) can reach when a pair overlaps by at least the threshold.
+
+    OPENBLAS_NUM_THREADS=1 ../.venv/bin/python study_overlap_paths.py DATASET [DATASET ...] \
+        [--threshold 0.3 0.2] [--max-pairs-per-image 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from binsim.bop.models import DatasetModels
+from binsim.bop.reader import BopScene, scene_ids
+from binsim.eval.prench import depth_tolerance, observed_samples, overlap_iou
+from binsim.runner.problems import image_problems
+
+
+def overlap_matrix(observed: np.ndarray) -> np.ndarray:
+    """(N, N) pairwise overlaps of N instances' observed-sample sets (N, n) bool; 1 on the diagonal."""
+    n = len(observed)
+    overlaps = np.ones((n, n))
+    for i in range(n):
+        for j in range(i + 1, n):
+            overlaps[i, j] = overlaps[j, i] = overlap_iou(observed[i], observed[j])
+    return overlaps
+
+
+def widest_paths(overlaps: np.ndarray) -> np.ndarray:
+    """(N, N) the largest bottleneck overlap over all chains between two instances (Floyd-Warshall)."""
+    widest = overlaps.copy()
+    for k in range(len(widest)):
+        widest = np.maximum(widest, np.minimum(widest[:, k:k + 1], widest[k:k + 1, :]))
+    return widest
+
+
+def pair_paths(dataset: Path, max_pairs: int) -> np.ndarray:
+    """(P, 3) per anchor pair: direct overlap, best path through one other instance, best chain."""
+    models = DatasetModels(dataset)
+    rows = []
+    for scene_id in scene_ids(dataset, "test"):
+        scene = BopScene(dataset, "test", scene_id)
+        for im_id in scene.image_ids():
+            obs, entries = image_problems(scene, im_id, models=models)
+            for entry in entries:
+                model = models[entry["obj_id"]]
+                gt_ids = list(entry["gt_ids"])
+                tolerance = depth_tolerance(model.diameter_m)
+                observed = np.stack([
+                    observed_samples(model.samples.samples_m, obs.poses[g], obs.K, obs.masks_visib[g], obs.depth_m,
+                                     depth_tol_m=tolerance)
+                    for g in gt_ids
+                ])
+                overlaps = overlap_matrix(observed)
+                widest = widest_paths(overlaps)
+                a = gt_ids.index(entry["anchor"])
+                for pair in entry["pairs"][:max_pairs]:
+                    j = gt_ids.index(pair["gt_id"])
+                    relayed = max([min(overlaps[a, c], overlaps[c, j]) for c in range(len(gt_ids)) if c not in (a, j)],
+                                  default=0.0)
+                    rows.append((overlaps[a, j], max(overlaps[a, j], relayed), widest[a, j]))
+    return np.array(rows).reshape(-1, 3)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("datasets", nargs="+", type=Path)
+    parser.add_argument("--threshold", nargs="+", type=float, default=[0.3])
+    parser.add_argument("--max-pairs-per-image", type=int, default=1000)
+    args = parser.parse_args(argv)
+    print("| dataset | pairs | threshold | direct | one relay | any chain |")
+    print("|---|---|---|---|---|---|")
+    for dataset in args.datasets:
+        paths = pair_paths(dataset, args.max_pairs_per_image)
+        for threshold in args.threshold:
+            shares = " | ".join(f"{100 * np.mean(paths[:, k] >= threshold):.1f} %" for k in range(3))
+            print(f"| {dataset.name} | {len(paths)} | {threshold} | {shares} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
