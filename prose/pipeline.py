@@ -265,14 +265,15 @@ def relative_poses(
     if config.verification == "view" and view is None:
         raise ValueError(
             "view must be given when config.verification is 'view' (the default): pass "
-            "view=prose.FrameView.from_masks(depth, K, masks), or config verification='inliers'"
+            "view=prose.FrameView.from_masks(depth, K, masks, image=image), or config verification='inliers'"
         )
     scoring_view = view
     if config.verification == "view" and config.verification_photometric_weight > 0:
         if view.gray is None:
             raise ValueError(
-                "view must carry the image when config.verification_photometric_weight > 0: pass "
-                "view=prose.FrameView.from_masks(depth, K, masks, image=image)"
+                "view must carry the image when config.verification_photometric_weight > 0 (the default is 0.5): "
+                "pass view=prose.FrameView.from_masks(depth, K, masks, image=image), or config "
+                "verification_photometric_weight=0 to choose by the depth alone"
             )
         scoring_view = view.smoothed(config.verification_photometric_sigma_px)
     instances = tuple(sorted(samples))
