@@ -21,7 +21,7 @@ def _precision(vit, scene, synth, n=5):
     masks = [scene.ids == k for k in range(1, n + 1)]
     clouds = [lift_instance(scene.depth, scene.K, m) for m in masks]
     picks = [farthest_point_sampling(c.points, 200) for c in clouds]
-    feats = [l2_normalise(f) for f in vit(scene.image, masks, [c.pixels[p] for c, p in zip(clouds, picks)])]
+    feats = [l2_normalise(f[0]) for f in vit(scene.image, masks, [c.pixels[p] for c, p in zip(clouds, picks)])]  # upright crops
     precisions = []
     for a in range(n):
         for j in range(n):
