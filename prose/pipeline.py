@@ -244,7 +244,7 @@ def relative_poses(
     anchor : int
         Key of the anchor instance.
     config : ProseConfig, optional
-        Uses sync, alpha, lambda_, sync_*, ransac_*, icp*, seed.
+        Uses sync, alpha, lambda_, sync_*, match_*, ransac_*, verification*, relay_instances, icp*, seed.
     clouds : dict of int -> (n_i, 3) float64, optional
         Full instance clouds for ICP (required when ``config.icp``).
     modality_features : dict of str -> dict of int -> (W_i, D) float32, optional
