@@ -354,36 +354,31 @@ def relative_poses(
         return verify, refine, expand
 
     def register(i: int, j: int):
-        """(RansacResult or None, correspondences, verify) of instance i onto instance j."""
+        """(RansacResult or None, correspondences) of instance i onto instance j."""
         corr, single = correspondences(i, j)
         verify, refine, expand = checks(i, j)
         if len(corr) < 3:
-            return None, corr, verify
+            return None, corr
         extra = ()
         if verify is not None and config.hypothesis_sources == "modalities":
             extra = [(samples[i][m.source], samples[j][m.target]) for m in single.values()]
-        return _register(samples[i][corr.source], samples[j][corr.target], j, config, verify, extra, refine, expand), corr, verify
+        return _register(samples[i][corr.source], samples[j][corr.target], j, config, verify, extra, refine, expand), corr
 
-    poses, failed, iterations, inputs, inliers, results, confidence = [], [], {}, {}, {}, {}, {}
+    poses, failed, iterations, inputs, inliers, results = [], [], {}, {}, {}, {}
     for j in others:
-        result, inputs[j], verify = register(anchor, j)
+        result, inputs[j] = register(anchor, j)
         if result is None:
             failed.append(Failure(j, f"too few correspondences with the anchor for RANSAC: {len(inputs[j])} < 3"))
             continue
         results[j], iterations[j] = result, result.iterations
-        if config.relay_instances > 0:
-            confidence[j] = float(verify(result.T[None])[0])
     relayed = {}
     if config.relay_instances > 0 and len(results) > 1:
         def register_pose(i: int, j: int):
             result = register(i, j)[0]
-            return None if result is None else result.T
+            return None if result is None else (result.T, result.score)
 
-        def score(i: int, j: int, T: np.ndarray) -> np.ndarray:
-            return checks(i, j)[0](T)
-
-        relayed = relayed_poses({j: r.T for j, r in results.items()}, confidence, register_pose, score,
-                                config.relay_instances)
+        relayed = relayed_poses({j: r.T for j, r in results.items()}, {j: r.score for j, r in results.items()},
+                                register_pose, config.relay_instances)
     for j, result in results.items():
         T, through = relayed.get(j, (result.T, None))
         if through is not None:

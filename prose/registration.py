@@ -22,11 +22,15 @@ class RansacResult:
         Correspondences within the threshold under ``T``.
     iterations : int
         Hypotheses evaluated.
+    score : float or None
+        The verification score of the chosen candidate
+        (:func:`prose.verification.verified_ransac`; None for plain RANSAC).
     """
 
     T: np.ndarray
     inliers: np.ndarray
     iterations: int
+    score: float | None = None
 
     @property
     def n_inliers(self) -> int:

@@ -18,10 +18,10 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-#: register(c, j) -> (4, 4) pose with X_j ≈ T X_c, or None when the pair cannot be registered.
-Register = Callable[[int, int], "np.ndarray | None"]
-#: score(c, j, T (b, 4, 4) with X_j ≈ T X_c) -> (b,) float64, higher = better explained.
-Score = Callable[[int, int, np.ndarray], np.ndarray]
+#: register(c, j) -> ((4, 4) pose with X_j ≈ T X_c, its view score), or None when the pair cannot
+#: be registered. The score must be symmetric (the inverted pose scores the same for j -> c), as
+#: :func:`prose.verification.pair_score` is.
+Register = Callable[[int, int], "tuple[np.ndarray, float] | None"]
 
 #: How much better (view-score units) a path's weakest step must be than the direct pose's
 #: score for the composed pose to replace it (chosen on the tuning cartons: 0.2 and 0.4 alike,
@@ -51,15 +51,14 @@ def relayed_poses(
     direct: Mapping[int, np.ndarray],
     confidence: Mapping[int, float],
     register: Register,
-    score: Score,
     relays: int,
     margin: float = RELAY_MARGIN,
 ) -> dict[int, tuple[np.ndarray, int | None]]:
     """Each instance's pose: the direct one, or its composition through a relay when that path is stronger.
 
     For instance j the relays are the ``relays`` other instances with the most confident
-    direct poses; relay c offers ``T_cj @ direct[c]`` with ``T_cj = register(c, j)``. The path's
-    strength is its weakest step, ``min(confidence[c], score(c, j, T_cj))``; the strongest path
+    direct poses; relay c offers ``T_cj @ direct[c]`` with ``(T_cj, s_cj) = register(c, j)``. The
+    path's strength is its weakest step, ``min(confidence[c], s_cj)``; the strongest path
     replaces the direct pose when it beats ``confidence[j]`` by more than ``margin``. Every
     registration c -> j is done once and reused inverted for j -> c.
 
@@ -70,9 +69,7 @@ def relayed_poses(
     confidence : dict of int -> float
         The view score of each direct pose (same keys).
     register : callable
-        :data:`Register`.
-    score : callable
-        :data:`Score`, in the units of ``confidence``.
+        :data:`Register`, its scores in the units of ``confidence``.
     relays : int
         Relays per instance (>= 1).
     margin : float, optional
@@ -82,13 +79,13 @@ def relayed_poses(
     dict of int -> ((4, 4) float64, int or None)
         Per instance the chosen pose and the relay it came through (None: the direct pose).
     """
-    registered: dict[tuple[int, int], np.ndarray | None] = {}
+    registered: dict[tuple[int, int], tuple[np.ndarray, float] | None] = {}
 
-    def between(c: int, j: int) -> np.ndarray | None:
+    def between(c: int, j: int) -> tuple[np.ndarray, float] | None:
         if (c, j) not in registered:
             if (j, c) in registered:
                 back = registered[(j, c)]
-                registered[(c, j)] = None if back is None else np.linalg.inv(back)
+                registered[(c, j)] = None if back is None else (np.linalg.inv(back[0]), back[1])
             else:
                 registered[(c, j)] = register(c, j)
         return registered[(c, j)]
@@ -97,10 +94,11 @@ def relayed_poses(
     for j in sorted(direct):
         best, best_strength = None, confidence[j] + margin
         for c in choose_relays(confidence, j, relays):
-            T_cj = between(c, j)
-            if T_cj is None:
+            step = between(c, j)
+            if step is None:
                 continue
-            strength = min(confidence[c], float(score(c, j, T_cj[None])[0]))
+            T_cj, score_cj = step
+            strength = min(confidence[c], score_cj)
             if strength > best_strength:
                 best, best_strength = (c, T_cj), strength
         chosen[j] = (direct[j], None) if best is None else (best[1] @ direct[best[0]], best[0])

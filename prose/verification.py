@@ -285,9 +285,9 @@ def pair_score(
 
     Parameters as :func:`pair_agreement`; ``source_features`` (n, F) and ``target_features``
     (m, F) are needed when ``feature_weight > 0``, ``view.gray`` when ``photometric_weight > 0``.
-    The photometric term is left out of all ``b`` scores when none of the hypotheses reaches a
-    mean correlation of ``photometric_gate``: no pose makes the two instances look alike, so
-    the image (untextured, or specular metal whose shading moves with the pose) cannot judge.
+    With ``photometric_gate`` > 0 the photometric term is left out of all ``b`` scores when none
+    of the hypotheses reaches that mean correlation: no pose makes the two instances look alike,
+    so the image (untextured, or specular metal whose shading moves with the pose) cannot judge.
 
     Returns
     -------
@@ -308,7 +308,7 @@ def pair_score(
             photometric_agreement(T, source, target, view, tolerance_m)
             + photometric_agreement(np.linalg.inv(T), target, source, view, tolerance_m)
         )
-        if photometric.max() >= photometric_gate:
+        if photometric_gate <= 0 or photometric.max() >= photometric_gate:
             score = score + photometric_weight * photometric
     return score
 
@@ -410,7 +410,8 @@ def verified_ransac(
     -------
     RansacResult
         The chosen pose (refitted on its inliers among ``src``/``dst``, as RANSAC's is, unless
-        ``refine`` is given), its inliers at ``threshold`` and the iterations of all RANSAC runs.
+        ``refine`` is given), its inliers at ``threshold``, the iterations of all RANSAC runs and
+        the chosen candidate's score (before that refit).
     """
     candidates, iterations = [], 0
     for source, target in [(src, dst), *(s for s in extra_sources if len(s[0]) >= 3)]:
@@ -426,8 +427,9 @@ def verified_ransac(
         candidates = refine(candidates)
     scores = verify(candidates)
     chosen = int(np.flatnonzero(scores >= scores.max() - margin)[0])
+    score = float(scores[chosen])
     if refine is not None:
         T = candidates[chosen]
-        return RansacResult(T=T, inliers=inlier_mask(T, src, dst, threshold), iterations=iterations)
+        return RansacResult(T=T, inliers=inlier_mask(T, src, dst, threshold), iterations=iterations, score=score)
     T, inliers = refit_on_inliers(candidates[chosen], src, dst, threshold)
-    return RansacResult(T=T, inliers=inliers, iterations=iterations)
+    return RansacResult(T=T, inliers=inliers, iterations=iterations, score=score)

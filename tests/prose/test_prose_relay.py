@@ -17,9 +17,9 @@ def _truth(poses):
     return lambda c, j: poses[j] @ np.linalg.inv(poses[c])
 
 
-def _agreement(truth):
-    """A planted view score: 1 for poses c -> j within 1 mm / ~0.1 deg of the truth, else 0 (b,)."""
-    return lambda c, j, T: (np.abs(T - truth(c, j)).reshape(len(T), -1).max(axis=1) < 1e-3).astype(float)
+def _registered(truth, score=1.0):
+    """A planted registration: the true pose c -> j with the given view score."""
+    return lambda c, j: (truth(c, j), score)
 
 
 def test_choose_relays_most_confident_first_without_the_instance():
@@ -33,10 +33,13 @@ def test_a_path_is_as_strong_as_its_weakest_step():
     truth = _truth(poses)
     direct = {1: truth(0, 1), 2: truth(0, 2) @ to_matrix(np.eye(3), [0.03, 0, 0])}
     # 2's direct pose is wrong but scored 0.5; the path through 1 is right at both steps, yet
-    # 1's own pose scores only 0.6: not enough above 0.5 (margin 0.2), so 2 stays direct.
-    chosen = relayed_poses(direct, {1: 0.6, 2: 0.5}, lambda c, j: truth(c, j), _agreement(truth), relays=1)
+    # 1's own pose scores only 0.6, or the step 1 -> 2 only 0.6: not enough above 0.5 (margin
+    # 0.2), so 2 stays direct.
+    chosen = relayed_poses(direct, {1: 0.6, 2: 0.5}, _registered(truth), relays=1)
     assert chosen[2][1] is None
-    chosen = relayed_poses(direct, {1: 0.8, 2: 0.5}, lambda c, j: truth(c, j), _agreement(truth), relays=1)
+    chosen = relayed_poses(direct, {1: 0.9, 2: 0.5}, _registered(truth, 0.6), relays=1)
+    assert chosen[2][1] is None
+    chosen = relayed_poses(direct, {1: 0.8, 2: 0.5}, _registered(truth), relays=1)
     assert chosen[2][1] == 1
     np.testing.assert_allclose(chosen[2][0], truth(0, 2), atol=1e-9)
 
@@ -52,9 +55,9 @@ def test_a_pose_missed_directly_comes_through_a_well_posed_relay():
 
     def register(c, j):
         calls.append((c, j))
-        return truth(c, j)
+        return truth(c, j), 1.0
 
-    chosen = relayed_poses(direct, confidence, register, _agreement(truth), relays=2)
+    chosen = relayed_poses(direct, confidence, register, relays=2)
     np.testing.assert_allclose(chosen[3][0], truth(0, 3), atol=1e-9)
     assert chosen[3][1] == 1
     for j in (1, 2):  # right direct poses stay: their paths are no stronger
@@ -68,7 +71,7 @@ def test_unregistrable_relays_leave_the_direct_pose():
     poses = _poses(3, seed=2)
     truth = _truth(poses)
     direct = {1: truth(0, 1) @ to_matrix(np.eye(3), [0.02, 0, 0]), 2: truth(0, 2)}
-    chosen = relayed_poses(direct, {1: 0.5, 2: 0.5}, lambda c, j: None, _agreement(truth), relays=1)
+    chosen = relayed_poses(direct, {1: 0.5, 2: 0.5}, lambda c, j: None, relays=1)
     for j in direct:
         np.testing.assert_array_equal(chosen[j][0], direct[j])
         assert chosen[j][1] is None

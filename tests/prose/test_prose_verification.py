@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -247,6 +249,20 @@ def test_photometric_gate_drops_the_image_when_no_pose_makes_the_instances_look_
     assert both[0] > both[1] + 0.5, both
     turned_only = pair_score(T_turned[None], a, b, 0, 1, smoothed, 0.004, **gated)
     np.testing.assert_array_equal(turned_only, depth_only[1:])
+
+
+def test_without_a_gate_the_image_always_counts_even_against_every_pose(twin_prints):
+    view, T_true, _, (a, b) = twin_prints
+    smoothed = view.smoothed(1.0)
+    gray = smoothed.gray.copy()
+    gray[:, 160:] = 255.0 - gray[:, 160:]  # patch 1 in negative: the true pose now anti-correlates
+    negative = dataclasses.replace(smoothed, gray=gray)
+    ncc = 0.5 * (photometric_agreement(T_true[None], 0, 1, negative, 0.004)
+                 + photometric_agreement(np.linalg.inv(T_true)[None], 1, 0, negative, 0.004))
+    assert ncc[0] < -0.95, ncc
+    depth_only = pair_agreement(T_true[None], a, b, 0, 1, view, tolerance_m=0.004)
+    scores = pair_score(T_true[None], a, b, 0, 1, negative, 0.004, photometric_weight=1.0, photometric_gate=0.0)
+    np.testing.assert_allclose(scores, depth_only + ncc)
 
 
 def test_photometric_agreement_is_zero_where_nothing_is_covisible(twin_prints):
