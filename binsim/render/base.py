@@ -58,9 +58,55 @@ class Renderer(Protocol):
         """Release resources; idempotent."""
 
 
-#: Corners whose smooth normal deviates more than this from their face's normal use the face
-#: normal instead, so that sharp edges (box corners, hex flats) stay sharp in shading.
+#: Crease angle of the shading normals: a corner's normal averages the faces around its vertex
+#: that turn less than this from its own face, so sharp edges (box corners, hex flats, gear
+#: faces against tooth flanks) stay sharp and a flat face is shaded flat up to its edges.
 SHARP_EDGE_DEG = 30.0
+
+
+def crease_normals(vertices_m: np.ndarray, faces: np.ndarray, crease_deg: float = SHARP_EDGE_DEG) -> np.ndarray:
+    """Per-corner shading normals, smoothed across edges flatter than ``crease_deg``.
+
+    The normal of corner (f, c) at vertex v is the corner-angle weighted mean of the normals
+    of the faces at v whose normal is within ``crease_deg`` of face f's (f itself included).
+    Unlike smoothing every vertex and keeping only the smooth normals close to the face's, a
+    vertex shared by a flat face and a steep one gets the flat face's normal on the flat face.
+
+    Parameters
+    ----------
+    vertices_m : (V, 3) float64
+    faces : (F, 3) int64
+    crease_deg : float, optional
+
+    Returns
+    -------
+    (F, 3, 3) float64
+        Unit normal of each face's three corners.
+    """
+    import trimesh
+
+    mesh = trimesh.Trimesh(vertices_m, faces, process=False)
+    face_normals = np.asarray(mesh.face_normals)
+    corner_weights = np.asarray(mesh.face_angles).reshape(-1)  # (3F,) radians
+    corner_vertex = faces.reshape(-1)
+    corner_face = np.repeat(np.arange(len(faces)), 3)
+    order = np.argsort(corner_vertex, kind="stable")
+    sorted_vertex = corner_vertex[order]
+    starts = np.flatnonzero(np.r_[True, sorted_vertex[1:] != sorted_vertex[:-1]])
+    sizes = np.diff(np.r_[starts, len(order)])
+    # every ordered pair (corner i, corner j) of corners at the same vertex, group by group
+    group_of = np.repeat(np.arange(len(starts)), sizes)
+    first = np.repeat(starts[group_of], sizes[group_of])  # start of i's group, repeated per partner
+    i = np.repeat(np.arange(len(order)), sizes[group_of])
+    j = first + (np.arange(len(i)) - np.repeat(np.cumsum(sizes[group_of]) - sizes[group_of], sizes[group_of]))
+    ci, cj = order[i], order[j]
+    ni, nj = face_normals[corner_face[ci]], face_normals[corner_face[cj]]
+    within = np.einsum("pd,pd->p", ni, nj) >= np.cos(np.radians(crease_deg))
+    summed = np.zeros((len(corner_vertex), 3))
+    np.add.at(summed, ci[within], corner_weights[cj[within], None] * nj[within])
+    length = np.linalg.norm(summed, axis=1, keepdims=True)
+    normals = np.where(length > 0, summed / np.where(length > 0, length, 1.0), face_normals[corner_face])
+    return normals.reshape(len(faces), 3, 3)
 
 
 def split_seams(asset: ObjectAsset) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -69,18 +115,12 @@ def split_seams(asset: ObjectAsset) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     Returns
     -------
     vertices_m : (V', 3) float64
-    normals : (V', 3) float64, unit shading normals (smooth, or the face's at sharp edges)
+    normals : (V', 3) float64, unit shading normals (:func:`crease_normals`)
     uv : (V', 2) float32, texture coordinates (v up)
     faces : (F, 3) int64
     """
-    import trimesh
-
     visual = asset.visual
-    welded = trimesh.Trimesh(visual.vertices_m, visual.faces, process=False)
-    smooth = np.asarray(welded.vertex_normals)[visual.faces]  # (F, 3, 3)
-    flat = np.repeat(np.asarray(welded.face_normals)[:, None, :], 3, axis=1)
-    sharp = np.einsum("fcd,fcd->fc", smooth, flat) < np.cos(np.radians(SHARP_EDGE_DEG))
-    normals = np.where(sharp[..., None], flat, smooth).reshape(-1, 3)
+    normals = crease_normals(visual.vertices_m, visual.faces).reshape(-1, 3)
     keys = np.concatenate(
         [visual.faces.reshape(-1, 1).astype(np.float64), visual.uv_corners.reshape(-1, 2), normals], axis=1
     )
