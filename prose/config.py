@@ -14,6 +14,8 @@ from .sync import SOLVERS as SYNC_SOLVERS
 GEOMETRY_DESCRIPTORS = ("fpfh", "onnx")
 RANSAC_BACKENDS = ("numpy", "open3d")
 REGISTRATIONS = ("ransac", "consistent")
+#: What the verification's ICP refinement minimises (``verification_refine_metric``).
+REFINE_METRICS = ("point", "plane")
 VERIFICATIONS = ("inliers", "view")
 HYPOTHESIS_SOURCES = ("input", "modalities")
 RECTIFICATIONS = ("none", "plane", "search")
@@ -205,6 +207,9 @@ class ProseConfig:
         refined pose is the result. 0 = candidates as RANSAC gives them.
     verification_refine_distance : float
         Pairing distance of that ICP, metres.
+    verification_refine_metric : str
+        What that ICP minimises: "point" (point-to-point distances) or "plane" (distances along
+        the target samples' normals, :func:`prose.registration.sample_normals`).
     verification_photometric_weight : float
         Weight of the image's agreement where a pose makes the two instances coincide
         (:func:`prose.verification.photometric_agreement`, normalised cross-correlation of the
@@ -227,11 +232,14 @@ class ProseConfig:
         With view verification, where hypotheses come from: RANSAC on the registration input
         only, or also on each single modality's matches (fused mode), all verified together.
     icp : bool
-        Refine each pose with point-to-point ICP on the full clouds (off = paper).
+        Refine each chosen pose with ICP on the full clouds (off = paper).
     icp_max_distance : float
         ICP correspondence distance in metres.
     icp_iterations : int
         ICP iteration cap.
+    icp_metric : {"point", "plane"}
+        What that ICP minimises: point-to-point or point-to-plane distances
+        (:func:`prose.registration.icp`).
     seed : int
         Seed of the synchroniser's initial factor and of RANSAC.
     """
@@ -292,6 +300,7 @@ class ProseConfig:
     verification_feature_weight: float = 0.0
     verification_refine_iterations: int = 20
     verification_refine_distance: float = 0.01
+    verification_refine_metric: str = "point"
     verification_photometric_weight: float = 0.5
     verification_photometric_sigma_px: float = 2.0
     verification_photometric_gate: float = 0.6
@@ -301,6 +310,7 @@ class ProseConfig:
     icp: bool = False
     icp_max_distance: float = 0.005
     icp_iterations: int = 30
+    icp_metric: str = "point"
     seed: int = 0
 
     def __post_init__(self):
@@ -381,6 +391,7 @@ class ProseConfig:
         check_positive(p + "verification_feature_weight", self.verification_feature_weight, allow_zero=True)
         check_int(p + "verification_refine_iterations", self.verification_refine_iterations, minimum=0)
         check_positive(p + "verification_refine_distance", self.verification_refine_distance)
+        check_choice(p + "verification_refine_metric", self.verification_refine_metric, REFINE_METRICS)
         check_positive(p + "verification_photometric_weight", self.verification_photometric_weight, allow_zero=True)
         check_positive(p + "verification_photometric_sigma_px", self.verification_photometric_sigma_px)
         check_positive(p + "verification_photometric_gate", self.verification_photometric_gate, allow_zero=True)
@@ -402,6 +413,7 @@ class ProseConfig:
             )
         check_positive(p + "icp_max_distance", self.icp_max_distance)
         check_int(p + "icp_iterations", self.icp_iterations, minimum=1)
+        check_choice(p + "icp_metric", self.icp_metric, REFINE_METRICS)
         check_int(p + "seed", self.seed, minimum=0)
 
     @classmethod

@@ -35,7 +35,7 @@ from .matching import (
     union,
 )
 from .observation import Observation, choose_anchor
-from .registration import RansacResult, icp, icp_batch, inlier_mask, ransac, ransac_open3d
+from .registration import RansacResult, icp, icp_batch, inlier_mask, ransac, ransac_open3d, sample_normals
 from .relay import relayed_poses
 from .sampling import farthest_point_sampling
 from .sync import SyncResult, synchronise
@@ -350,8 +350,14 @@ def relative_poses(
             refine = functools.partial(
                 icp_batch, source=samples[i], target=samples[j],
                 max_distance=config.verification_refine_distance, iterations=config.verification_refine_iterations,
+                target_normals=normals(j) if config.verification_refine_metric == "plane" else None,
             )
         return verify, refine, expand
+
+    @functools.cache
+    def normals(j: int) -> np.ndarray:
+        """Unit normals of instance j's samples (for point-to-plane refinement)."""
+        return sample_normals(samples[j])
 
     def register(i: int, j: int):
         """(RansacResult or None, correspondences) of instance i onto instance j."""
@@ -385,7 +391,8 @@ def relative_poses(
             result = dataclasses.replace(result, T=T, inliers=inlier_mask(
                 T, samples[anchor][inputs[j].source], samples[j][inputs[j].target], config.ransac_threshold))
         if config.icp:
-            T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance, max_iterations=config.icp_iterations)
+            T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance, max_iterations=config.icp_iterations,
+                    metric=config.icp_metric)
         inliers[j] = inputs[j].subset(result.inliers)
         poses.append(RelativePose(j, T, result.n_inliers, len(inputs[j]), result.inlier_ratio))
     relays = {j: through for j, (_, through) in relayed.items() if through is not None}

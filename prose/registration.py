@@ -448,6 +448,10 @@ def ransac_open3d(
     return RansacResult(T=T, inliers=inlier_mask(T, src, dst, threshold), iterations=max_iterations)
 
 
+#: Neighbours of the target normals of point-to-plane :func:`icp` on full clouds.
+CLOUD_NORMAL_NEIGHBOURS = 20
+
+
 def icp(
     source: np.ndarray,
     target: np.ndarray,
@@ -455,8 +459,9 @@ def icp(
     *,
     max_distance: float = 0.005,
     max_iterations: int = 30,
+    metric: str = "point",
 ) -> np.ndarray:
-    """Point-to-point ICP (Open3D) of the full instance clouds, starting from ``T_init``.
+    """ICP (Open3D) of the full instance clouds, starting from ``T_init``.
 
     Parameters
     ----------
@@ -468,6 +473,9 @@ def icp(
         Correspondence distance in metres.
     max_iterations : int, optional
         ICP iteration cap.
+    metric : str, optional
+        "point" (point-to-point) or "plane" (point-to-plane, with the target's normals from
+        its :data:`CLOUD_NORMAL_NEIGHBOURS` nearest points, turned towards the camera).
 
     Returns
     -------
@@ -477,12 +485,21 @@ def icp(
     import open3d as o3d
 
     reg = o3d.pipelines.registration
+    target_cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(target))
+    if metric == "plane":
+        target_cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(CLOUD_NORMAL_NEIGHBOURS))
+        target_cloud.orient_normals_towards_camera_location(np.zeros(3))
+        estimation = reg.TransformationEstimationPointToPlane()
+    elif metric == "point":
+        estimation = reg.TransformationEstimationPointToPoint(False)
+    else:
+        raise ValueError(f"metric must be 'point' or 'plane'; got {metric!r}")
     result = reg.registration_icp(
         o3d.geometry.PointCloud(o3d.utility.Vector3dVector(source)),
-        o3d.geometry.PointCloud(o3d.utility.Vector3dVector(target)),
+        target_cloud,
         max_distance,
         T_init,
-        reg.TransformationEstimationPointToPoint(False),
+        estimation,
         reg.ICPConvergenceCriteria(max_iteration=max_iterations),
     )
     return np.asarray(result.transformation, dtype=np.float64).copy()
@@ -499,13 +516,17 @@ def icp_batch(
     *,
     max_distance: float,
     iterations: int,
+    target_normals: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Point-to-point ICP of many hypotheses at once (numpy; deterministic).
+    """ICP of many hypotheses at once (numpy; deterministic), point-to-point or point-to-plane.
 
-    Each step pairs every moved source point with its nearest target point, keeps the pairs
-    closer than ``max_distance`` and replaces each hypothesis by the least-squares transform
-    of its pairs (:func:`kabsch_batch`). A hypothesis with fewer than
-    :data:`MIN_ICP_PAIRS` pairs stays where it is.
+    Each step pairs every moved source point with its nearest target point and keeps the pairs
+    closer than ``max_distance``. Point-to-point (no ``target_normals``) replaces each
+    hypothesis by the least-squares transform of its pairs (:func:`kabsch_batch`);
+    point-to-plane moves it by the small motion that minimises the pairs' distances along the
+    target normals (:func:`point_to_plane_step`), so that a surface may slide along itself
+    instead of being dragged onto the partner points of a partial view. A hypothesis with
+    fewer than :data:`MIN_ICP_PAIRS` pairs stays where it is.
 
     Parameters
     ----------
@@ -519,6 +540,8 @@ def icp_batch(
         Pairing distance, metres.
     iterations : int
         ICP steps (a fixed count: no early stop, so every hypothesis gets the same work).
+    target_normals : (m, 3) float64, optional
+        Unit normals of ``target`` (e.g. :func:`sample_normals`): point-to-plane.
 
     Returns
     -------
@@ -537,7 +560,103 @@ def icp_batch(
         movable = paired.sum(axis=1) >= MIN_ICP_PAIRS
         if not movable.any():
             break
-        matched = target[np.where(paired.ravel(), nearest, 0)].reshape(b, n, 3)
-        R, t = kabsch_batch(np.broadcast_to(source, (b, n, 3))[movable], matched[movable], paired[movable].astype(np.float64))
-        T[movable, :3, :3], T[movable, :3, 3] = R, t
+        index = np.where(paired.ravel(), nearest, 0)
+        matched = target[index].reshape(b, n, 3)
+        weights = paired[movable].astype(np.float64)
+        if target_normals is None:
+            R, t = kabsch_batch(np.broadcast_to(source, (b, n, 3))[movable], matched[movable], weights)
+            T[movable, :3, :3], T[movable, :3, 3] = R, t
+        else:
+            normals = target_normals[index].reshape(b, n, 3)
+            T[movable] = point_to_plane_step(moved[movable], matched[movable], normals[movable], weights) @ T[movable]
     return T
+
+
+#: Tikhonov damping of the point-to-plane normal equations, as a share of their mean diagonal:
+#: motions the pairs do not constrain (sliding along a plane, turning about its normal) stay ~0.
+POINT_TO_PLANE_DAMPING = 1e-6
+
+
+def point_to_plane_step(moved: np.ndarray, matched: np.ndarray, normals: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """The small rigid motion of each hypothesis that best lays its moved points onto the target planes.
+
+    Linearised point-to-plane least squares (Chen & Medioni): with ``p`` a moved point, ``c``
+    the moved points' centroid, ``q`` the partner and ``n`` its normal, minimise
+    ``sum w ((p + r x (p - c) + v - q) . n)^2`` over the rotation vector ``r`` (about ``c``, so
+    that the linearisation error stays of the object's size, not of its distance to the camera)
+    and the translation ``v``; the rotation is then made exact (Rodrigues).
+
+    Parameters
+    ----------
+    moved, matched, normals : (b, n, 3) float64
+        Moved source points, their target partners and the partners' unit normals, metres.
+    weights : (b, n) float64
+        1 for a pair, 0 for none.
+
+    Returns
+    -------
+    (b, 4, 4) float64
+        Motions to apply on the left of the hypotheses.
+    """
+    centre = np.einsum("bn,bni->bi", weights, moved) / np.maximum(weights.sum(axis=1), 1.0)[:, None]
+    A = np.concatenate([np.cross(moved - centre[:, None], normals), normals], axis=2)
+    residual = np.einsum("bni,bni->bn", matched - moved, normals)
+    H = np.einsum("bn,bni,bnj->bij", weights, A, A)
+    g = np.einsum("bn,bni,bn->bi", weights, A, residual)
+    damping = POINT_TO_PLANE_DAMPING * np.trace(H, axis1=1, axis2=2)[:, None, None] / 6 + 1e-18
+    x = np.linalg.solve(H + damping * np.eye(6), g[..., None])[..., 0]
+    motion = np.tile(np.eye(4), (len(x), 1, 1))
+    motion[:, :3, :3] = rotation_vectors_to_matrices(x[:, :3])
+    motion[:, :3, 3] = centre + x[:, 3:] - np.einsum("bij,bj->bi", motion[:, :3, :3], centre)
+    return motion
+
+
+def rotation_vectors_to_matrices(vectors: np.ndarray) -> np.ndarray:
+    """Rodrigues' formula for many rotation vectors.
+
+    Parameters
+    ----------
+    vectors : (b, 3) float64
+        Axis times angle, radians.
+
+    Returns
+    -------
+    (b, 3, 3) float64
+    """
+    angle = np.linalg.norm(vectors, axis=1)
+    axis = vectors / np.where(angle > 0, angle, 1.0)[:, None]
+    K = np.zeros((len(vectors), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
+    K = K - K.transpose(0, 2, 1)
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    return np.eye(3) + s * K + (1 - c) * (K @ K)
+
+
+#: Neighbours of :func:`sample_normals`' local planes.
+NORMAL_NEIGHBOURS = 10
+
+
+def sample_normals(points: np.ndarray, neighbours: int = NORMAL_NEIGHBOURS) -> np.ndarray:
+    """Unit normals of sampled surface points, from the plane of each point's nearest neighbours.
+
+    Parameters
+    ----------
+    points : (n, 3) float64, n >= 3
+        Points of one instance, camera frame, metres.
+    neighbours : int, optional
+        Points (itself included) each local plane is fitted to, capped at n.
+
+    Returns
+    -------
+    (n, 3) float64
+        Unit normals, each turned to face the camera at the origin (``n . p <= 0``).
+    """
+    from scipy.spatial import cKDTree
+
+    k = min(neighbours, len(points))
+    nearest = cKDTree(points).query(points, k=k)[1]
+    local = points[nearest] - points[nearest].mean(axis=1, keepdims=True)
+    normals = np.linalg.eigh(np.einsum("nki,nkj->nij", local, local))[1][:, :, 0]
+    towards_camera = np.einsum("ni,ni->n", normals, points) > 0
+    normals[towards_camera] *= -1
+    return normals
