@@ -19,7 +19,10 @@ masks, and for every anchor -> instance pair, with ground truth:
 - "gt_wins": whether the best single GT-equivalent pose (``best_pose_support``: one symmetry
   at a time) has more inliers (5 mm) among the registration input than the estimate had
   (registration, not matching, lost the pair);
-- the BOP errors of the pose: AR (without VSD unless ``--vsd``), ADD(S) < 0.1 d, RE, TE.
+- the BOP errors of the pose: AR (without VSD unless ``--vsd``), ADD(S) < 0.1 d, RE, TE;
+- per object, and with ``--turns OBJ:N``, also the AR (MSSD and MSPD) that the estimates would
+  score if the object's symmetries also held its N turns about the model z axis (a gear whose
+  only asymmetry is a small keyway: how much of its loss is the keyway alone).
 
 Prints one Markdown table (dataset x variant) and writes every figure to ``--out``.
 Choose settings on one set of seeds and report on another: pass datasets generated with
@@ -29,6 +32,7 @@ different ``--seed``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 from pathlib import Path
@@ -38,6 +42,7 @@ import numpy as np
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
 from binsim.eval.correspondences import best_pose_support, covisibility_ceiling, right_targets, stage_precision
+from binsim.eval.estimate_errors import EvalModel, pose_errors
 from binsim.eval.target_errors import TargetErrors
 from binsim.eval.scoring import summarize, summarize_by
 from binsim.runner.pair_errors import pair_errors
@@ -76,6 +81,10 @@ VARIANTS = {
     "prev-default-coarse": {**PREVIOUS_REGISTRATION, "sync": False},
     "prev-default": {**PREVIOUS_REGISTRATION},
     "default": {},
+    "default-plane-coarse": {"sync": False, "verification_refine_metric": "plane"},
+    "default-plane": {"verification_refine_metric": "plane"},
+    "default-icp-coarse": {"sync": False, "icp": True},
+    "default-icpplane-coarse": {"sync": False, "icp": True, "icp_metric": "plane"},
     "default-geometry-coarse": {"sync": False, "features": "geometry"},
     "default-appearance-coarse": {"sync": False, "features": "appearance"},
     "default-consistent-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "registration": "consistent"},
@@ -154,9 +163,10 @@ VARIANTS = {
        for tol in (5, 10) for margin in (0, 10, 25, 50)},
 }
 
-#: Every variant but the two current-default ones is relative to the defaults of stop 20 (or,
-#: explicitly, earlier), so the figures docs/prose_accuracy.md gives for them reproduce.
-CURRENT_DEFAULTS = ("default", "default-coarse")
+#: Variants relative to the current defaults; every other one is relative to the defaults of
+#: stop 20 (or, explicitly, earlier), so the figures docs/prose_accuracy.md gives for them reproduce.
+CURRENT_DEFAULTS = ("default", "default-coarse", "default-plane-coarse", "default-plane", "default-icp-coarse",
+                    "default-icpplane-coarse")
 VARIANTS = {name: overrides if name in CURRENT_DEFAULTS else {**STOP20, **overrides} for name, overrides in VARIANTS.items()}
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")
@@ -187,8 +197,17 @@ def pair_stages(est, j, samples_args, diameter_m, threshold_m):
     return row
 
 
-def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool):
-    """Per-pair rows, TargetErrors and seconds per image of every variant on one dataset.
+def turned_model(model: EvalModel, turns: int) -> EvalModel:
+    """``model`` whose symmetries also hold its ``turns`` turns about the model z axis (composed with the declared ones)."""
+    angles = 2 * np.pi * np.arange(turns) / turns
+    Rz = np.tile(np.eye(4), (turns, 1, 1))
+    Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1] = np.cos(angles), -np.sin(angles), np.sin(angles), np.cos(angles)
+    group = np.einsum("aij,bjk->abik", Rz, model.symmetries).reshape(-1, 4, 4)
+    return EvalModel(points_m=model.points_m, diameter_m=model.diameter_m, symmetries=group)
+
+
+def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool, turns: dict[int, int]):
+    """Per-pair rows, TargetErrors, seconds per image and turned-symmetry TargetErrors of every variant on one dataset.
 
     Features are computed once per image for all variants that share their feature settings.
     """
@@ -198,7 +217,8 @@ def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool):
         key = repr(sorted(config.feature_settings().items()))
         extractors.setdefault(key, (ProseEstimator(config), []))[1].append(name)
     models = DatasetModels(dataset)
-    out = {name: ([], [], []) for name in names}
+    turned = {obj_id: turned_model(models[obj_id].eval_model, n) for obj_id, n in turns.items() if obj_id in models}
+    out = {name: ([], [], [], []) for name in names}
     for scene_id in scenes:
         scene = BopScene(dataset, "test", scene_id)
         for im_id in scene.image_ids():
@@ -218,6 +238,8 @@ def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool):
                         out[name][0].extend(rows)
                         out[name][1].extend(targets)
                         out[name][2].append(est.timings["total"])
+                        if entry["obj_id"] in turned:
+                            out[name][3].extend(turned_targets(est, entry, gt_ids, obs, turned[entry["obj_id"]], targets))
     return out
 
 
@@ -246,6 +268,19 @@ def pair_results(est, entry, gt_ids, obs, model, config, vsd, scene_id, im_id, m
     return rows, targets
 
 
+def turned_targets(est, entry, gt_ids, obs, model: EvalModel, targets):
+    """``targets`` (one image's, from :func:`pair_results`) re-scored without VSD against ``model``'s symmetries."""
+    out = []
+    for target in targets:
+        j = gt_ids.index(target.gt_id)
+        if not any(p.instance == j for p in est.poses):
+            out.append(target)
+            continue
+        errors = pose_errors(est.pose(j) @ obs.poses[entry["anchor"]], obs.poses[target.gt_id], model, obs.K)
+        out.append(dataclasses.replace(target, errors=errors, symmetric=True))
+    return out
+
+
 def mean_of(rows, key):
     values = [r[key] for r in rows if r.get(key) is not None]
     return float(np.mean(values)) if values else None
@@ -255,7 +290,7 @@ def mean_of(rows, key):
 DIFFICULTIES = ("easy", "medium", "hard")
 
 
-def summary_row(rows, targets, seconds, vsd: bool):
+def summary_row(rows, targets, seconds, vsd: bool, turned=()):
     s = summarize(targets)
     out = {key: mean_of(rows, key) for key in (*STAGES, "chance", "ceiling", "gt_wins")}
     out.update(
@@ -268,6 +303,11 @@ def summary_row(rows, targets, seconds, vsd: bool):
         group = by_difficulty.get(name)
         out[f"pairs_{name}"] = group.n_targets if group else 0
         out[f"ar_{name}"] = (group.ar if vsd else group.ar_without_vsd) if group else None
+    out["by_object"] = {str(obj_id): {"pairs": group.n_targets, "ar": group.ar if vsd else group.ar_without_vsd,
+                                      "adds": group.adds_accuracy}
+                        for obj_id, group in summarize_by(targets, "obj_id").items()}
+    for obj_id, group in summarize_by(turned, "obj_id").items():
+        out["by_object"][str(obj_id)]["ar_turns"] = group.ar_without_vsd
     return out
 
 
@@ -277,6 +317,17 @@ def fmt(value, pct=True):
     return f"{100 * value:.1f}" if pct else f"{value:.1f}"
 
 
+def obj_turns(text: str) -> tuple[int, int]:
+    """``"OBJ:N"`` -> (obj_id, N), N >= 2."""
+    try:
+        obj_id, turns = (int(part) for part in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--turns takes OBJ:N with two integers (e.g. 2:30); got {text!r}") from None
+    if turns < 2:
+        raise argparse.ArgumentTypeError(f"--turns needs N >= 2 turns; got {text!r}")
+    return obj_id, turns
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("datasets", nargs="+", type=Path)
@@ -284,6 +335,8 @@ def main(argv=None):
     parser.add_argument("--scenes", nargs="+", type=int)
     parser.add_argument("--max-pairs-per-image", type=int, default=1000)
     parser.add_argument("--vsd", action="store_true", help="score VSD too (AR = BOP19 AR; default: (MSSD+MSPD)/2)")
+    parser.add_argument("--turns", nargs="+", type=obj_turns, default=[], metavar="OBJ:N",
+                        help="also score object OBJ as if its N turns about the model z axis were symmetries")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args(argv)
     print(describe_machine(("numpy", "onnxruntime", "open3d-cpu")))
@@ -293,11 +346,13 @@ def main(argv=None):
     lines = [header, "|" + "---|" * (header.count("|") - 1)]
     by_difficulty = ["| dataset | variant | " + " | ".join(f"AR {d} (pairs)" for d in DIFFICULTIES) + " |",
                      "|" + "---|" * (2 + len(DIFFICULTIES))]
+    by_object = ["| dataset | variant | obj_id | pairs | AR | ADD(S) | AR (MSSD, MSPD) with --turns |",
+                 "|---|---|---|---|---|---|---|"]
     for dataset in args.datasets:
         scenes = args.scenes if args.scenes is not None else scene_ids(dataset, "test")
-        per_variant = run_variants(dataset, args.variant, scenes, args.max_pairs_per_image, args.vsd)
-        for name, (rows, targets, seconds) in per_variant.items():
-            row = summary_row(rows, targets, seconds, args.vsd)
+        per_variant = run_variants(dataset, args.variant, scenes, args.max_pairs_per_image, args.vsd, dict(args.turns))
+        for name, (rows, targets, seconds, turned) in per_variant.items():
+            row = summary_row(rows, targets, seconds, args.vsd, turned)
             results[f"{dataset.name}/{name}"] = {"summary": row, "pairs": rows}
             lines.append(
                 f"| {dataset.name} | {name} | {row['pairs']} | "
@@ -308,9 +363,14 @@ def main(argv=None):
             print(lines[-1], flush=True)
             by_difficulty.append(f"| {dataset.name} | {name} | " + " | ".join(
                 f"{fmt(row[f'ar_{d}'])} ({row[f'pairs_{d}']})" for d in DIFFICULTIES) + " |")
+            by_object.extend(f"| {dataset.name} | {name} | {obj_id} | {group['pairs']} | {fmt(group['ar'])} "
+                             f"| {fmt(group['adds'])} | {fmt(group.get('ar_turns'))} |"
+                             for obj_id, group in row["by_object"].items())
     print("\n".join(lines))
     print("\nAR by PRENCH difficulty (overlap with the anchor: easy > 0.6, medium 0.3-0.6, hard < 0.3)")
     print("\n".join(by_difficulty))
+    print("\nAR by object (obj_id of the dataset's models_info.json)")
+    print("\n".join(by_object))
     if args.out:
         args.out.write_text(json.dumps({"args": vars(args) | {"datasets": [str(d) for d in args.datasets],
                                                                 "out": str(args.out)}, "results": results},
