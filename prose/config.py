@@ -202,8 +202,8 @@ class ProseConfig:
         Weight of the features' agreement on the co-visible surface
         (:func:`prose.verification.feature_agreement`) in the view score; 0 = depth and masks only.
     verification_refine_iterations : int
-        With view verification, point-to-point ICP steps on the two instances' samples applied
-        to every candidate before it is scored (:func:`prose.registration.icp_batch`); the chosen
+        With view verification, ICP steps (``verification_refine_metric``) on the two instances'
+        samples applied to every candidate before it is scored (:func:`prose.registration.icp_batch`); the chosen
         refined pose is the result. 0 = candidates as RANSAC gives them.
     verification_refine_distance : float
         Pairing distance of that ICP, metres.
