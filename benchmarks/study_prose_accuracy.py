@@ -84,7 +84,6 @@ VARIANTS = {
     "default-plane-coarse": {"sync": False, "verification_refine_metric": "plane"},
     "default-plane": {"verification_refine_metric": "plane"},
     "default-icp-coarse": {"sync": False, "icp": True},
-    "default-icpplane-coarse": {"sync": False, "icp": True, "icp_metric": "plane"},
     "default-geometry-coarse": {"sync": False, "features": "geometry"},
     "default-appearance-coarse": {"sync": False, "features": "appearance"},
     "default-consistent-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "registration": "consistent"},
@@ -165,8 +164,7 @@ VARIANTS = {
 
 #: Variants relative to the current defaults; every other one is relative to the defaults of
 #: stop 20 (or, explicitly, earlier), so the figures docs/prose_accuracy.md gives for them reproduce.
-CURRENT_DEFAULTS = ("default", "default-coarse", "default-plane-coarse", "default-plane", "default-icp-coarse",
-                    "default-icpplane-coarse")
+CURRENT_DEFAULTS = ("default", "default-coarse", "default-plane-coarse", "default-plane", "default-icp-coarse")
 VARIANTS = {name: overrides if name in CURRENT_DEFAULTS else {**STOP20, **overrides} for name, overrides in VARIANTS.items()}
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")

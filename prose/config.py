@@ -232,14 +232,11 @@ class ProseConfig:
         With view verification, where hypotheses come from: RANSAC on the registration input
         only, or also on each single modality's matches (fused mode), all verified together.
     icp : bool
-        Refine each chosen pose with ICP on the full clouds (off = paper).
+        Refine each chosen pose with point-to-point ICP on the full clouds (off = paper).
     icp_max_distance : float
         ICP correspondence distance in metres.
     icp_iterations : int
         ICP iteration cap.
-    icp_metric : {"point", "plane"}
-        What that ICP minimises: point-to-point or point-to-plane distances
-        (:func:`prose.registration.icp`).
     seed : int
         Seed of the synchroniser's initial factor and of RANSAC.
     """
@@ -310,7 +307,6 @@ class ProseConfig:
     icp: bool = False
     icp_max_distance: float = 0.005
     icp_iterations: int = 30
-    icp_metric: str = "point"
     seed: int = 0
 
     def __post_init__(self):
@@ -413,7 +409,6 @@ class ProseConfig:
             )
         check_positive(p + "icp_max_distance", self.icp_max_distance)
         check_int(p + "icp_iterations", self.icp_iterations, minimum=1)
-        check_choice(p + "icp_metric", self.icp_metric, REFINE_METRICS)
         check_int(p + "seed", self.seed, minimum=0)
 
     @classmethod

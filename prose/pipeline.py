@@ -391,8 +391,7 @@ def relative_poses(
             result = dataclasses.replace(result, T=T, inliers=inlier_mask(
                 T, samples[anchor][inputs[j].source], samples[j][inputs[j].target], config.ransac_threshold))
         if config.icp:
-            T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance, max_iterations=config.icp_iterations,
-                    metric=config.icp_metric)
+            T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance, max_iterations=config.icp_iterations)
         inliers[j] = inputs[j].subset(result.inliers)
         poses.append(RelativePose(j, T, result.n_inliers, len(inputs[j]), result.inlier_ratio))
     relays = {j: through for j, (_, through) in relayed.items() if through is not None}

@@ -448,10 +448,6 @@ def ransac_open3d(
     return RansacResult(T=T, inliers=inlier_mask(T, src, dst, threshold), iterations=max_iterations)
 
 
-#: Neighbours of the target normals of point-to-plane :func:`icp` on full clouds.
-CLOUD_NORMAL_NEIGHBOURS = 20
-
-
 def icp(
     source: np.ndarray,
     target: np.ndarray,
@@ -459,9 +455,8 @@ def icp(
     *,
     max_distance: float = 0.005,
     max_iterations: int = 30,
-    metric: str = "point",
 ) -> np.ndarray:
-    """ICP (Open3D) of the full instance clouds, starting from ``T_init``.
+    """Point-to-point ICP (Open3D) of the full instance clouds, starting from ``T_init``.
 
     Parameters
     ----------
@@ -473,9 +468,6 @@ def icp(
         Correspondence distance in metres.
     max_iterations : int, optional
         ICP iteration cap.
-    metric : str, optional
-        "point" (point-to-point) or "plane" (point-to-plane, with the target's normals from
-        its :data:`CLOUD_NORMAL_NEIGHBOURS` nearest points, turned towards the camera).
 
     Returns
     -------
@@ -485,21 +477,12 @@ def icp(
     import open3d as o3d
 
     reg = o3d.pipelines.registration
-    target_cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(target))
-    if metric == "plane":
-        target_cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(CLOUD_NORMAL_NEIGHBOURS))
-        target_cloud.orient_normals_towards_camera_location(np.zeros(3))
-        estimation = reg.TransformationEstimationPointToPlane()
-    elif metric == "point":
-        estimation = reg.TransformationEstimationPointToPoint(False)
-    else:
-        raise ValueError(f"metric must be 'point' or 'plane'; got {metric!r}")
     result = reg.registration_icp(
         o3d.geometry.PointCloud(o3d.utility.Vector3dVector(source)),
-        target_cloud,
+        o3d.geometry.PointCloud(o3d.utility.Vector3dVector(target)),
         max_distance,
         T_init,
-        estimation,
+        reg.TransformationEstimationPointToPoint(False),
         reg.ICPConvergenceCriteria(max_iteration=max_iterations),
     )
     return np.asarray(result.transformation, dtype=np.float64).copy()

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from prose.registration import icp, icp_batch, point_to_plane_step, rotation_vectors_to_matrices, sample_normals
+from prose.registration import icp_batch, point_to_plane_step, rotation_vectors_to_matrices, sample_normals
 
 
 def three_faces(spacing_m=0.0015, half_m=0.01, centre=(0.0, 0.0, 0.5)):
@@ -84,12 +84,3 @@ def test_point_to_plane_leaves_unpaired_hypotheses_and_is_deterministic():
     np.testing.assert_array_equal(first[1], far)
     assert pose_error(first[0], T_true)[0] < 0.01
 
-
-def test_full_cloud_icp_point_to_plane_and_a_bad_metric():
-    source = three_faces(spacing_m=0.001)
-    target, T_true = moved_copy(source, [0.05, -0.04, 0.03], [0.001, -0.0005, 0.0])
-    plane = icp(source, target, np.eye(4), max_distance=0.01, max_iterations=30, metric="plane")
-    angle, shift_mm = pose_error(plane, T_true)
-    assert angle < 0.05 and shift_mm < 0.05
-    with pytest.raises(ValueError, match="metric must be 'point' or 'plane'; got 'normal'"):
-        icp(source, target, np.eye(4), metric="normal")
