@@ -564,7 +564,7 @@ def point_to_plane_step(moved: np.ndarray, matched: np.ndarray, normals: np.ndar
     """The small rigid motion of each hypothesis that best lays its moved points onto the target planes.
 
     Linearised point-to-plane least squares (Chen & Medioni): with ``p`` a moved point, ``c``
-    the moved points' centroid, ``q`` the partner and ``n`` its normal, minimise
+    the paired moved points' centroid, ``q`` the partner and ``n`` its normal, minimise
     ``sum w ((p + r x (p - c) + v - q) . n)^2`` over the rotation vector ``r`` (about ``c``, so
     that the linearisation error stays of the object's size, not of its distance to the camera)
     and the translation ``v``; the rotation is then made exact (Rodrigues).
