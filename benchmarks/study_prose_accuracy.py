@@ -39,10 +39,9 @@ from pathlib import Path
 
 import numpy as np
 
-from binsim.bop.models import DatasetModels
+from binsim.bop.models import DatasetModel, DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
 from binsim.eval.correspondences import best_pose_support, covisibility_ceiling, right_targets, stage_precision
-from binsim.eval.estimate_errors import EvalModel, pose_errors
 from binsim.eval.target_errors import TargetErrors
 from binsim.eval.scoring import summarize, summarize_by
 from binsim.runner.pair_errors import pair_errors
@@ -195,13 +194,13 @@ def pair_stages(est, j, samples_args, diameter_m, threshold_m):
     return row
 
 
-def turned_model(model: EvalModel, turns: int) -> EvalModel:
-    """``model`` whose symmetries also hold its ``turns`` turns about the model z axis (composed with the declared ones)."""
+def turned_model(model: DatasetModel, turns: int) -> DatasetModel:
+    """``model`` whose symmetries also hold its ``turns`` turns about the model z axis, composed with the declared ones."""
     angles = 2 * np.pi * np.arange(turns) / turns
     Rz = np.tile(np.eye(4), (turns, 1, 1))
     Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1] = np.cos(angles), -np.sin(angles), np.sin(angles), np.cos(angles)
-    group = np.einsum("aij,bjk->abik", Rz, model.symmetries).reshape(-1, 4, 4)
-    return EvalModel(points_m=model.points_m, diameter_m=model.diameter_m, symmetries=group)
+    group = np.einsum("aij,bjk->abik", Rz, model.eval_model.symmetries).reshape(-1, 4, 4)
+    return dataclasses.replace(model, symmetries=group)
 
 
 def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool, turns: dict[int, int]):
@@ -215,7 +214,7 @@ def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool, turns:
         key = repr(sorted(config.feature_settings().items()))
         extractors.setdefault(key, (ProseEstimator(config), []))[1].append(name)
     models = DatasetModels(dataset)
-    turned = {obj_id: turned_model(models[obj_id].eval_model, n) for obj_id, n in turns.items() if obj_id in models}
+    turned = {obj_id: turned_model(models[obj_id], n) for obj_id, n in turns.items() if obj_id in models}
     out = {name: ([], [], [], []) for name in names}
     for scene_id in scenes:
         scene = BopScene(dataset, "test", scene_id)
@@ -231,21 +230,23 @@ def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool, turns:
                     frame = estimator.frame_features(frame_obs)
                     for name in group:
                         est = estimator.estimate_from_features(frame, configs[name])
-                        rows, targets = pair_results(est, entry, gt_ids, obs, model, configs[name], vsd,
-                                                     scene_id, im_id, max_pairs)
+                        rows, targets, turned_targets = pair_results(
+                            est, entry, gt_ids, obs, model, configs[name], vsd, scene_id, im_id, max_pairs,
+                            turned.get(entry["obj_id"]))
                         out[name][0].extend(rows)
                         out[name][1].extend(targets)
                         out[name][2].append(est.timings["total"])
-                        if entry["obj_id"] in turned:
-                            out[name][3].extend(turned_targets(est, entry, gt_ids, obs, turned[entry["obj_id"]], targets))
+                        out[name][3].extend(turned_targets)
     return out
 
 
-def pair_results(est, entry, gt_ids, obs, model, config, vsd, scene_id, im_id, max_pairs):
-    """Stage figures (one row per pair) and the BOP errors (TargetErrors) of one estimate."""
+def pair_results(est, entry, gt_ids, obs, model, config, vsd, scene_id, im_id, max_pairs, turned=None):
+    """Stage figures (one row per pair), the BOP errors (TargetErrors) of one estimate and, with
+    ``turned`` (the model with more symmetries, :func:`turned_model`), the same targets scored
+    without VSD against those symmetries."""
     d = est.diagnostics
     anchor = gt_ids.index(entry["anchor"])
-    rows, targets = [], []
+    rows, targets, turned_targets = [], [], []
     for pair in entry["pairs"][:max_pairs]:
         j = gt_ids.index(pair["gt_id"])
         row = {"scene_id": scene_id, "im_id": im_id, "gt_id": pair["gt_id"], "inst_count": len(gt_ids),
@@ -263,20 +264,10 @@ def pair_results(est, entry, gt_ids, obs, model, config, vsd, scene_id, im_id, m
             diameter_m=model.diameter_m, im_width_px=int(obs.depth_m.shape[1]),
             symmetric=bool(model.eval_model.symmetric), difficulty=pair["difficulty"], inst_count=len(gt_ids),
         ))
-    return rows, targets
-
-
-def turned_targets(est, entry, gt_ids, obs, model: EvalModel, targets):
-    """``targets`` (one image's, from :func:`pair_results`) re-scored without VSD against ``model``'s symmetries."""
-    out = []
-    for target in targets:
-        j = gt_ids.index(target.gt_id)
-        if not any(p.instance == j for p in est.poses):
-            out.append(target)
-            continue
-        errors = pose_errors(est.pose(j) @ obs.poses[entry["anchor"]], obs.poses[target.gt_id], model, obs.K)
-        out.append(dataclasses.replace(target, errors=errors, symmetric=True))
-    return out
+        if turned is not None:
+            errors = pair_errors(pose, obs, entry["anchor"], pair["gt_id"], turned, vsd=False)
+            turned_targets.append(dataclasses.replace(targets[-1], errors=errors, symmetric=True))
+    return rows, targets, turned_targets
 
 
 def mean_of(rows, key):

@@ -587,32 +587,13 @@ def point_to_plane_step(moved: np.ndarray, matched: np.ndarray, normals: np.ndar
     H = np.einsum("bn,bni,bnj->bij", weights, A, A)
     g = np.einsum("bn,bni,bn->bi", weights, A, residual)
     damping = POINT_TO_PLANE_DAMPING * np.trace(H, axis1=1, axis2=2)[:, None, None] / 6 + 1e-18
+    from scipy.spatial.transform import Rotation
+
     x = np.linalg.solve(H + damping * np.eye(6), g[..., None])[..., 0]
     motion = np.tile(np.eye(4), (len(x), 1, 1))
-    motion[:, :3, :3] = rotation_vectors_to_matrices(x[:, :3])
+    motion[:, :3, :3] = Rotation.from_rotvec(x[:, :3]).as_matrix()
     motion[:, :3, 3] = centre + x[:, 3:] - np.einsum("bij,bj->bi", motion[:, :3, :3], centre)
     return motion
-
-
-def rotation_vectors_to_matrices(vectors: np.ndarray) -> np.ndarray:
-    """Rodrigues' formula for many rotation vectors.
-
-    Parameters
-    ----------
-    vectors : (b, 3) float64
-        Axis times angle, radians.
-
-    Returns
-    -------
-    (b, 3, 3) float64
-    """
-    angle = np.linalg.norm(vectors, axis=1)
-    axis = vectors / np.where(angle > 0, angle, 1.0)[:, None]
-    K = np.zeros((len(vectors), 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
-    K = K - K.transpose(0, 2, 1)
-    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
-    return np.eye(3) + s * K + (1 - c) * (K @ K)
 
 
 #: Neighbours of :func:`sample_normals`' local planes.

@@ -94,11 +94,12 @@ def crease_normals(vertices_m: np.ndarray, faces: np.ndarray, crease_deg: float 
     sorted_vertex = corner_vertex[order]
     starts = np.flatnonzero(np.r_[True, sorted_vertex[1:] != sorted_vertex[:-1]])
     sizes = np.diff(np.r_[starts, len(order)])
-    # every ordered pair (corner i, corner j) of corners at the same vertex, group by group
+    # every ordered pair (i, j) of sorted corners at the same vertex: i repeated once per corner
+    # of its group, j running over that group
     group_of = np.repeat(np.arange(len(starts)), sizes)
-    first = np.repeat(starts[group_of], sizes[group_of])  # start of i's group, repeated per partner
-    i = np.repeat(np.arange(len(order)), sizes[group_of])
-    j = first + (np.arange(len(i)) - np.repeat(np.cumsum(sizes[group_of]) - sizes[group_of], sizes[group_of]))
+    partners = sizes[group_of]
+    i = np.repeat(np.arange(len(order)), partners)
+    j = starts[group_of][i] + np.arange(len(i)) - np.repeat(np.cumsum(partners) - partners, partners)
     ci, cj = order[i], order[j]
     ni, nj = face_normals[corner_face[ci]], face_normals[corner_face[cj]]
     within = np.einsum("pd,pd->p", ni, nj) >= np.cos(np.radians(crease_deg))

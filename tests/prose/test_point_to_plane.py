@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from prose.registration import icp_batch, point_to_plane_step, rotation_vectors_to_matrices, sample_normals
+from prose.registration import icp_batch, point_to_plane_step, sample_normals
 
 
 def three_faces(spacing_m=0.0015, half_m=0.01, centre=(0.0, 0.0, 0.5)):
@@ -42,11 +42,6 @@ def test_sample_normals_of_a_tilted_plane_face_the_camera():
     np.testing.assert_allclose(normals @ normal, 1.0, atol=1e-6)
     # the same plane with the normals computed on a flipped copy still faces the camera
     assert np.all(np.einsum("ni,ni->n", sample_normals(points[::-1]), points[::-1]) <= 0)
-
-
-def test_rodrigues_matches_scipy():
-    vectors = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, np.pi / 2], [0.3, -1.2, 0.7]])
-    np.testing.assert_allclose(rotation_vectors_to_matrices(vectors), Rotation.from_rotvec(vectors).as_matrix(), atol=1e-12)
 
 
 def test_one_step_recovers_a_small_motion_exactly_to_first_order():
