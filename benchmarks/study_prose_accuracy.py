@@ -195,7 +195,7 @@ def pair_stages(est, j, samples_args, diameter_m, threshold_m):
 
 
 def turned_model(model: DatasetModel, turns: int) -> DatasetModel:
-    """``model`` whose symmetries also hold its ``turns`` turns about the model z axis, composed with the declared ones."""
+    """``model`` whose symmetries also hold its ``turns`` turns about the model z axis (with the declared ones)."""
     angles = 2 * np.pi * np.arange(turns) / turns
     Rz = np.tile(np.eye(4), (turns, 1, 1))
     Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1] = np.cos(angles), -np.sin(angles), np.sin(angles), np.cos(angles)
