@@ -206,7 +206,13 @@ class ProseConfig:
         samples applied to every candidate before it is scored (:func:`prose.registration.icp_batch`); the chosen
         refined pose is the result. 0 = candidates as RANSAC gives them.
     verification_refine_distance : float
-        Pairing distance of that ICP, metres.
+        Pairing distance of that ICP, metres (unless ``verification_refine_size_fraction`` > 0).
+    verification_refine_size_fraction : float
+        When > 0, the pairing distance of that ICP is this share of the object size
+        (:func:`prose.features.geometry.object_size` of the instances' samples) instead of
+        ``verification_refine_distance``: ICP between two partial views drifts by up to its pairing
+        distance, which a small part cannot afford and a large one needs to pull a rough pose in
+        (docs/prose_accuracy.md, "Stop 23"). 0 = the distance in metres.
     verification_refine_metric : str
         What that ICP minimises: "point" (point-to-point distances) or "plane" (distances along
         the target samples' normals, :func:`prose.registration.sample_normals`).
@@ -297,6 +303,8 @@ class ProseConfig:
     verification_feature_weight: float = 0.0
     verification_refine_iterations: int = 20
     verification_refine_distance: float = 0.01
+    verification_refine_size_fraction: float = 0.0
+    verification_refine_keep_unrefined: bool = False
     verification_refine_metric: str = "point"
     verification_photometric_weight: float = 0.5
     verification_photometric_sigma_px: float = 2.0
@@ -353,7 +361,7 @@ class ProseConfig:
         check_int(p + "min_points", self.min_points, minimum=3)
         check_int(p + "outlier_neighbors", self.outlier_neighbors, minimum=0)
         check_positive(p + "outlier_std_ratio", self.outlier_std_ratio)
-        for name in ("sync", "icp", "match_union", "appearance_debias"):
+        for name in ("sync", "icp", "match_union", "appearance_debias", "verification_refine_keep_unrefined"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{p}{name} must be True or False; got {getattr(self, name)!r}")
         check_positive(p + "alpha", self.alpha, allow_zero=True)
@@ -387,6 +395,7 @@ class ProseConfig:
         check_positive(p + "verification_feature_weight", self.verification_feature_weight, allow_zero=True)
         check_int(p + "verification_refine_iterations", self.verification_refine_iterations, minimum=0)
         check_positive(p + "verification_refine_distance", self.verification_refine_distance)
+        check_positive(p + "verification_refine_size_fraction", self.verification_refine_size_fraction, allow_zero=True)
         check_choice(p + "verification_refine_metric", self.verification_refine_metric, REFINE_METRICS)
         check_positive(p + "verification_photometric_weight", self.verification_photometric_weight, allow_zero=True)
         check_positive(p + "verification_photometric_sigma_px", self.verification_photometric_sigma_px)

@@ -333,6 +333,10 @@ def relative_poses(
             corr = union(corr, *single.values())
         return corr, single
 
+    refine_distance_m = config.verification_refine_distance
+    if config.verification_refine_size_fraction > 0:
+        refine_distance_m = config.verification_refine_size_fraction * object_size([samples[i] for i in instances])
+
     def checks(i: int, j: int):
         """verify, refine and expand of the view verification of poses from instance i to j (None: off)."""
         if config.verification != "view":
@@ -349,7 +353,7 @@ def relative_poses(
         if config.verification_refine_iterations > 0:
             refine = functools.partial(
                 icp_batch, source=samples[i], target=samples[j],
-                max_distance=config.verification_refine_distance, iterations=config.verification_refine_iterations,
+                max_distance=refine_distance_m, iterations=config.verification_refine_iterations,
                 target_normals=normals(j) if config.verification_refine_metric == "plane" else None,
             )
         return verify, refine, expand
@@ -460,7 +464,7 @@ def _register(
     return verified_ransac(
         src, dst, verify, hypotheses=config.verification_hypotheses, margin=config.verification_margin,
         extra_sources=extra_sources, refine=refine, expand=expand, expand_count=config.verification_flips,
-        rng=rng, **options,
+        keep_unrefined=config.verification_refine_keep_unrefined, rng=rng, **options,
     )
 
 

@@ -360,6 +360,7 @@ def verified_ransac(
     refine: Callable[[np.ndarray], np.ndarray] | None = None,
     expand: Callable[[np.ndarray], np.ndarray] | None = None,
     expand_count: int = 16,
+    keep_unrefined: bool = False,
     rng: np.random.Generator,
     **ransac_options,
 ) -> RansacResult:
@@ -400,6 +401,9 @@ def verified_ransac(
         ``expand_count`` candidates (RANSAC's result, then the pool by support) and appended
         before ``refine`` (e.g. :func:`principal_flips`).
     expand_count : int, optional
+    keep_unrefined : bool, optional
+        With ``refine``, the candidates also enter as they were before it (after the refined ones,
+        so a tie goes to the refined pose).
     rng : numpy.random.Generator
         Used by every RANSAC run in turn.
     **ransac_options
@@ -424,7 +428,7 @@ def verified_ransac(
     if expand is not None:
         candidates = np.concatenate([candidates, expand(candidates[:expand_count])])
     if refine is not None:
-        candidates = refine(candidates)
+        candidates = np.concatenate([refine(candidates), candidates]) if keep_unrefined else refine(candidates)
     scores = verify(candidates)
     chosen = int(np.flatnonzero(scores >= scores.max() - margin)[0])
     score = float(scores[chosen])

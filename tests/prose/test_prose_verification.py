@@ -314,6 +314,29 @@ def test_verified_ransac_scores_and_returns_the_refined_candidates(two_boxes):
     np.testing.assert_array_equal(refined.inliers, inlier_mask(T_true, src, dst, 0.005))
 
 
+def test_verified_ransac_keeps_the_unrefined_candidates_when_asked(two_boxes):
+    """A refinement that moves every candidate off: with ``keep_unrefined`` the frame still chooses the RANSAC pose."""
+    view, (a, b), T_true, _ = two_boxes
+    rng = np.random.default_rng(5)
+    src = a[rng.permutation(len(a))[:150]]
+    dst = _apply(T_true, src) + rng.normal(scale=0.0005, size=src.shape)  # matches that support the truth
+    shift = to_matrix(np.eye(3), [0.03, 0.0, 0.0])
+    seen = []
+
+    def verify(T):
+        seen.append(len(T))
+        return pair_agreement(T, a, b, 0, 1, view, tolerance_m=0.004)
+
+    def refine(T):
+        return shift @ T  # a refinement that drags every candidate 3 cm off
+
+    dragged = verified_ransac(src, dst, verify, refine=refine, rng=np.random.default_rng(1))
+    kept = verified_ransac(src, dst, verify, refine=refine, keep_unrefined=True, rng=np.random.default_rng(1))
+    assert _offset_m(dragged.T, shift @ T_true, a) < 0.005
+    assert _offset_m(kept.T, T_true, a) < 0.005
+    assert seen[1] == 2 * seen[0]
+
+
 def test_principal_flips_turn_a_box_onto_itself():
     rng = np.random.default_rng(6)
     R = Rotation.random(random_state=6).as_matrix()
