@@ -83,6 +83,9 @@ VARIANTS = {
     "default-plane-coarse": {"sync": False, "verification_refine_metric": "plane"},
     "default-plane": {"verification_refine_metric": "plane"},
     "default-icp-coarse": {"sync": False, "icp": True},
+    **{f"default-refine{mm}mm-coarse": {"sync": False, "verification_refine_distance": mm / 1000} for mm in (3, 5)},
+    "default-refine-size-coarse": {"sync": False, "verification_refine_size_fraction": 0.055},
+    "default-keep-unrefined-coarse": {"sync": False, "verification_refine_keep_unrefined": True},
     "default-geometry-coarse": {"sync": False, "features": "geometry"},
     "default-appearance-coarse": {"sync": False, "features": "appearance"},
     "default-consistent-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "registration": "consistent"},
@@ -163,7 +166,9 @@ VARIANTS = {
 
 #: Variants relative to the current defaults; every other one is relative to the defaults of
 #: stop 20 (or, explicitly, earlier), so the figures docs/prose_accuracy.md gives for them reproduce.
-CURRENT_DEFAULTS = ("default", "default-coarse", "default-plane-coarse", "default-plane", "default-icp-coarse")
+CURRENT_DEFAULTS = ("default", "default-coarse", "default-plane-coarse", "default-plane", "default-icp-coarse",
+                    "default-refine3mm-coarse", "default-refine5mm-coarse", "default-refine-size-coarse",
+                    "default-keep-unrefined-coarse")
 VARIANTS = {name: overrides if name in CURRENT_DEFAULTS else {**STOP20, **overrides} for name, overrides in VARIANTS.items()}
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")
