@@ -221,6 +221,41 @@ def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool, turns:
     models = DatasetModels(dataset)
     turned = {obj_id: turned_model(models[obj_id], n) for obj_id, n in turns.items() if obj_id in models}
     out = {name: ([], [], [], []) for name in names}
+    for problem in anchor_problems(dataset, scenes, models):
+        for estimator, group in extractors.values():
+            frame = estimator.frame_features(problem.frame_obs)
+            for name in group:
+                est = estimator.estimate_from_features(frame, configs[name])
+                rows, targets, turned_targets = pair_results(
+                    est, problem.entry, problem.gt_ids, problem.obs, problem.model, configs[name], vsd,
+                    problem.scene_id, problem.im_id, max_pairs, turned.get(problem.entry["obj_id"]))
+                out[name][0].extend(rows)
+                out[name][1].extend(targets)
+                out[name][2].append(est.timings["total"])
+                out[name][3].extend(turned_targets)
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class AnchorProblem:
+    """One object of one image: its PRENCH entry, the image's ground truth and PROSE's input.
+
+    ``frame_obs`` holds the visible masks of the entry's instances in ``gt_ids`` order and the
+    entry's anchor (``anchor``, an index into ``gt_ids``).
+    """
+
+    scene_id: int
+    im_id: int
+    obs: object
+    entry: dict
+    gt_ids: list
+    anchor: int
+    model: DatasetModel
+    frame_obs: Observation
+
+
+def anchor_problems(dataset: Path, scenes, models: DatasetModels):
+    """Every :class:`AnchorProblem` of ``scenes`` of a binsim (PRENCH) dataset, scene by scene."""
     for scene_id in scenes:
         scene = BopScene(dataset, "test", scene_id)
         for im_id in scene.image_ids():
@@ -228,21 +263,9 @@ def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool, turns:
             for entry in entries:
                 gt_ids = list(entry["gt_ids"])
                 anchor = gt_ids.index(entry["anchor"])
-                model = models[entry["obj_id"]]
                 frame_obs = Observation(image=obs.image, depth=obs.depth_m, K=obs.K,
                                         masks=list(obs.masks_visib[gt_ids]), anchor=anchor)
-                for estimator, group in extractors.values():
-                    frame = estimator.frame_features(frame_obs)
-                    for name in group:
-                        est = estimator.estimate_from_features(frame, configs[name])
-                        rows, targets, turned_targets = pair_results(
-                            est, entry, gt_ids, obs, model, configs[name], vsd, scene_id, im_id, max_pairs,
-                            turned.get(entry["obj_id"]))
-                        out[name][0].extend(rows)
-                        out[name][1].extend(targets)
-                        out[name][2].append(est.timings["total"])
-                        out[name][3].extend(turned_targets)
-    return out
+                yield AnchorProblem(scene_id, im_id, obs, entry, gt_ids, anchor, models[entry["obj_id"]], frame_obs)
 
 
 def pair_results(est, entry, gt_ids, obs, model, config, vsd, scene_id, im_id, max_pairs, turned=None):

@@ -40,7 +40,7 @@ from prose.observation import Observation
 from prose.pipeline import ProseEstimator
 from prose.registration import icp_batch
 from prose.verification import pair_score
-from study_prose_accuracy import obj_turns
+from study_prose_accuracy import anchor_problems, obj_turns
 
 #: The perturbation of the GT pose: rotation about a random axis, degrees; translation, metres.
 PERTURBATION_DEG, PERTURBATION_M = 5.0, 0.003
@@ -80,53 +80,46 @@ def study(dataset: Path, distances: dict[str, float | None], max_pairs: int, per
     models = DatasetModels(dataset)
     rng = np.random.default_rng(0)
     drift, turn_rows = [], []
-    for scene_id in scenes or scene_ids(dataset, "test"):
-        scene = BopScene(dataset, "test", scene_id)
-        for im_id in scene.image_ids():
-            obs, entries = image_problems(scene, im_id, models=models)
-            for entry in entries:
-                gt_ids = list(entry["gt_ids"])
-                a = gt_ids.index(entry["anchor"])
-                model = models[entry["obj_id"]]
-                frame = estimator.frame_features(Observation(
-                    image=obs.image, depth=obs.depth_m, K=obs.K, masks=list(obs.masks_visib[gt_ids]), anchor=a))
-                size_m = object_size(list(frame.samples.values()))
-                view = frame.view.smoothed(config.verification_photometric_sigma_px)
+    for problem in anchor_problems(dataset, scenes or scene_ids(dataset, "test"), models):
+        obs, entry, gt_ids, a, model = problem.obs, problem.entry, problem.gt_ids, problem.anchor, problem.model
+        frame = estimator.frame_features(problem.frame_obs)
+        size_m = object_size(list(frame.samples.values()))
+        view = frame.view.smoothed(config.verification_photometric_sigma_px)
 
-                def refine(T, j, distance):
-                    if distance is None:
-                        return T
-                    max_distance = -distance * size_m if distance < 0 else distance
-                    return icp_batch(T, frame.samples[a], frame.samples[j], max_distance=max_distance,
-                                     iterations=config.verification_refine_iterations)
+        def refine(T, j, distance):
+            if distance is None:
+                return T
+            max_distance = -distance * size_m if distance < 0 else distance
+            return icp_batch(T, frame.samples[a], frame.samples[j], max_distance=max_distance,
+                             iterations=config.verification_refine_iterations)
 
-                def mssd_d(T, pair):
-                    return [pair_errors(t, obs, entry["anchor"], pair["gt_id"], model, vsd=False).mssd_m / model.diameter_m
-                            for t in T]
+        def mssd_d(T, pair):
+            return [pair_errors(t, obs, entry["anchor"], pair["gt_id"], model, vsd=False).mssd_m / model.diameter_m
+                    for t in T]
 
-                for pair in entry["pairs"][:max_pairs]:
-                    j = gt_ids.index(pair["gt_id"])
-                    if j not in frame.samples or a not in frame.samples:
-                        continue
-                    T_gt = obs.poses[pair["gt_id"]] @ np.linalg.inv(obs.poses[entry["anchor"]])
-                    start = np.concatenate([T_gt[None], perturbed(T_gt, frame.samples[j].mean(axis=0), perturbations, rng)])
-                    drift.append({"obj_id": entry["obj_id"], "difficulty": pair["difficulty"],
-                                  **{label: mssd_d(refine(start, j, d), pair) for label, d in distances.items()}})
-                    if entry["obj_id"] not in turns:
-                        continue
-                    turned = obs.poses[pair["gt_id"]] @ z_turns(turns[entry["obj_id"]]) @ np.linalg.inv(obs.poses[entry["anchor"]])
-                    row = {"obj_id": entry["obj_id"]}
-                    for label, d in distances.items():
-                        T = refine(turned, j, d)
-                        scores = pair_score(
-                            T, frame.samples[a], frame.samples[j], a, j, view, config.verification_tolerance,
-                            photometric_weight=config.verification_photometric_weight,
-                            photometric_gate=config.verification_photometric_gate)
-                        order = np.argsort(-scores, kind="stable")
-                        row[label] = {"gt_rank": int(np.flatnonzero(order == 0)[0]),
-                                      "best_right": bool(mssd_d(T[order[:1]], pair)[0] < RIGHT_MSSD_DIAMETERS),
-                                      "gt_right": bool(mssd_d(T[:1], pair)[0] < RIGHT_MSSD_DIAMETERS)}
-                    turn_rows.append(row)
+        for pair in entry["pairs"][:max_pairs]:
+            j = gt_ids.index(pair["gt_id"])
+            if j not in frame.samples or a not in frame.samples:
+                continue
+            T_gt = obs.poses[pair["gt_id"]] @ np.linalg.inv(obs.poses[entry["anchor"]])
+            start = np.concatenate([T_gt[None], perturbed(T_gt, frame.samples[j].mean(axis=0), perturbations, rng)])
+            drift.append({"obj_id": entry["obj_id"], "difficulty": pair["difficulty"],
+                          **{label: mssd_d(refine(start, j, d), pair) for label, d in distances.items()}})
+            if entry["obj_id"] not in turns:
+                continue
+            turned = obs.poses[pair["gt_id"]] @ z_turns(turns[entry["obj_id"]]) @ np.linalg.inv(obs.poses[entry["anchor"]])
+            row = {"obj_id": entry["obj_id"]}
+            for label, d in distances.items():
+                T = refine(turned, j, d)
+                scores = pair_score(
+                    T, frame.samples[a], frame.samples[j], a, j, view, config.verification_tolerance,
+                    photometric_weight=config.verification_photometric_weight,
+                    photometric_gate=config.verification_photometric_gate)
+                order = np.argsort(-scores, kind="stable")
+                row[label] = {"gt_rank": int(np.flatnonzero(order == 0)[0]),
+                              "best_right": bool(mssd_d(T[order[:1]], pair)[0] < RIGHT_MSSD_DIAMETERS),
+                              "gt_right": bool(mssd_d(T[:1], pair)[0] < RIGHT_MSSD_DIAMETERS)}
+            turn_rows.append(row)
     return drift, turn_rows
 
 
@@ -162,7 +155,7 @@ def main(argv=None):
     parser.add_argument("--max-pairs-per-image", type=int, default=10)
     parser.add_argument("--perturbations", type=int, default=8)
     parser.add_argument("--turns", nargs="+", type=obj_turns, default=[], metavar="OBJ:N",
-                        help="also rank the GT among the N turns about the model z axis of object OBJ")
+                        help="also rank the GT among the N turns about the model z axis of object OBJ (in every dataset)")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args(argv)
     distances = {"none": None, **{f"{mm:g} mm": mm / 1000 for mm in args.distances_mm},
