@@ -86,6 +86,7 @@ VARIANTS = {
     **{f"default-refine{mm}mm-coarse": {"sync": False, "verification_refine_distance": mm / 1000} for mm in (3, 5)},
     "default-refine-size-coarse": {"sync": False, "verification_refine_size_fraction": 0.055},
     "default-keep-unrefined-coarse": {"sync": False, "verification_refine_keep_unrefined": True},
+    "default-icp-refine-size-coarse": {"sync": False, "icp": True, "verification_refine_size_fraction": 0.055},
     "default-geometry-coarse": {"sync": False, "features": "geometry"},
     "default-appearance-coarse": {"sync": False, "features": "appearance"},
     "default-consistent-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "registration": "consistent"},
@@ -168,7 +169,7 @@ VARIANTS = {
 #: stop 20 (or, explicitly, earlier), so the figures docs/prose_accuracy.md gives for them reproduce.
 CURRENT_DEFAULTS = ("default", "default-coarse", "default-plane-coarse", "default-plane", "default-icp-coarse",
                     "default-refine3mm-coarse", "default-refine5mm-coarse", "default-refine-size-coarse",
-                    "default-keep-unrefined-coarse")
+                    "default-keep-unrefined-coarse", "default-icp-refine-size-coarse")
 VARIANTS = {name: overrides if name in CURRENT_DEFAULTS else {**STOP20, **overrides} for name, overrides in VARIANTS.items()}
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")
