@@ -200,12 +200,18 @@ def pair_stages(est, j, samples_args, diameter_m, threshold_m):
     return row
 
 
+def z_turns(count: int) -> np.ndarray:
+    """(count, 4, 4): the turns by 2 pi k / count, k = 0 .. count - 1, about the model z axis."""
+    angles = 2 * np.pi * np.arange(count) / count
+    turns = np.tile(np.eye(4), (count, 1, 1))
+    turns[:, 0, 0], turns[:, 0, 1] = np.cos(angles), -np.sin(angles)
+    turns[:, 1, 0], turns[:, 1, 1] = np.sin(angles), np.cos(angles)
+    return turns
+
+
 def turned_model(model: DatasetModel, turns: int) -> DatasetModel:
     """``model`` whose symmetries also hold its ``turns`` turns about the model z axis (with the declared ones)."""
-    angles = 2 * np.pi * np.arange(turns) / turns
-    Rz = np.tile(np.eye(4), (turns, 1, 1))
-    Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1] = np.cos(angles), -np.sin(angles), np.sin(angles), np.cos(angles)
-    group = np.einsum("aij,bjk->abik", Rz, model.eval_model.symmetries).reshape(-1, 4, 4)
+    group = np.einsum("aij,bjk->abik", z_turns(turns), model.eval_model.symmetries).reshape(-1, 4, 4)
     return dataclasses.replace(model, symmetries=group)
 
 

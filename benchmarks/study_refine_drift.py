@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/study_refine_drift.py DATASET [DATASET ...] [--distances-mm 10 5 3] \
         [--size-fractions 0.055] [--max-pairs-per-image 10] [--turns OBJ:N] [--out drift.json]
 
-PROSE's view verification first refines every candidate pose by ICP of the anchor's samples
+PROSE's view verification (defaults: point-to-point) first refines every candidate pose by ICP of the anchor's samples
 onto instance j's samples (``verification_refine_iterations`` steps within the pairing distance
 ``verification_refine_distance`` or ``verification_refine_size_fraction`` x the object size).
 With ground truth, for every anchor -> instance pair of a binsim (PRENCH) dataset:
@@ -13,8 +13,9 @@ With ground truth, for every anchor -> instance pair of a binsim (PRENCH) datase
   distance; the share still right (MSSD < 0.1 d) and the median MSSD / d. "none" is no refinement.
 - **turns** (``--turns OBJ:N``, a gear whose only asymmetry is a small keyway): the GT pose and
   its N - 1 turns about the model z axis, each refined, scored by the default view score
-  (``prose.verification.pair_score``); the share of pairs whose best-scored turn is right and
-  the median rank of the GT turn (chance: the score cannot see the keyway). This is the ceiling
+  (``prose.verification.pair_score``); the share of pairs whose best-scored turn is right (ties
+  at the top shared out) and the median rank of the GT turn (ties counted half; chance
+  (N - 1) / 2: the score cannot see the keyway). This is the ceiling
   of a turn search that would put every turn into the candidate pool.
 
 Prints Markdown tables and writes the figures to ``--out``.
@@ -30,17 +31,15 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from binsim.bop.models import DatasetModels
-from binsim.bop.reader import BopScene, scene_ids
+from binsim.bop.reader import scene_ids
 from binsim.runner.pair_errors import pair_errors
-from binsim.runner.problems import image_problems
 from machine import describe_machine
 from prose.config import ProseConfig
 from prose.features.geometry import object_size
-from prose.observation import Observation
 from prose.pipeline import ProseEstimator
 from prose.registration import icp_batch
 from prose.verification import pair_score
-from study_prose_accuracy import anchor_problems, obj_turns
+from study_prose_accuracy import anchor_problems, obj_turns, z_turns
 
 #: The perturbation of the GT pose: rotation about a random axis, degrees; translation, metres.
 PERTURBATION_DEG, PERTURBATION_M = 5.0, 0.003
@@ -60,12 +59,10 @@ def perturbed(T: np.ndarray, centre_m: np.ndarray, count: int, rng: np.random.Ge
     return moves @ T
 
 
-def z_turns(count: int) -> np.ndarray:
-    """(count, 4, 4): the turns by 2 pi k / count about the model z axis."""
-    angles = 2 * np.pi * np.arange(count) / count
-    turns = np.tile(np.eye(4), (count, 1, 1))
-    turns[:, 0, 0], turns[:, 0, 1], turns[:, 1, 0], turns[:, 1, 1] = np.cos(angles), -np.sin(angles), np.sin(angles), np.cos(angles)
-    return turns
+def neutral_rank(scores: np.ndarray) -> float:
+    """0-based rank of ``scores[0]`` among (n,) scores, ties counted half (a tie is no evidence either way)."""
+    others = scores[1:]
+    return float((others > scores[0]).sum() + 0.5 * (others == scores[0]).sum())
 
 
 def study(dataset: Path, distances: dict[str, float | None], max_pairs: int, perturbations: int, turns: dict[int, int],
@@ -107,7 +104,8 @@ def study(dataset: Path, distances: dict[str, float | None], max_pairs: int, per
                           **{label: mssd_d(refine(start, j, d), pair) for label, d in distances.items()}})
             if entry["obj_id"] not in turns:
                 continue
-            turned = obs.poses[pair["gt_id"]] @ z_turns(turns[entry["obj_id"]]) @ np.linalg.inv(obs.poses[entry["anchor"]])
+            P_anchor_inv = np.linalg.inv(obs.poses[entry["anchor"]])
+            turned = obs.poses[pair["gt_id"]] @ z_turns(turns[entry["obj_id"]]) @ P_anchor_inv
             row = {"obj_id": entry["obj_id"]}
             for label, d in distances.items():
                 T = refine(turned, j, d)
@@ -115,9 +113,9 @@ def study(dataset: Path, distances: dict[str, float | None], max_pairs: int, per
                     T, frame.samples[a], frame.samples[j], a, j, view, config.verification_tolerance,
                     photometric_weight=config.verification_photometric_weight,
                     photometric_gate=config.verification_photometric_gate)
-                order = np.argsort(-scores, kind="stable")
-                row[label] = {"gt_rank": int(np.flatnonzero(order == 0)[0]),
-                              "best_right": bool(mssd_d(T[order[:1]], pair)[0] < RIGHT_MSSD_DIAMETERS),
+                row[label] = {"gt_rank": neutral_rank(scores),
+                              "best_right": float(np.mean(np.array(mssd_d(T[scores == scores.max()], pair))
+                                                          < RIGHT_MSSD_DIAMETERS)),
                               "gt_right": bool(mssd_d(T[:1], pair)[0] < RIGHT_MSSD_DIAMETERS)}
             turn_rows.append(row)
     return drift, turn_rows
@@ -125,6 +123,8 @@ def study(dataset: Path, distances: dict[str, float | None], max_pairs: int, per
 
 def drift_table(name: str, drift, labels) -> list[str]:
     lines = []
+    if not drift:
+        return [f"| {name} | (no pairs) | 0 | - | - | - | - |"]
     for label in labels:
         errors = np.array([row[label] for row in drift])
         lines.append(f"| {name} | {label} | {len(errors)} | {100 * np.mean(errors[:, 0] < RIGHT_MSSD_DIAMETERS):.0f} | "
@@ -155,14 +155,16 @@ def main(argv=None):
     parser.add_argument("--max-pairs-per-image", type=int, default=10)
     parser.add_argument("--perturbations", type=int, default=8)
     parser.add_argument("--turns", nargs="+", type=obj_turns, default=[], metavar="OBJ:N",
-                        help="also rank the GT among the N turns about the model z axis of object OBJ (in every dataset)")
+                        help="also rank the GT among the N turns about the model z axis of object OBJ "
+                             "(in every dataset)")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args(argv)
     distances = {"none": None, **{f"{mm:g} mm": mm / 1000 for mm in args.distances_mm},
                  **{f"{f:g} x size": -f for f in args.size_fractions}}
     turns = dict(args.turns)
     print(describe_machine())
-    drift_lines = ["| dataset | refinement | pairs | from GT: right % | median MSSD / d | perturbed: right % | median MSSD / d |",
+    drift_lines = ["| dataset | refinement | pairs | from GT: right % | median MSSD / d | perturbed: right % "
+                   "| median MSSD / d |",
                    "|---|---|---|---|---|---|---|"]
     turn_lines = ["| dataset | object | refinement | pairs | GT turn right after it % | best-scored turn right % | "
                   "GT turn rank (median) | chance rank |", "|---|---|---|---|---|---|---|---|"]

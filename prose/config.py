@@ -213,6 +213,11 @@ class ProseConfig:
         ``verification_refine_distance``: ICP between two partial views drifts by up to its pairing
         distance, which a small part cannot afford and a large one needs to pull a rough pose in
         (docs/prose_accuracy.md, "Stop 23"). 0 = the distance in metres.
+    verification_refine_keep_unrefined : bool
+        With that ICP, every candidate is scored both refined and as RANSAC gave it, so that a
+        right pose the ICP moves off is still there to be chosen; a chosen unrefined candidate is
+        returned as it is (not refitted to the correspondences). No effect without the ICP
+        (``verification_refine_iterations`` = 0 or ``verification`` = "inliers").
     verification_refine_metric : str
         What that ICP minimises: "point" (point-to-point distances) or "plane" (distances along
         the target samples' normals, :func:`prose.registration.sample_normals`).

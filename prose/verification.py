@@ -386,7 +386,8 @@ def verified_ransac(
     margin : float, optional
         Scores within ``margin`` of the best count as equal, and among them the earliest
         candidate wins: RANSAC's result on ``src``/``dst``, then its pool by support, then the
-        extra sources' in their order. The frame cannot tell poses related by a symmetry of
+        extra sources' in their order (with ``keep_unrefined``: all refined ones, then the same
+        unrefined). The frame cannot tell poses related by a symmetry of
         the shape apart (a box turned over explains the depth as well); the support can.
     threshold : float, optional
         Inlier distance, metres.
@@ -403,7 +404,7 @@ def verified_ransac(
     expand_count : int, optional
     keep_unrefined : bool, optional
         With ``refine``, the candidates also enter as they were before it (after the refined ones,
-        so a tie goes to the refined pose).
+        so a tie goes to the refined pose); a chosen one is returned as it is, like a refined one.
     rng : numpy.random.Generator
         Used by every RANSAC run in turn.
     **ransac_options
