@@ -72,21 +72,12 @@ VARIANTS = {
     "+rot8-coarse": {**PAPER, "sync": False, "appearance_rotations": 8},
     "+top5-coarse": {**PAPER, "sync": False, "match_candidates": 5},
     "+consistent-coarse": {**PAPER, "sync": False, "registration": "consistent"},
-    "default-coarse": {"sync": False},
     "stop20-default-coarse": {**STOP20, "sync": False},
     "stop20-default": {**STOP20},
     "stop18-default-coarse": {**STOP18, "sync": False},
     "stop18-default": {**STOP18},
     "prev-default-coarse": {**PREVIOUS_REGISTRATION, "sync": False},
     "prev-default": {**PREVIOUS_REGISTRATION},
-    "default": {},
-    "default-plane-coarse": {"sync": False, "verification_refine_metric": "plane"},
-    "default-plane": {"verification_refine_metric": "plane"},
-    "default-icp-coarse": {"sync": False, "icp": True},
-    **{f"default-refine{mm}mm-coarse": {"sync": False, "verification_refine_distance": mm / 1000} for mm in (3, 5)},
-    "default-refine-size-coarse": {"sync": False, "verification_refine_size_fraction": 0.055},
-    "default-keep-unrefined-coarse": {"sync": False, "verification_refine_keep_unrefined": True},
-    "default-icp-refine-size-coarse": {"sync": False, "icp": True, "verification_refine_size_fraction": 0.055},
     "default-geometry-coarse": {"sync": False, "features": "geometry"},
     "default-appearance-coarse": {"sync": False, "features": "appearance"},
     "default-consistent-coarse": {**PREVIOUS_REGISTRATION, "sync": False, "registration": "consistent"},
@@ -165,12 +156,21 @@ VARIANTS = {
        for tol in (5, 10) for margin in (0, 10, 25, 50)},
 }
 
-#: Variants relative to the current defaults; every other one is relative to the defaults of
-#: stop 20 (or, explicitly, earlier), so the figures docs/prose_accuracy.md gives for them reproduce.
-CURRENT_DEFAULTS = ("default", "default-coarse", "default-plane-coarse", "default-plane", "default-icp-coarse",
-                    "default-refine3mm-coarse", "default-refine5mm-coarse", "default-refine-size-coarse",
-                    "default-keep-unrefined-coarse", "default-icp-refine-size-coarse")
-VARIANTS = {name: overrides if name in CURRENT_DEFAULTS else {**STOP20, **overrides} for name, overrides in VARIANTS.items()}
+# Every variant above but the paper's is relative to the defaults of stop 20 (or, explicitly,
+# earlier), so the figures docs/prose_accuracy.md gives for them reproduce.
+VARIANTS = {name: {**STOP20, **overrides} for name, overrides in VARIANTS.items()}
+VARIANTS.update({
+    # relative to the current defaults
+    "default": {},
+    "default-coarse": {"sync": False},
+    "default-plane-coarse": {"sync": False, "verification_refine_metric": "plane"},
+    "default-plane": {"verification_refine_metric": "plane"},
+    "default-icp-coarse": {"sync": False, "icp": True},
+    **{f"default-refine{mm}mm-coarse": {"sync": False, "verification_refine_distance": mm / 1000} for mm in (3, 5)},
+    "default-refine-size-coarse": {"sync": False, "verification_refine_size_fraction": 0.055},
+    "default-keep-unrefined-coarse": {"sync": False, "verification_refine_keep_unrefined": True},
+    "default-icp-refine-size-coarse": {"sync": False, "icp": True, "verification_refine_size_fraction": 0.055},
+})
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")
 

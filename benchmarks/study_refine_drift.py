@@ -65,12 +65,12 @@ def neutral_rank(scores: np.ndarray) -> float:
     return float((others > scores[0]).sum() + 0.5 * (others == scores[0]).sum())
 
 
-def study(dataset: Path, distances: dict[str, float | None], max_pairs: int, perturbations: int, turns: dict[int, int],
-          scenes=None):
+def study(dataset: Path, refinements: dict[str, ProseConfig | None], max_pairs: int, perturbations: int,
+          turns: dict[int, int], scenes=None):
     """Per pair: MSSD / d of the GT and perturbed poses after each refinement, and the turn ranks.
 
-    ``distances`` maps a label to a pairing distance in metres, to ``-fraction`` for a share of the
-    object size, or to None for no refinement.
+    ``refinements`` maps a label to the config whose pairing distance
+    (:meth:`prose.config.ProseConfig.refine_distance_m`) the ICP uses, or to None for no refinement.
     """
     config = ProseConfig(sync=False)
     estimator = ProseEstimator(config)
@@ -83,11 +83,10 @@ def study(dataset: Path, distances: dict[str, float | None], max_pairs: int, per
         size_m = object_size(list(frame.samples.values()))
         view = frame.view.smoothed(config.verification_photometric_sigma_px)
 
-        def refine(T, j, distance):
-            if distance is None:
+        def refine(T, j, refinement):
+            if refinement is None:
                 return T
-            max_distance = -distance * size_m if distance < 0 else distance
-            return icp_batch(T, frame.samples[a], frame.samples[j], max_distance=max_distance,
+            return icp_batch(T, frame.samples[a], frame.samples[j], max_distance=refinement.refine_distance_m(size_m),
                              iterations=config.verification_refine_iterations)
 
         def mssd_d(T, pair):
@@ -101,14 +100,14 @@ def study(dataset: Path, distances: dict[str, float | None], max_pairs: int, per
             T_gt = obs.poses[pair["gt_id"]] @ np.linalg.inv(obs.poses[entry["anchor"]])
             start = np.concatenate([T_gt[None], perturbed(T_gt, frame.samples[j].mean(axis=0), perturbations, rng)])
             drift.append({"obj_id": entry["obj_id"], "difficulty": pair["difficulty"],
-                          **{label: mssd_d(refine(start, j, d), pair) for label, d in distances.items()}})
+                          **{label: mssd_d(refine(start, j, r), pair) for label, r in refinements.items()}})
             if entry["obj_id"] not in turns:
                 continue
             P_anchor_inv = np.linalg.inv(obs.poses[entry["anchor"]])
             turned = obs.poses[pair["gt_id"]] @ z_turns(turns[entry["obj_id"]]) @ P_anchor_inv
             row = {"obj_id": entry["obj_id"]}
-            for label, d in distances.items():
-                T = refine(turned, j, d)
+            for label, refinement in refinements.items():
+                T = refine(turned, j, refinement)
                 scores = pair_score(
                     T, frame.samples[a], frame.samples[j], a, j, view, config.verification_tolerance,
                     photometric_weight=config.verification_photometric_weight,
@@ -159,8 +158,9 @@ def main(argv=None):
                              "(in every dataset)")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args(argv)
-    distances = {"none": None, **{f"{mm:g} mm": mm / 1000 for mm in args.distances_mm},
-                 **{f"{f:g} x size": -f for f in args.size_fractions}}
+    refinements = {"none": None,
+                   **{f"{mm:g} mm": ProseConfig(verification_refine_distance=mm / 1000) for mm in args.distances_mm},
+                   **{f"{f:g} x size": ProseConfig(verification_refine_size_fraction=f) for f in args.size_fractions}}
     turns = dict(args.turns)
     print(describe_machine())
     drift_lines = ["| dataset | refinement | pairs | from GT: right % | median MSSD / d | perturbed: right % "
@@ -170,10 +170,10 @@ def main(argv=None):
                   "GT turn rank (median) | chance rank |", "|---|---|---|---|---|---|---|---|"]
     results = {}
     for dataset in args.datasets:
-        drift, turn_rows = study(dataset, distances, args.max_pairs_per_image, args.perturbations, turns, args.scenes)
+        drift, turn_rows = study(dataset, refinements, args.max_pairs_per_image, args.perturbations, turns, args.scenes)
         results[dataset.name] = {"drift": drift, "turns": turn_rows}
-        drift_lines += drift_table(dataset.name, drift, distances)
-        turn_lines += turn_table(dataset.name, turn_rows, distances, turns)
+        drift_lines += drift_table(dataset.name, drift, refinements)
+        turn_lines += turn_table(dataset.name, turn_rows, refinements, turns)
     print("\n".join(drift_lines))
     if turns:
         print("\n" + "\n".join(turn_lines))

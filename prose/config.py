@@ -210,9 +210,10 @@ class ProseConfig:
     verification_refine_size_fraction : float
         When > 0, the pairing distance of that ICP is this share of the object size
         (:func:`prose.features.geometry.object_size` of the instances' samples) instead of
-        ``verification_refine_distance``: ICP between two partial views drifts by up to its pairing
-        distance, which a small part cannot afford and a large one needs to pull a rough pose in
-        (docs/prose_accuracy.md, "Stop 23"). 0 = the distance in metres.
+        ``verification_refine_distance`` (:meth:`refine_distance_m`): ICP between two partial views
+        drifts the farther the larger its pairing distance, which a small part cannot afford and a
+        large one needs to pull a rough pose in (docs/prose_accuracy.md, "Stop 23"). 0 = the
+        distance in metres.
     verification_refine_keep_unrefined : bool
         With that ICP, every candidate is scored both refined and as RANSAC gave it, so that a
         right pose the ICP moves off is still there to be chosen; a chosen unrefined candidate is
@@ -429,6 +430,14 @@ class ProseConfig:
     def paper(cls, **overrides) -> "ProseConfig":
         """The paper-faithful configuration (:data:`PAPER_SETTINGS`), with ``overrides`` applied on top."""
         return cls(**{**PAPER_SETTINGS, **overrides})
+
+    def refine_distance_m(self, object_size_m: float) -> float:
+        """Pairing distance of the verification's ICP, metres, for an object of ``object_size_m``
+        (:func:`prose.features.geometry.object_size`): ``verification_refine_size_fraction`` x the
+        size when that is > 0, else ``verification_refine_distance``."""
+        if self.verification_refine_size_fraction > 0:
+            return self.verification_refine_size_fraction * object_size_m
+        return self.verification_refine_distance
 
     def feature_settings(self) -> dict:
         """The :data:`FEATURE_FIELDS` of this config (a key for caching features)."""

@@ -333,9 +333,7 @@ def relative_poses(
             corr = union(corr, *single.values())
         return corr, single
 
-    refine_distance_m = config.verification_refine_distance
-    if config.verification_refine_size_fraction > 0:
-        refine_distance_m = config.verification_refine_size_fraction * object_size([samples[i] for i in instances])
+    refine_distance_m = config.refine_distance_m(object_size([samples[i] for i in instances]))
 
     def checks(i: int, j: int):
         """verify, refine and expand of the view verification of poses from instance i to j (None: off)."""

@@ -567,7 +567,7 @@ def point_to_plane_step(moved: np.ndarray, matched: np.ndarray, normals: np.ndar
     the paired moved points' centroid, ``q`` the partner and ``n`` its normal, minimise
     ``sum w ((p + r x (p - c) + v - q) . n)^2`` over the rotation vector ``r`` (about ``c``, so
     that the linearisation error stays of the object's size, not of its distance to the camera)
-    and the translation ``v``; the rotation is then made exact (Rodrigues).
+    and the translation ``v``; the motion is then made rigid (``r`` as a rotation vector).
 
     Parameters
     ----------
