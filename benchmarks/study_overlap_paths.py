@@ -7,8 +7,15 @@ step's overlap at or above a threshold: directly, through one other instance, th
 chain (widest path). It bounds what composing poses through other instances
 (``ProseConfig.relay_instances``) can reach when a pair overlaps by at least the threshold.
 
+With ``--coverage`` it also prints how much of instance j's observed surface a model of the
+object could hold: the anchor's observed samples alone; joined by those of every copy that
+overlaps the anchor by at least ``SEED_OVERLAP``; and grown further by every copy whose own
+surface that model covers by at least ``JOIN_COVERAGE`` (:func:`grown_model`). Every copy is
+placed by its ground-truth pose, so this bounds registering j against a model built from
+correctly posed copies.
+
     OPENBLAS_NUM_THREADS=1 ../.venv/bin/python study_overlap_paths.py DATASET [DATASET ...] \
-        [--threshold 0.3 0.2] [--max-pairs-per-image 20]
+        [--threshold 0.3 0.2] [--max-pairs-per-image 20] [--coverage]
 """
 
 from __future__ import annotations
@@ -34,6 +41,46 @@ def overlap_matrix(observed: np.ndarray) -> np.ndarray:
     return overlaps
 
 
+#: A copy joins the model when it overlaps the anchor by this much (PRENCH "medium" or easier).
+SEED_OVERLAP = 0.3
+#: ... or, later, when the model already covers this share of its own observed surface.
+JOIN_COVERAGE = 0.5
+
+
+def coverage(observed: np.ndarray, model: np.ndarray) -> float:
+    """Share of one instance's observed samples (n,) bool that the model's samples (n,) bool hold (0 if none observed)."""
+    return float((observed & model).sum() / max(observed.sum(), 1))
+
+
+def grown_model(observed: np.ndarray, anchor: int, overlaps: np.ndarray, *, rounds: int = 5):
+    """The model samples (n,) bool of the anchor and the copies that join it, as the seeded and the grown model.
+
+    Parameters
+    ----------
+    observed : (N, n) bool
+        Observed model samples per instance.
+    anchor : int
+    overlaps : (N, N) float
+        :func:`overlap_matrix` of ``observed``.
+    rounds : int, optional
+        Growth rounds (each adds every copy the model covers by :data:`JOIN_COVERAGE`).
+
+    Returns
+    -------
+    seeded, grown : (n,) bool
+    """
+    members = overlaps[anchor] >= SEED_OVERLAP
+    members[anchor] = True
+    seeded = grown = observed[members].any(axis=0)
+    for _ in range(rounds):
+        joining = ~members & np.array([coverage(o, grown) >= JOIN_COVERAGE for o in observed])
+        if not joining.any():
+            break
+        members |= joining
+        grown = grown | observed[joining].any(axis=0)
+    return seeded, grown
+
+
 def widest_paths(overlaps: np.ndarray) -> np.ndarray:
     """(N, N) the largest bottleneck overlap over all chains between two instances (Floyd-Warshall)."""
     widest = overlaps.copy()
@@ -43,7 +90,8 @@ def widest_paths(overlaps: np.ndarray) -> np.ndarray:
 
 
 def pair_paths(dataset: Path, max_pairs: int) -> np.ndarray:
-    """(P, 3) per anchor pair: direct overlap, best path through one other instance, best chain."""
+    """(P, 6) per anchor pair: direct overlap, best path through one other instance, best chain; and the
+    share of j's observed samples that the anchor, the seeded and the grown model (:func:`grown_model`) hold."""
     models = DatasetModels(dataset)
     rows = []
     for scene_id in scene_ids(dataset, "test"):
@@ -62,12 +110,14 @@ def pair_paths(dataset: Path, max_pairs: int) -> np.ndarray:
                 overlaps = overlap_matrix(observed)
                 widest = widest_paths(overlaps)
                 a = gt_ids.index(entry["anchor"])
+                seeded, grown = grown_model(observed, a, overlaps)
                 for pair in entry["pairs"][:max_pairs]:
                     j = gt_ids.index(pair["gt_id"])
                     relayed = max([min(overlaps[a, c], overlaps[c, j]) for c in range(len(gt_ids)) if c not in (a, j)],
                                   default=0.0)
-                    rows.append((overlaps[a, j], max(overlaps[a, j], relayed), widest[a, j]))
-    return np.array(rows).reshape(-1, 3)
+                    rows.append((overlaps[a, j], max(overlaps[a, j], relayed), widest[a, j],
+                                 *(coverage(observed[j], model) for model in (observed[a], seeded, grown))))
+    return np.array(rows).reshape(-1, 6)
 
 
 def main(argv=None):
@@ -75,14 +125,27 @@ def main(argv=None):
     parser.add_argument("datasets", nargs="+", type=Path)
     parser.add_argument("--threshold", nargs="+", type=float, default=[0.3])
     parser.add_argument("--max-pairs-per-image", type=int, default=1000)
+    parser.add_argument("--coverage", action="store_true",
+                        help="also print the share of pairs whose surface a model from the other copies covers")
     args = parser.parse_args(argv)
     print("| dataset | pairs | threshold | direct | one relay | any chain |")
     print("|---|---|---|---|---|---|")
+    tables = {}
     for dataset in args.datasets:
-        paths = pair_paths(dataset, args.max_pairs_per_image)
+        tables[dataset.name] = paths = pair_paths(dataset, args.max_pairs_per_image)
         for threshold in args.threshold:
             shares = " | ".join(f"{100 * np.mean(paths[:, k] >= threshold):.1f} %" for k in range(3))
             print(f"| {dataset.name} | {len(paths)} | {threshold} | {shares} |", flush=True)
+    if args.coverage:
+        print(f"\nShare of pairs whose instance shows at least {JOIN_COVERAGE:.0%} of its observed surface to the model")
+        print("| dataset | pairs | overlap with the anchor | anchor | + copies overlapping it | grown |")
+        print("|---|---|---|---|---|---|")
+        for name, paths in tables.items():
+            for label, rows in (("all", paths), ("< 0.3 (hard)", paths[paths[:, 0] < 0.3]),
+                                ("< 0.1", paths[paths[:, 0] < 0.1])):
+                shares = " | ".join(f"{100 * np.mean(rows[:, k] >= JOIN_COVERAGE):.1f} %" if len(rows) else "-"
+                                    for k in range(3, 6))
+                print(f"| {name} | {len(rows)} | {label} | {shares} |")
 
 
 if __name__ == "__main__":
