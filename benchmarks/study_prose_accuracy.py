@@ -170,6 +170,10 @@ VARIANTS.update({
     "default-refine-size-coarse": {"sync": False, "verification_refine_size_fraction": 0.055},
     "default-keep-unrefined-coarse": {"sync": False, "verification_refine_keep_unrefined": True},
     "default-icp-refine-size-coarse": {"sync": False, "icp": True, "verification_refine_size_fraction": 0.055},
+    "current-geometry-coarse": {"sync": False, "features": "geometry"},
+    "current-appearance-coarse": {"sync": False, "features": "appearance"},
+    "current-modalities-coarse": {"sync": False, "hypothesis_sources": "modalities"},
+    "default-keep-coarse": {"sync_keep_coarse": True},
 })
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")

@@ -151,6 +151,9 @@ class ProseConfig:
         ``sync_readout_fraction`` of rows.
     sync_readout_threshold, sync_readout_fraction : float
         Parameters of the "threshold" and "top" readouts.
+    sync_keep_coarse : bool
+        Give registration the coarse matches Pi^0 beside the synchronised ones (off = the paper:
+        the synchronised matches replace them), so that sync can add matches but not remove any.
 
     Matching without synchronisation
     --------------------------------
@@ -293,6 +296,7 @@ class ProseConfig:
     sync_readout: str = "argmax"
     sync_readout_threshold: float = 0.5
     sync_readout_fraction: float = 0.25
+    sync_keep_coarse: bool = False
     registration: str = "ransac"
     consistency_tolerance: float = 0.01
     consistency_seeds: int = 64
@@ -367,7 +371,8 @@ class ProseConfig:
         check_int(p + "min_points", self.min_points, minimum=3)
         check_int(p + "outlier_neighbors", self.outlier_neighbors, minimum=0)
         check_positive(p + "outlier_std_ratio", self.outlier_std_ratio)
-        for name in ("sync", "icp", "match_union", "appearance_debias", "verification_refine_keep_unrefined"):
+        for name in ("sync", "icp", "match_union", "appearance_debias", "verification_refine_keep_unrefined",
+                     "sync_keep_coarse"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{p}{name} must be True or False; got {getattr(self, name)!r}")
         check_positive(p + "alpha", self.alpha, allow_zero=True)

@@ -104,9 +104,9 @@ class Diagnostics:
         Nearest-neighbour matches from the anchor to each instance per single modality
         ("appearance", "geometry"; fused mode only), to show what each modality contributes.
     registration_input : dict of int -> Correspondences
-        What registration received per instance (``refined``, or the ``match_candidates``
-        nearest candidates without sync; with ``match_union`` joined by the single-modality
-        matches).
+        What registration received per instance (``refined``, joined by ``coarse`` with
+        ``sync_keep_coarse``, or the ``match_candidates`` nearest candidates without sync; with
+        ``match_union`` joined by the single-modality matches).
     registration_inliers : dict of int -> Correspondences
         The inliers of the final pose among ``registration_input``.
     crop_angles_rad : dict of int -> float
@@ -320,13 +320,18 @@ def relative_poses(
 
     def correspondences(i: int, j: int):
         """The registration input from instance i to instance j (the anchor's are precomputed)."""
+        nearest = coarse[j] if i == anchor else None
+        if nearest is None and (not config.sync or config.sync_keep_coarse):
+            nearest = nearest_neighbours(features[i], features[j])
         if i == anchor:
-            corr, single = (refined[j] if config.sync else coarse[j]), modality_matches[j]
+            corr, single = (refined[j] if config.sync else nearest), modality_matches[j]
         else:
             corr = (read_out(sync_result.block(instances.index(i), instances.index(j)), config.sync_readout,
                              threshold=config.sync_readout_threshold, fraction=config.sync_readout_fraction)
-                    if config.sync else nearest_neighbours(features[i], features[j]))
+                    if config.sync else nearest)
             single = {name: nearest_neighbours(f[i], f[j]) for name, f in (modality_features or {}).items()}
+        if config.sync and config.sync_keep_coarse:
+            corr = union(corr, nearest)
         if not config.sync and config.match_candidates > 1:
             corr = top_k_candidates(features[i], features[j], config.match_candidates)
         if config.match_union and single:

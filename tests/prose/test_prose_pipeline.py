@@ -201,6 +201,7 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(verification_refine_size_fraction=-0.05),
          "ProseConfig.verification_refine_size_fraction must be a finite number >= 0; got -0.05"),
         (dict(verification_refine_keep_unrefined=1), "verification_refine_keep_unrefined must be True or False; got 1"),
+        (dict(sync_keep_coarse=1), "ProseConfig.sync_keep_coarse must be True or False; got 1"),
         (dict(verification_refine_metric="normal"), "ProseConfig.verification_refine_metric must be one of"),
         (dict(verification_photometric_weight=-0.5), "verification_photometric_weight"),
         (dict(verification_photometric_sigma_px=0.0), "verification_photometric_sigma_px"),
@@ -252,6 +253,8 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     dict(sync=False, relay_instances=1, verification_refine_iterations=5, verification_photometric_weight=0.5,
          verification_photometric_gate=0.5),
     dict(relay_instances=2),
+    dict(sync_keep_coarse=True),
+    dict(sync_keep_coarse=True, relay_instances=1, match_union=False),
 ])
 def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
     _, obs = _scene(synth, n=3, seed=1)
@@ -272,10 +275,32 @@ def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
             pairs = set(zip(reg.source.tolist(), reg.target.tolist()))
             for corr in (d.refined[j] if config.sync else d.coarse[j], *d.modality_matches[j].values()):
                 assert set(zip(corr.source.tolist(), corr.target.tolist())) <= pairs
+        if config.sync:
+            pairs = set(zip(reg.source.tolist(), reg.target.tolist()))
+            coarse = set(zip(d.coarse[j].source.tolist(), d.coarse[j].target.tolist()))
+            assert set(zip(d.refined[j].source.tolist(), d.refined[j].target.tolist())) <= pairs
+            assert coarse <= pairs or not config.sync_keep_coarse
     assert d.crop_angles_rad[a.anchor] == 0.0
     assert set(d.relays) <= {p.instance for p in a.poses} and set(d.relays.values()) <= {p.instance for p in a.poses}
     assert all(j != c for j, c in d.relays.items()) and (config.relay_instances > 0 or not d.relays)
     assert set(d.crop_angles_rad.values()) <= {2 * np.pi * r / config.appearance_rotations for r in range(8)}
+
+
+def _pairs(corr) -> set:
+    return set(zip(corr.source.tolist(), corr.target.tolist()))
+
+
+def test_sync_keep_coarse_joins_the_coarse_matches_to_the_synchronised_ones(synth, tiny_vit_path):
+    _, obs = _scene(synth, n=3, seed=1)
+    plain = prose.estimate(obs, _fast_config(tiny_vit_path, match_union=False))
+    kept = prose.estimate(obs, _fast_config(tiny_vit_path, match_union=False, sync_keep_coarse=True))
+    added = 0
+    for p in plain.poses:
+        j, d = p.instance, plain.diagnostics
+        assert _pairs(d.registration_input[j]) == _pairs(d.refined[j])
+        assert _pairs(kept.diagnostics.registration_input[j]) == _pairs(d.refined[j]) | _pairs(d.coarse[j])
+        added += len(_pairs(d.coarse[j]) - _pairs(d.refined[j]))
+    assert added > 0  # sync changed some matches, so the option changed the input
 
 
 @pytest.mark.slow
