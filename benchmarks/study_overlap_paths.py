@@ -10,7 +10,7 @@ chain (widest path). It bounds what composing poses through other instances
 With ``--coverage`` it also prints how much of instance j's observed surface a model of the
 object could hold: the anchor's observed samples alone; joined by those of every copy that
 overlaps the anchor by at least ``SEED_OVERLAP``; and grown further by every copy whose own
-surface that model covers by at least ``JOIN_COVERAGE`` (:func:`grown_model`). Every copy is
+surface that model covers by at least ``JOIN_COVERAGE`` (:func:`grown_model`; j itself never joins). Every copy is
 placed by its ground-truth pose, so this bounds registering j against a model built from
 correctly posed copies.
 
@@ -27,6 +27,7 @@ import numpy as np
 
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
+from binsim.eval.params import PRENCH_HARD_BELOW
 from binsim.eval.prench import depth_tolerance, observed_samples, overlap_iou
 from binsim.runner.problems import image_problems
 
@@ -42,7 +43,7 @@ def overlap_matrix(observed: np.ndarray) -> np.ndarray:
 
 
 #: A copy joins the model when it overlaps the anchor by this much (PRENCH "medium" or easier).
-SEED_OVERLAP = 0.3
+SEED_OVERLAP = PRENCH_HARD_BELOW
 #: ... or, later, when the model already covers this share of its own observed surface.
 JOIN_COVERAGE = 0.5
 
@@ -52,33 +53,37 @@ def coverage(observed: np.ndarray, model: np.ndarray) -> float:
     return float((observed & model).sum() / max(observed.sum(), 1))
 
 
-def grown_model(observed: np.ndarray, anchor: int, overlaps: np.ndarray, *, rounds: int = 5):
-    """The model samples (n,) bool of the anchor and the copies that join it, as the seeded and the grown model.
+def grown_model(observed: np.ndarray, anchor: int, instance: int, overlaps: np.ndarray):
+    """The model samples (n,) bool of the anchor and the other copies that join it, seeded and grown, for one pair.
+
+    The seeded model joins every copy that overlaps the anchor by :data:`SEED_OVERLAP`; the grown
+    one then joins, round by round until none joins, every copy that the model covers by
+    :data:`JOIN_COVERAGE`. The pair's own ``instance`` never joins.
 
     Parameters
     ----------
     observed : (N, n) bool
         Observed model samples per instance.
-    anchor : int
+    anchor, instance : int
+        The pair (indices into ``observed``).
     overlaps : (N, N) float
         :func:`overlap_matrix` of ``observed``.
-    rounds : int, optional
-        Growth rounds (each adds every copy the model covers by :data:`JOIN_COVERAGE`).
 
     Returns
     -------
     seeded, grown : (n,) bool
     """
     members = overlaps[anchor] >= SEED_OVERLAP
-    members[anchor] = True
+    members[instance] = False
     seeded = grown = observed[members].any(axis=0)
-    for _ in range(rounds):
-        joining = ~members & np.array([coverage(o, grown) >= JOIN_COVERAGE for o in observed])
+    candidates = np.ones(len(observed), dtype=bool)
+    candidates[instance] = False
+    while True:
+        joining = candidates & ~members & np.array([coverage(o, grown) >= JOIN_COVERAGE for o in observed])
         if not joining.any():
-            break
+            return seeded, grown
         members |= joining
         grown = grown | observed[joining].any(axis=0)
-    return seeded, grown
 
 
 def widest_paths(overlaps: np.ndarray) -> np.ndarray:
@@ -110,13 +115,13 @@ def pair_paths(dataset: Path, max_pairs: int) -> np.ndarray:
                 overlaps = overlap_matrix(observed)
                 widest = widest_paths(overlaps)
                 a = gt_ids.index(entry["anchor"])
-                seeded, grown = grown_model(observed, a, overlaps)
                 for pair in entry["pairs"][:max_pairs]:
                     j = gt_ids.index(pair["gt_id"])
+                    seeded, grown = grown_model(observed, a, j, overlaps)
                     relayed = max([min(overlaps[a, c], overlaps[c, j]) for c in range(len(gt_ids)) if c not in (a, j)],
                                   default=0.0)
                     rows.append((overlaps[a, j], max(overlaps[a, j], relayed), widest[a, j],
-                                 *(coverage(observed[j], model) for model in (observed[a], seeded, grown))))
+                                 *(coverage(observed[j], surface) for surface in (observed[a], seeded, grown))))
     return np.array(rows).reshape(-1, 6)
 
 
@@ -130,9 +135,10 @@ def main(argv=None):
     args = parser.parse_args(argv)
     print("| dataset | pairs | threshold | direct | one relay | any chain |")
     print("|---|---|---|---|---|---|")
-    tables = {}
+    tables = []
     for dataset in args.datasets:
-        tables[dataset.name] = paths = pair_paths(dataset, args.max_pairs_per_image)
+        paths = pair_paths(dataset, args.max_pairs_per_image)
+        tables.append((dataset.name, paths))
         for threshold in args.threshold:
             shares = " | ".join(f"{100 * np.mean(paths[:, k] >= threshold):.1f} %" for k in range(3))
             print(f"| {dataset.name} | {len(paths)} | {threshold} | {shares} |", flush=True)
@@ -140,8 +146,8 @@ def main(argv=None):
         print(f"\nShare of pairs whose instance shows at least {JOIN_COVERAGE:.0%} of its observed surface to the model")
         print("| dataset | pairs | overlap with the anchor | anchor | + copies overlapping it | grown |")
         print("|---|---|---|---|---|---|")
-        for name, paths in tables.items():
-            for label, rows in (("all", paths), ("< 0.3 (hard)", paths[paths[:, 0] < 0.3]),
+        for name, paths in tables:
+            for label, rows in (("all", paths), (f"< {PRENCH_HARD_BELOW} (hard)", paths[paths[:, 0] < PRENCH_HARD_BELOW]),
                                 ("< 0.1", paths[paths[:, 0] < 0.1])):
                 shares = " | ".join(f"{100 * np.mean(rows[:, k] >= JOIN_COVERAGE):.1f} %" if len(rows) else "-"
                                     for k in range(3, 6))

@@ -160,7 +160,7 @@ VARIANTS = {
 # earlier), so the figures docs/prose_accuracy.md gives for them reproduce.
 VARIANTS = {name: {**STOP20, **overrides} for name, overrides in VARIANTS.items()}
 VARIANTS.update({
-    # relative to the current defaults
+    # relative to the current defaults ("current-": the "default-" names of these are taken by stop-20 variants)
     "default": {},
     "default-coarse": {"sync": False},
     "default-plane-coarse": {"sync": False, "verification_refine_metric": "plane"},
@@ -173,7 +173,7 @@ VARIANTS.update({
     "current-geometry-coarse": {"sync": False, "features": "geometry"},
     "current-appearance-coarse": {"sync": False, "features": "appearance"},
     "current-modalities-coarse": {"sync": False, "hypothesis_sources": "modalities"},
-    "default-keep-coarse": {"sync_keep_coarse": True},
+    "default-keep-pi0": {"sync_keep_coarse": True},
 })
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")

@@ -152,8 +152,9 @@ class ProseConfig:
     sync_readout_threshold, sync_readout_fraction : float
         Parameters of the "threshold" and "top" readouts.
     sync_keep_coarse : bool
-        Give registration the coarse matches Pi^0 beside the synchronised ones (off = the paper:
-        the synchronised matches replace them), so that sync can add matches but not remove any.
+        Give registration the coarse matches Pi^0_ij beside the synchronised ones for every
+        registered pair, relays included (off = the paper: the synchronised matches replace them),
+        so that sync can add matches but not remove any. No effect when ``sync`` is off.
 
     Matching without synchronisation
     --------------------------------

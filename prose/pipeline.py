@@ -106,7 +106,8 @@ class Diagnostics:
     registration_input : dict of int -> Correspondences
         What registration received per instance (``refined``, joined by ``coarse`` with
         ``sync_keep_coarse``, or the ``match_candidates`` nearest candidates without sync; with
-        ``match_union`` joined by the single-modality matches).
+        ``match_union`` joined by the single-modality matches). A joined pair keeps the score of
+        the first set that holds it, so scores may mix C* entries and cosine similarities.
     registration_inliers : dict of int -> Correspondences
         The inliers of the final pose among ``registration_input``.
     crop_angles_rad : dict of int -> float
@@ -319,9 +320,9 @@ def relative_poses(
     t0 = time.perf_counter()
 
     def correspondences(i: int, j: int):
-        """The registration input from instance i to instance j (the anchor's are precomputed)."""
+        """The registration input from instance i to instance j (the anchor's matches are precomputed)."""
         nearest = coarse[j] if i == anchor else None
-        if nearest is None and (not config.sync or config.sync_keep_coarse):
+        if i != anchor and (config.sync_keep_coarse if config.sync else config.match_candidates == 1):
             nearest = nearest_neighbours(features[i], features[j])
         if i == anchor:
             corr, single = (refined[j] if config.sync else nearest), modality_matches[j]

@@ -9,6 +9,7 @@ import prose.pipeline
 from prose.config import PAPER_SETTINGS
 from prose.features.geometry import object_size
 from prose.features.fuse import l2_normalise
+from prose.matching import nearest_neighbours
 from prose.registration import icp_batch, to_matrix
 from prose.sampling import farthest_point_sampling
 
@@ -234,6 +235,11 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     } and changed <= set(PAPER_SETTINGS)
 
 
+def _pairs(corr) -> set:
+    """The (source, target) pairs of a Correspondences."""
+    return set(zip(corr.source.tolist(), corr.target.tolist()))
+
+
 @pytest.mark.parametrize("options", [
     dict(appearance_rotations=4),
     dict(sync=False, match_candidates=4, registration="consistent", verification="inliers"),
@@ -275,19 +281,12 @@ def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
             pairs = set(zip(reg.source.tolist(), reg.target.tolist()))
             for corr in (d.refined[j] if config.sync else d.coarse[j], *d.modality_matches[j].values()):
                 assert set(zip(corr.source.tolist(), corr.target.tolist())) <= pairs
-        if config.sync:
-            pairs = set(zip(reg.source.tolist(), reg.target.tolist()))
-            coarse = set(zip(d.coarse[j].source.tolist(), d.coarse[j].target.tolist()))
-            assert set(zip(d.refined[j].source.tolist(), d.refined[j].target.tolist())) <= pairs
-            assert coarse <= pairs or not config.sync_keep_coarse
+        if config.sync_keep_coarse:
+            assert _pairs(d.refined[j]) | _pairs(d.coarse[j]) <= _pairs(reg)
     assert d.crop_angles_rad[a.anchor] == 0.0
     assert set(d.relays) <= {p.instance for p in a.poses} and set(d.relays.values()) <= {p.instance for p in a.poses}
     assert all(j != c for j, c in d.relays.items()) and (config.relay_instances > 0 or not d.relays)
     assert set(d.crop_angles_rad.values()) <= {2 * np.pi * r / config.appearance_rotations for r in range(8)}
-
-
-def _pairs(corr) -> set:
-    return set(zip(corr.source.tolist(), corr.target.tolist()))
 
 
 def test_sync_keep_coarse_joins_the_coarse_matches_to_the_synchronised_ones(synth, tiny_vit_path):
@@ -301,6 +300,50 @@ def test_sync_keep_coarse_joins_the_coarse_matches_to_the_synchronised_ones(synt
         assert _pairs(kept.diagnostics.registration_input[j]) == _pairs(d.refined[j]) | _pairs(d.coarse[j])
         added += len(_pairs(d.coarse[j]) - _pairs(d.refined[j]))
     assert added > 0  # sync changed some matches, so the option changed the input
+
+
+def test_sync_keep_coarse_joins_pi0_on_relay_pairs_too(synth, tiny_vit_path, monkeypatch):
+    _, obs = _scene(synth, n=4, seed=1)
+    calls = []
+    register = prose.pipeline._register
+
+    def recording(src, dst, instance, *args, **kwargs):
+        calls.append((instance, {(tuple(a), tuple(b)) for a, b in zip(src.tolist(), dst.tolist())}))
+        return register(src, dst, instance, *args, **kwargs)
+
+    monkeypatch.setattr(prose.pipeline, "_register", recording)
+
+    def relay_inputs_hold_pi0(options):
+        calls.clear()
+        est = prose.estimate(obs, _fast_config(tiny_vit_path, match_union=False, relay_instances=2, **options))
+        samples, features = est.diagnostics.samples, est.diagnostics.features
+        relayed = calls[len(est.poses):]  # the direct registrations come first, one per estimated instance
+        assert relayed
+
+        def holds_pi0(instance, rows):
+            for i in samples:
+                if i not in (instance, est.anchor):
+                    nn = nearest_neighbours(features[i], features[instance])
+                    pi0 = {(tuple(a), tuple(b)) for a, b in zip(samples[i][nn.source].tolist(),
+                                                               samples[instance][nn.target].tolist())}
+                    if pi0 <= rows:
+                        return True
+            return False
+
+        return [holds_pi0(instance, rows) for instance, rows in relayed]
+
+    assert all(relay_inputs_hold_pi0(dict(sync_keep_coarse=True)))
+    assert not all(relay_inputs_hold_pi0({}))  # without the option some relay input lacks Pi^0
+
+
+def test_sync_keep_coarse_does_nothing_without_sync(synth, tiny_vit_path):
+    _, obs = _scene(synth, n=3, seed=1)
+    plain = prose.estimate(obs, _fast_config(tiny_vit_path, sync=False))
+    kept = prose.estimate(obs, _fast_config(tiny_vit_path, sync=False, sync_keep_coarse=True))
+    for a, b in zip(plain.poses, kept.poses):
+        np.testing.assert_array_equal(a.T, b.T)
+        inputs = (e.diagnostics.registration_input[a.instance] for e in (plain, kept))
+        assert _pairs(next(inputs)) == _pairs(next(inputs))
 
 
 @pytest.mark.slow
