@@ -82,6 +82,7 @@ def study(dataset: Path, refinements: dict[str, ProseConfig | None], max_pairs: 
         frame = estimator.frame_features(problem.frame_obs)
         size_m = object_size(list(frame.samples.values()))
         view = frame.view.smoothed(config.verification_photometric_sigma_px)
+        anchor_pose_inv = np.linalg.inv(obs.poses[entry["anchor"]])
 
         def refine(T, j, refinement):
             if refinement is None:
@@ -97,14 +98,13 @@ def study(dataset: Path, refinements: dict[str, ProseConfig | None], max_pairs: 
             j = gt_ids.index(pair["gt_id"])
             if j not in frame.samples or a not in frame.samples:
                 continue
-            T_gt = obs.poses[pair["gt_id"]] @ np.linalg.inv(obs.poses[entry["anchor"]])
+            T_gt = obs.poses[pair["gt_id"]] @ anchor_pose_inv
             start = np.concatenate([T_gt[None], perturbed(T_gt, frame.samples[j].mean(axis=0), perturbations, rng)])
             drift.append({"obj_id": entry["obj_id"], "difficulty": pair["difficulty"],
                           **{label: mssd_d(refine(start, j, r), pair) for label, r in refinements.items()}})
             if entry["obj_id"] not in turns:
                 continue
-            P_anchor_inv = np.linalg.inv(obs.poses[entry["anchor"]])
-            turned = obs.poses[pair["gt_id"]] @ z_turns(turns[entry["obj_id"]]) @ P_anchor_inv
+            turned = obs.poses[pair["gt_id"]] @ z_turns(turns[entry["obj_id"]]) @ anchor_pose_inv
             row = {"obj_id": entry["obj_id"]}
             for label, refinement in refinements.items():
                 T = refine(turned, j, refinement)

@@ -321,25 +321,29 @@ def relative_poses(
 
     def correspondences(i: int, j: int):
         """The registration input from instance i to instance j (the anchor's matches are precomputed)."""
-        nearest = coarse[j] if i == anchor else None
-        if i != anchor and (config.sync_keep_coarse if config.sync else config.match_candidates == 1):
-            nearest = nearest_neighbours(features[i], features[j])
         if i == anchor:
-            corr, single = (refined[j] if config.sync else nearest), modality_matches[j]
+            nearest, synced, single = coarse[j], refined.get(j), modality_matches[j]
         else:
-            corr = (read_out(sync_result.block(instances.index(i), instances.index(j)), config.sync_readout,
-                             threshold=config.sync_readout_threshold, fraction=config.sync_readout_fraction)
-                    if config.sync else nearest)
+            synced = (read_out(sync_result.block(instances.index(i), instances.index(j)), config.sync_readout,
+                               threshold=config.sync_readout_threshold, fraction=config.sync_readout_fraction)
+                      if config.sync else None)
+            needed = config.sync_keep_coarse if config.sync else config.match_candidates == 1
+            nearest = nearest_neighbours(features[i], features[j]) if needed else None
             single = {name: nearest_neighbours(f[i], f[j]) for name, f in (modality_features or {}).items()}
-        if config.sync and config.sync_keep_coarse:
-            corr = union(corr, nearest)
-        if not config.sync and config.match_candidates > 1:
+        if config.sync:
+            corr = union(synced, nearest) if config.sync_keep_coarse else synced
+        elif config.match_candidates > 1:
             corr = top_k_candidates(features[i], features[j], config.match_candidates)
+        else:
+            corr = nearest
         if config.match_union and single:
             corr = union(corr, *single.values())
         return corr, single
 
-    refine_distance_m = config.refine_distance_m(object_size([samples[i] for i in instances]))
+    @functools.cache
+    def refine_distance_m() -> float:
+        """Pairing distance of the verification's ICP, metres (:meth:`ProseConfig.refine_distance_m`)."""
+        return config.refine_distance_m(object_size([samples[i] for i in instances]))
 
     def checks(i: int, j: int):
         """verify, refine and expand of the view verification of poses from instance i to j (None: off)."""
@@ -357,7 +361,7 @@ def relative_poses(
         if config.verification_refine_iterations > 0:
             refine = functools.partial(
                 icp_batch, source=samples[i], target=samples[j],
-                max_distance=refine_distance_m, iterations=config.verification_refine_iterations,
+                max_distance=refine_distance_m(), iterations=config.verification_refine_iterations,
                 target_normals=normals(j) if config.verification_refine_metric == "plane" else None,
             )
         return verify, refine, expand

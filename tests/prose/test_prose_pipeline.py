@@ -278,9 +278,8 @@ def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
         if not config.sync and not config.match_union:
             assert len(reg) == len(d.coarse[j]) * config.match_candidates
         if config.match_union:
-            pairs = set(zip(reg.source.tolist(), reg.target.tolist()))
             for corr in (d.refined[j] if config.sync else d.coarse[j], *d.modality_matches[j].values()):
-                assert set(zip(corr.source.tolist(), corr.target.tolist())) <= pairs
+                assert _pairs(corr) <= _pairs(reg)
         if config.sync_keep_coarse:
             assert _pairs(d.refined[j]) | _pairs(d.coarse[j]) <= _pairs(reg)
     assert d.crop_angles_rad[a.anchor] == 0.0
