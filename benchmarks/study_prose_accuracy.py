@@ -174,6 +174,7 @@ VARIANTS.update({
     "current-appearance-coarse": {"sync": False, "features": "appearance"},
     "current-modalities-coarse": {"sync": False, "hypothesis_sources": "modalities"},
     "default-keep-pi0": {"sync_keep_coarse": True},
+    "default-pool-pi0": {"hypothesis_sources": "coarse"},
 })
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")

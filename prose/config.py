@@ -17,7 +17,7 @@ REGISTRATIONS = ("ransac", "consistent")
 #: What the verification's ICP refinement minimises (``verification_refine_metric``).
 REFINE_METRICS = ("point", "plane")
 VERIFICATIONS = ("inliers", "view")
-HYPOTHESIS_SOURCES = ("input", "modalities")
+HYPOTHESIS_SOURCES = ("input", "modalities", "coarse")
 RECTIFICATIONS = ("none", "plane", "search")
 APPEARANCE_DESCRIPTORS = ("vit", "vit+sift")
 
@@ -244,9 +244,12 @@ class ProseConfig:
         instance's pose is also composed, ``T_aj ≈ T_cj T_ac`` with ``T_cj`` registered between the
         two, the choice made by the view score against the anchor and those relays
         (:func:`prose.relay.relayed_poses`); 0 = direct registration with the anchor only (the paper).
-    hypothesis_sources : {"input", "modalities"}
+    hypothesis_sources : {"input", "modalities", "coarse"}
         With view verification, where hypotheses come from: RANSAC on the registration input
-        only, or also on each single modality's matches (fused mode), all verified together.
+        only, also on each single modality's matches (fused mode), or also on the coarse matches
+        Pi^0 (needs ``sync`` or ``match_candidates`` > 1, where the input is not Pi^0 already);
+        all hypotheses are verified together. "coarse" with sync keeps every pose the coarse
+        matches support among the candidates, so sync can add poses but take none away.
     icp : bool
         Refine each chosen pose with point-to-point ICP on the full clouds (off = paper).
     icp_max_distance : float
@@ -422,6 +425,16 @@ class ProseConfig:
                 f"got relay_instances={self.relay_instances}, verification={self.verification!r}"
             )
         check_choice(p + "hypothesis_sources", self.hypothesis_sources, HYPOTHESIS_SOURCES)
+        if self.hypothesis_sources != "input" and self.verification != "view":
+            raise ValueError(
+                f"{p}hypothesis_sources={self.hypothesis_sources!r} needs verification='view' (the extra "
+                f"hypotheses are chosen by the view score); got verification={self.verification!r}"
+            )
+        if self.hypothesis_sources == "coarse" and not self.sync and self.match_candidates == 1:
+            raise ValueError(
+                f"{p}hypothesis_sources='coarse' needs sync=True or match_candidates > 1: without either, "
+                "the registration input is the coarse matches already"
+            )
         if self.verification == "view" and (self.registration, self.ransac_backend) != ("ransac", "numpy"):
             raise ValueError(
                 f"{p}verification='view' needs registration='ransac' with ransac_backend='numpy'; got "

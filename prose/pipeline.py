@@ -319,15 +319,20 @@ def relative_poses(
 
     t0 = time.perf_counter()
 
+    pi0_as_source = config.verification == "view" and config.hypothesis_sources == "coarse"
+
     def correspondences(i: int, j: int):
-        """The registration input from instance i to instance j (the anchor's matches are precomputed)."""
+        """(registration input, Pi^0 or None, single-modality matches) from instance i to instance j.
+
+        The anchor's matches are precomputed; Pi^0 is None where nothing uses it.
+        """
         if i == anchor:
             nearest, synced, single = coarse[j], refined.get(j), modality_matches[j]
         else:
             synced = (read_out(sync_result.block(instances.index(i), instances.index(j)), config.sync_readout,
                                threshold=config.sync_readout_threshold, fraction=config.sync_readout_fraction)
                       if config.sync else None)
-            needed = config.sync_keep_coarse if config.sync else config.match_candidates == 1
+            needed = (config.sync_keep_coarse if config.sync else config.match_candidates == 1) or pi0_as_source
             nearest = nearest_neighbours(features[i], features[j]) if needed else None
             single = {name: nearest_neighbours(f[i], f[j]) for name, f in (modality_features or {}).items()}
         if config.sync:
@@ -338,7 +343,7 @@ def relative_poses(
             corr = nearest
         if config.match_union and single:
             corr = union(corr, *single.values())
-        return corr, single
+        return corr, nearest, single
 
     @functools.cache
     def refine_distance_m() -> float:
@@ -373,13 +378,12 @@ def relative_poses(
 
     def register(i: int, j: int):
         """(RansacResult or None, correspondences) of instance i onto instance j."""
-        corr, single = correspondences(i, j)
+        corr, nearest, single = correspondences(i, j)
         verify, refine, expand = checks(i, j)
         if len(corr) < 3:
             return None, corr
-        extra = ()
-        if verify is not None and config.hypothesis_sources == "modalities":
-            extra = [(samples[i][m.source], samples[j][m.target]) for m in single.values()]
+        sources = {"input": [], "modalities": list(single.values()), "coarse": [nearest]}[config.hypothesis_sources]
+        extra = [(samples[i][m.source], samples[j][m.target]) for m in sources] if verify is not None else ()
         return _register(samples[i][corr.source], samples[j][corr.target], j, config, verify, extra, refine, expand), corr
 
     poses, failed, iterations, inputs, inliers, results = [], [], {}, {}, {}, {}

@@ -208,6 +208,9 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(verification_photometric_sigma_px=0.0), "verification_photometric_sigma_px"),
         (dict(verification_flips=-1), "verification_flips"),
         (dict(hypothesis_sources="all"), "ProseConfig.hypothesis_sources must be one of"),
+        (dict(hypothesis_sources="modalities", verification="inliers"),
+         "hypothesis_sources='modalities' needs verification='view'"),
+        (dict(hypothesis_sources="coarse", sync=False), "hypothesis_sources='coarse' needs sync=True or match_candidates > 1"),
         (dict(verification_photometric_gate=1.5), r"verification_photometric_gate must be in \[0, 1\]; got 1.5"),
         (dict(relay_instances=-1), "ProseConfig.relay_instances must be an integer >= 0; got -1"),
         (dict(relay_instances=2, verification="inliers"), "relay_instances > 0 needs verification='view'"),
@@ -261,6 +264,9 @@ def _pairs(corr) -> set:
     dict(relay_instances=2),
     dict(sync_keep_coarse=True),
     dict(sync_keep_coarse=True, relay_instances=1, match_union=False),
+    dict(hypothesis_sources="coarse"),
+    dict(hypothesis_sources="coarse", relay_instances=1),
+    dict(sync=False, match_candidates=3, hypothesis_sources="coarse"),
 ])
 def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
     _, obs = _scene(synth, n=3, seed=1)
@@ -301,16 +307,30 @@ def test_sync_keep_coarse_joins_the_coarse_matches_to_the_synchronised_ones(synt
     assert added > 0  # sync changed some matches, so the option changed the input
 
 
-def test_sync_keep_coarse_joins_pi0_on_relay_pairs_too(synth, tiny_vit_path, monkeypatch):
-    _, obs = _scene(synth, n=4, seed=1)
+def _recorded_registrations(monkeypatch) -> list:
+    """Replace ``prose.pipeline._register`` by a recorder; the list fills with (instance, sources, result)
+    per call, ``sources`` holding the input's (src, dst) and then each extra source's, as point tuples."""
     calls = []
     register = prose.pipeline._register
 
-    def recording(src, dst, instance, *args, **kwargs):
-        calls.append((instance, {(tuple(a), tuple(b)) for a, b in zip(src.tolist(), dst.tolist())}))
-        return register(src, dst, instance, *args, **kwargs)
+    def recording(src, dst, instance, config, verify=None, extra_sources=(), *args, **kwargs):
+        result = register(src, dst, instance, config, verify, extra_sources, *args, **kwargs)
+        sources = [_point_pairs(s, d) for s, d in [(src, dst), *extra_sources]]
+        calls.append((instance, sources, result))
+        return result
 
     monkeypatch.setattr(prose.pipeline, "_register", recording)
+    return calls
+
+
+def _point_pairs(src, dst) -> set:
+    """The correspondences (m, 3), (m, 3) as a set of (source point, target point) tuples."""
+    return {(tuple(a), tuple(b)) for a, b in zip(src.tolist(), dst.tolist())}
+
+
+def test_sync_keep_coarse_joins_pi0_on_relay_pairs_too(synth, tiny_vit_path, monkeypatch):
+    _, obs = _scene(synth, n=4, seed=1)
+    calls = _recorded_registrations(monkeypatch)
 
     def relay_inputs_hold_pi0(options):
         calls.clear()
@@ -320,16 +340,11 @@ def test_sync_keep_coarse_joins_pi0_on_relay_pairs_too(synth, tiny_vit_path, mon
         assert relayed
 
         def holds_pi0(instance, rows):
-            for i in samples:
-                if i not in (instance, est.anchor):
-                    nn = nearest_neighbours(features[i], features[instance])
-                    pi0 = {(tuple(a), tuple(b)) for a, b in zip(samples[i][nn.source].tolist(),
-                                                               samples[instance][nn.target].tolist())}
-                    if pi0 <= rows:
-                        return True
-            return False
+            return any(_point_pairs(samples[i][nn.source], samples[instance][nn.target]) <= rows
+                       for i in samples if i not in (instance, est.anchor)
+                       for nn in [nearest_neighbours(features[i], features[instance])])
 
-        return [holds_pi0(instance, rows) for instance, rows in relayed]
+        return [holds_pi0(instance, sources[0]) for instance, sources, _ in relayed]
 
     assert all(relay_inputs_hold_pi0(dict(sync_keep_coarse=True)))
     assert not all(relay_inputs_hold_pi0({}))  # without the option some relay input lacks Pi^0
@@ -343,6 +358,44 @@ def test_sync_keep_coarse_does_nothing_without_sync(synth, tiny_vit_path):
         np.testing.assert_array_equal(a.T, b.T)
         inputs = (e.diagnostics.registration_input[a.instance] for e in (plain, kept))
         assert _pairs(next(inputs)) == _pairs(next(inputs))
+
+
+def test_coarse_hypothesis_source_adds_ransac_on_pi0_beside_the_synchronised_matches(synth, tiny_vit_path, monkeypatch):
+    _, obs = _scene(synth, n=3, seed=1)
+    calls = _recorded_registrations(monkeypatch)
+    options = dict(match_union=False, verification_flips=0)
+    plain = prose.estimate(obs, _fast_config(tiny_vit_path, **options))
+    plain_calls = list(calls)
+    calls.clear()
+    pooled = prose.estimate(obs, _fast_config(tiny_vit_path, hypothesis_sources="coarse", **options))
+    d = pooled.diagnostics
+    assert len(calls) == len(plain_calls) == len(pooled.poses) == 2
+    for (j, sources, result), (j0, plain_sources, plain_result) in zip(calls, plain_calls):
+        assert j == j0 and len(plain_sources) == 1 and len(sources) == 2
+        samples = d.samples
+        assert sources[0] == plain_sources[0] == _point_pairs(samples[pooled.anchor][d.refined[j].source],
+                                                             samples[j][d.refined[j].target])
+        assert sources[1] == _point_pairs(samples[pooled.anchor][d.coarse[j].source], samples[j][d.coarse[j].target])
+        # The synchronised input's hypotheses are drawn first, with the same stream: the pooled candidates hold
+        # the plain ones, so the chosen pose scores at least as well.
+        assert result.score >= plain_result.score - 1e-9
+        assert _pairs(d.registration_input[j]) == _pairs(d.refined[j])  # the input itself is unchanged
+
+
+def test_coarse_hypothesis_source_on_relay_pairs_uses_their_own_pi0(synth, tiny_vit_path, monkeypatch):
+    _, obs = _scene(synth, n=4, seed=1)
+    calls = _recorded_registrations(monkeypatch)
+    est = prose.estimate(obs, _fast_config(tiny_vit_path, match_union=False, relay_instances=2,
+                                           hypothesis_sources="coarse"))
+    samples, features = est.diagnostics.samples, est.diagnostics.features
+    relayed = calls[len(est.poses):]
+    assert relayed
+    for instance, sources, _ in relayed:
+        assert len(sources) == 2
+        pi0 = [_point_pairs(samples[i][nn.source], samples[instance][nn.target])
+               for i in samples if i not in (instance, est.anchor)
+               for nn in [nearest_neighbours(features[i], features[instance])]]
+        assert sources[1] in pi0
 
 
 @pytest.mark.slow
