@@ -63,6 +63,13 @@ STOP18 = dict(verification_hypotheses=32)
 STOP20 = dict(verification_refine_iterations=0, verification_photometric_weight=0.0, verification_photometric_gate=0.0,
               verification_flips=0)
 
+
+def paper_plus(*fields: str) -> dict:
+    """The paper's settings without sync, with ``fields`` at their current defaults."""
+    defaults = ProseConfig()
+    return {**PAPER, "sync": False, **{name: getattr(defaults, name) for name in fields}}
+
+
 #: Variant name -> ProseConfig overrides.
 VARIANTS = {
     "shipped-coarse": {**PAPER, **SHIPPED_FPFH, "sync": False},
@@ -175,6 +182,14 @@ VARIANTS.update({
     "current-modalities-coarse": {"sync": False, "hypothesis_sources": "modalities"},
     "default-keep-pi0": {"sync_keep_coarse": True},
     "default-pool-pi0": {"hypothesis_sources": "coarse"},
+    # each default setting alone on top of the paper's, without sync (the defaults' ablation)
+    "paper+centred-coarse": paper_plus("fusion"),
+    "paper+rot8-coarse": paper_plus("appearance_rotations"),
+    "paper+block6-coarse": paper_plus("vit_block"),
+    "paper+union-coarse": paper_plus("match_union"),
+    "paper+lo-coarse": paper_plus("ransac_local_refits"),
+    "paper+view-coarse": paper_plus("verification", "verification_refine_iterations", "verification_photometric_weight",
+                                    "verification_photometric_gate", "verification_flips"),
 })
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")
