@@ -61,7 +61,10 @@ STOP18 = dict(verification_hypotheses=32)
 
 #: The defaults of stop 20 (before refine + photometric + gate + flips became defaults in stop 21).
 STOP20 = dict(verification_refine_iterations=0, verification_photometric_weight=0.0, verification_photometric_gate=0.0,
-              verification_flips=0)
+              verification_flips=0, hypothesis_sources="input")
+
+#: The defaults of stop 24 (before RANSAC on the coarse matches joined the synchronised ones' in stop 25).
+STOP24 = dict(hypothesis_sources="input")
 
 
 def paper_plus(*fields: str) -> dict:
@@ -167,11 +170,12 @@ VARIANTS = {
 # earlier), so the figures docs/prose_accuracy.md gives for them reproduce.
 VARIANTS = {name: {**STOP20, **overrides} for name, overrides in VARIANTS.items()}
 VARIANTS.update({
-    # relative to the current defaults ("current-": the "default-" names of these are taken by stop-20 variants)
+    # relative to the current defaults ("current-": the "default-" names of these are taken by stop-20 variants;
+    # those with sync and measured before stop 25, relative to stop 24's)
     "default": {},
     "default-coarse": {"sync": False},
     "default-plane-coarse": {"sync": False, "verification_refine_metric": "plane"},
-    "default-plane": {"verification_refine_metric": "plane"},
+    "default-plane": {**STOP24, "verification_refine_metric": "plane"},
     "default-icp-coarse": {"sync": False, "icp": True},
     **{f"default-refine{mm}mm-coarse": {"sync": False, "verification_refine_distance": mm / 1000} for mm in (3, 5)},
     "default-refine-size-coarse": {"sync": False, "verification_refine_size_fraction": 0.055},
@@ -180,8 +184,8 @@ VARIANTS.update({
     "current-geometry-coarse": {"sync": False, "features": "geometry"},
     "current-appearance-coarse": {"sync": False, "features": "appearance"},
     "current-modalities-coarse": {"sync": False, "hypothesis_sources": "modalities"},
-    "default-keep-pi0": {"sync_keep_coarse": True},
-    "default-pool-pi0": {"hypothesis_sources": "coarse"},
+    "stop24-default": STOP24,
+    "default-keep-pi0": {**STOP24, "sync_keep_coarse": True},
     # each default setting alone on top of the paper's, without sync (the defaults' ablation)
     "paper+centred-coarse": paper_plus("fusion"),
     "paper+rot8-coarse": paper_plus("appearance_rotations"),

@@ -47,6 +47,7 @@ PAPER_SETTINGS = {
     "verification_photometric_weight": 0.0,
     "verification_photometric_gate": 0.0,
     "verification_flips": 0,
+    "hypothesis_sources": "input",
 }
 
 
@@ -244,12 +245,12 @@ class ProseConfig:
         instance's pose is also composed, ``T_aj ≈ T_cj T_ac`` with ``T_cj`` registered between the
         two, the choice made by the view score against the anchor and those relays
         (:func:`prose.relay.relayed_poses`); 0 = direct registration with the anchor only (the paper).
-    hypothesis_sources : {"input", "modalities", "coarse"}
-        With view verification, where hypotheses come from: RANSAC on the registration input
-        only, also on each single modality's matches (fused mode), or also on the coarse matches
-        Pi^0 (needs ``sync`` or ``match_candidates`` > 1, where the input is not Pi^0 already);
-        all hypotheses are verified together. "coarse" with sync keeps every pose the coarse
-        matches support among the candidates, so sync can add poses but take none away.
+    hypothesis_sources : {"coarse", "modalities", "input"}
+        With view verification, where hypotheses come from besides the registration input:
+        "coarse" (default) also runs RANSAC on the coarse matches Pi^0 of every registered pair
+        when sync is on (without sync the input is Pi^0 already), so that sync can add poses but
+        take none away; "modalities" on each single modality's matches (fused mode); "input"
+        (the paper) on the registration input only. All hypotheses are verified together.
     icp : bool
         Refine each chosen pose with point-to-point ICP on the full clouds (off = paper).
     icp_max_distance : float
@@ -325,7 +326,7 @@ class ProseConfig:
     verification_photometric_gate: float = 0.6
     verification_flips: int = 8
     relay_instances: int = 0
-    hypothesis_sources: str = "input"
+    hypothesis_sources: str = "coarse"
     icp: bool = False
     icp_max_distance: float = 0.005
     icp_iterations: int = 30
@@ -425,16 +426,6 @@ class ProseConfig:
                 f"got relay_instances={self.relay_instances}, verification={self.verification!r}"
             )
         check_choice(p + "hypothesis_sources", self.hypothesis_sources, HYPOTHESIS_SOURCES)
-        if self.hypothesis_sources != "input" and self.verification != "view":
-            raise ValueError(
-                f"{p}hypothesis_sources={self.hypothesis_sources!r} needs verification='view' (the extra "
-                f"hypotheses are chosen by the view score); got verification={self.verification!r}"
-            )
-        if self.hypothesis_sources == "coarse" and not self.sync and self.match_candidates == 1:
-            raise ValueError(
-                f"{p}hypothesis_sources='coarse' needs sync=True or match_candidates > 1: without either, "
-                "the registration input is the coarse matches already"
-            )
         if self.verification == "view" and (self.registration, self.ransac_backend) != ("ransac", "numpy"):
             raise ValueError(
                 f"{p}verification='view' needs registration='ransac' with ransac_backend='numpy'; got "

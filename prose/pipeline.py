@@ -319,7 +319,7 @@ def relative_poses(
 
     t0 = time.perf_counter()
 
-    pi0_as_source = config.verification == "view" and config.hypothesis_sources == "coarse"
+    pi0_as_source = config.verification == "view" and config.hypothesis_sources == "coarse" and config.sync
 
     def correspondences(i: int, j: int):
         """(registration input, Pi^0 or None, single-modality matches) from instance i to instance j.
@@ -382,7 +382,8 @@ def relative_poses(
         verify, refine, expand = checks(i, j)
         if len(corr) < 3:
             return None, corr
-        sources = {"input": [], "modalities": list(single.values()), "coarse": [nearest]}[config.hypothesis_sources]
+        sources = {"input": [], "modalities": list(single.values()), "coarse": [nearest] if pi0_as_source else []}[
+            config.hypothesis_sources]
         extra = [(samples[i][m.source], samples[j][m.target]) for m in sources] if verify is not None else ()
         return _register(samples[i][corr.source], samples[j][corr.target], j, config, verify, extra, refine, expand), corr
 

@@ -208,9 +208,6 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(verification_photometric_sigma_px=0.0), "verification_photometric_sigma_px"),
         (dict(verification_flips=-1), "verification_flips"),
         (dict(hypothesis_sources="all"), "ProseConfig.hypothesis_sources must be one of"),
-        (dict(hypothesis_sources="modalities", verification="inliers"),
-         "hypothesis_sources='modalities' needs verification='view'"),
-        (dict(hypothesis_sources="coarse", sync=False), "hypothesis_sources='coarse' needs sync=True or match_candidates > 1"),
         (dict(verification_photometric_gate=1.5), r"verification_photometric_gate must be in \[0, 1\]; got 1.5"),
         (dict(relay_instances=-1), "ProseConfig.relay_instances must be an integer >= 0; got -1"),
         (dict(relay_instances=2, verification="inliers"), "relay_instances > 0 needs verification='view'"),
@@ -234,7 +231,7 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     assert changed == {
         "fusion", "appearance_rotations", "match_union", "vit_block", "ransac_local_refits", "verification",
         "verification_refine_iterations", "verification_photometric_weight", "verification_photometric_gate",
-        "verification_flips",
+        "verification_flips", "hypothesis_sources",
     } and changed <= set(PAPER_SETTINGS)
 
 
@@ -264,9 +261,8 @@ def _pairs(corr) -> set:
     dict(relay_instances=2),
     dict(sync_keep_coarse=True),
     dict(sync_keep_coarse=True, relay_instances=1, match_union=False),
-    dict(hypothesis_sources="coarse"),
+    dict(hypothesis_sources="input"),
     dict(hypothesis_sources="coarse", relay_instances=1),
-    dict(sync=False, match_candidates=3, hypothesis_sources="coarse"),
 ])
 def test_options_are_deterministic_and_diagnosed(synth, tiny_vit_path, options):
     _, obs = _scene(synth, n=3, seed=1)
@@ -350,10 +346,11 @@ def test_sync_keep_coarse_joins_pi0_on_relay_pairs_too(synth, tiny_vit_path, mon
     assert not all(relay_inputs_hold_pi0({}))  # without the option some relay input lacks Pi^0
 
 
-def test_sync_keep_coarse_does_nothing_without_sync(synth, tiny_vit_path):
+@pytest.mark.parametrize("option", [dict(sync_keep_coarse=True), dict(hypothesis_sources="coarse")])
+def test_options_that_keep_pi0_do_nothing_without_sync(synth, tiny_vit_path, option):
     _, obs = _scene(synth, n=3, seed=1)
-    plain = prose.estimate(obs, _fast_config(tiny_vit_path, sync=False))
-    kept = prose.estimate(obs, _fast_config(tiny_vit_path, sync=False, sync_keep_coarse=True))
+    plain = prose.estimate(obs, _fast_config(tiny_vit_path, sync=False, hypothesis_sources="input"))
+    kept = prose.estimate(obs, _fast_config(tiny_vit_path, sync=False, **{"hypothesis_sources": "input", **option}))
     for a, b in zip(plain.poses, kept.poses):
         np.testing.assert_array_equal(a.T, b.T)
         inputs = (e.diagnostics.registration_input[a.instance] for e in (plain, kept))
@@ -364,7 +361,7 @@ def test_coarse_hypothesis_source_adds_ransac_on_pi0_beside_the_synchronised_mat
     _, obs = _scene(synth, n=3, seed=1)
     calls = _recorded_registrations(monkeypatch)
     options = dict(match_union=False, verification_flips=0)
-    plain = prose.estimate(obs, _fast_config(tiny_vit_path, **options))
+    plain = prose.estimate(obs, _fast_config(tiny_vit_path, hypothesis_sources="input", **options))
     plain_calls = list(calls)
     calls.clear()
     pooled = prose.estimate(obs, _fast_config(tiny_vit_path, hypothesis_sources="coarse", **options))
