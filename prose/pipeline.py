@@ -245,7 +245,8 @@ def relative_poses(
     anchor : int
         Key of the anchor instance.
     config : ProseConfig, optional
-        Uses sync, alpha, lambda_, sync_*, match_*, ransac_*, verification*, relay_instances, icp*, seed.
+        Uses sync, alpha, lambda_, sync_*, match_*, ransac_*, verification*, relay_instances,
+        hypothesis_sources, icp*, seed.
     clouds : dict of int -> (n_i, 3) float64, optional
         Full instance clouds for ICP (required when ``config.icp``).
     modality_features : dict of str -> dict of int -> (W_i, D) float32, optional
@@ -318,7 +319,6 @@ def relative_poses(
     timings["sync"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-
     pi0_as_source = config.verification == "view" and config.hypothesis_sources == "coarse" and config.sync
 
     def correspondences(i: int, j: int):
