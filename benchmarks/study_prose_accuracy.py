@@ -59,18 +59,18 @@ PREVIOUS_REGISTRATION = dict(ransac_local_refits=0, verification="inliers")
 #: The defaults of stop 18 (before the 128-hypothesis pool).
 STOP18 = dict(verification_hypotheses=32)
 
-#: The defaults of stop 20 (before refine + photometric + gate + flips became defaults in stop 21).
+#: The defaults of stop 20 (before refine + photometric + gate + flips became defaults in stop 21, and before
+#: RANSAC on Pi^0 joined the synchronised hypotheses in stop 25).
 STOP20 = dict(verification_refine_iterations=0, verification_photometric_weight=0.0, verification_photometric_gate=0.0,
               verification_flips=0, hypothesis_sources="input")
 
-#: The defaults of stop 24 (before RANSAC on the coarse matches joined the synchronised ones' in stop 25).
+#: The defaults of stop 24 (before RANSAC on the coarse matches joined the synchronised ones in stop 25).
 STOP24 = dict(hypothesis_sources="input")
 
 
-def paper_plus(*fields: str) -> dict:
-    """The paper's settings without sync, with ``fields`` at their current defaults."""
-    defaults = ProseConfig()
-    return {**PAPER, "sync": False, **{name: getattr(defaults, name) for name in fields}}
+def paper_plus(**settings) -> dict:
+    """The paper's settings without sync, with ``settings`` (one of the defaults' changes) on top."""
+    return {**PAPER, "sync": False, **settings}
 
 
 #: Variant name -> ProseConfig overrides.
@@ -186,14 +186,14 @@ VARIANTS.update({
     "current-modalities-coarse": {"sync": False, "hypothesis_sources": "modalities"},
     "stop24-default": STOP24,
     "default-keep-pi0": {**STOP24, "sync_keep_coarse": True},
-    # each default setting alone on top of the paper's, without sync (the defaults' ablation)
-    "paper+centred-coarse": paper_plus("fusion"),
-    "paper+rot8-coarse": paper_plus("appearance_rotations"),
-    "paper+block6-coarse": paper_plus("vit_block"),
-    "paper+union-coarse": paper_plus("match_union"),
-    "paper+lo-coarse": paper_plus("ransac_local_refits"),
-    "paper+view-coarse": paper_plus("verification", "verification_refine_iterations", "verification_photometric_weight",
-                                    "verification_photometric_gate", "verification_flips"),
+    # each default setting of stop 25 alone on top of the paper's, without sync (with +centred-coarse and
+    # +rot8-coarse above: the defaults' ablation)
+    "+block6-coarse": paper_plus(vit_block=6),
+    "+union-coarse": paper_plus(match_union=True),
+    "+lo-coarse": paper_plus(ransac_local_refits=5),
+    "+view-coarse": paper_plus(verification="view", verification_refine_iterations=20,
+                               verification_photometric_weight=0.5, verification_photometric_gate=0.6,
+                               verification_flips=8),
 })
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")

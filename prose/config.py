@@ -248,9 +248,12 @@ class ProseConfig:
     hypothesis_sources : {"coarse", "modalities", "input"}
         With view verification, where hypotheses come from besides the registration input:
         "coarse" (default) also runs RANSAC on the coarse matches Pi^0 of every registered pair
-        when sync is on (without sync the input is Pi^0 already), so that sync can add poses but
-        take none away; "modalities" on each single modality's matches (fused mode); "input"
-        (the paper) on the registration input only. All hypotheses are verified together.
+        (relays included) when sync is on and ``sync_keep_coarse`` is off (otherwise the input
+        holds Pi^0 already), so that poses the coarse matches support are among the candidates
+        beside the synchronised ones (drawn on the same random stream after those, so not the
+        very hypotheses prose-coarse draws); "modalities" on each single modality's matches
+        (fused mode); "input" (the paper) on the registration input only. All hypotheses are
+        verified together.
     icp : bool
         Refine each chosen pose with point-to-point ICP on the full clouds (off = paper).
     icp_max_distance : float

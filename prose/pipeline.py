@@ -116,7 +116,8 @@ class Diagnostics:
         The synchroniser's output (query any pair with ``sync.correspondences(bi, bj)``,
         block indices = positions in ``instances``).
     ransac_iterations : dict of int -> int
-        Hypotheses evaluated per instance (direct registration with the anchor).
+        Hypotheses evaluated per instance (direct registration with the anchor), summed over
+        the RANSAC runs on the input and on each further hypothesis source (``hypothesis_sources``).
     relays : dict of int -> int
         Instances whose pose was composed through another instance (``relay_instances``):
         instance -> the relay.
@@ -319,7 +320,8 @@ def relative_poses(
     timings["sync"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    pi0_as_source = config.verification == "view" and config.hypothesis_sources == "coarse" and config.sync
+    pi0_as_source = (config.verification == "view" and config.hypothesis_sources == "coarse" and config.sync
+                     and not config.sync_keep_coarse)
 
     def correspondences(i: int, j: int):
         """(registration input, Pi^0 or None, single-modality matches) from instance i to instance j.
@@ -382,9 +384,13 @@ def relative_poses(
         verify, refine, expand = checks(i, j)
         if len(corr) < 3:
             return None, corr
-        sources = {"input": [], "modalities": list(single.values()), "coarse": [nearest] if pi0_as_source else []}[
-            config.hypothesis_sources]
-        extra = [(samples[i][m.source], samples[j][m.target]) for m in sources] if verify is not None else ()
+        if verify is None:
+            sources = []
+        elif config.hypothesis_sources == "modalities":
+            sources = list(single.values())
+        else:
+            sources = [nearest] if pi0_as_source else []
+        extra = [(samples[i][m.source], samples[j][m.target]) for m in sources]
         return _register(samples[i][corr.source], samples[j][corr.target], j, config, verify, extra, refine, expand), corr
 
     poses, failed, iterations, inputs, inliers, results = [], [], {}, {}, {}, {}
@@ -487,7 +493,7 @@ class ProseEstimator:
     Parameters
     ----------
     config : ProseConfig, optional
-        Settings (default: the paper's).
+        Settings (default: the measured defaults; ``ProseConfig.paper()`` for the paper's).
     """
 
     def __init__(self, config: ProseConfig = ProseConfig()):
@@ -764,7 +770,7 @@ def estimate(obs: Observation, config: ProseConfig = ProseConfig()) -> Estimate:
     obs : Observation
         Image, depth (metres), K and instance masks (N >= 2).
     config : ProseConfig, optional
-        Settings; defaults are the paper's.
+        Settings (default: the measured defaults; ``ProseConfig.paper()`` for the paper's).
 
     Returns
     -------

@@ -9,7 +9,7 @@ import prose.pipeline
 from prose.config import PAPER_SETTINGS
 from prose.features.geometry import object_size
 from prose.features.fuse import l2_normalise
-from prose.matching import nearest_neighbours
+from prose.matching import nearest_neighbours, read_out
 from prose.registration import icp_batch, to_matrix
 from prose.sampling import farthest_point_sampling
 
@@ -346,11 +346,20 @@ def test_sync_keep_coarse_joins_pi0_on_relay_pairs_too(synth, tiny_vit_path, mon
     assert not all(relay_inputs_hold_pi0({}))  # without the option some relay input lacks Pi^0
 
 
-@pytest.mark.parametrize("option", [dict(sync_keep_coarse=True), dict(hypothesis_sources="coarse")])
-def test_options_that_keep_pi0_do_nothing_without_sync(synth, tiny_vit_path, option):
+@pytest.mark.parametrize("option, reference", [
+    (dict(sync=False, sync_keep_coarse=True), dict(sync=False)),
+    (dict(sync=False, hypothesis_sources="coarse"), dict(sync=False)),
+    (dict(verification="inliers", hypothesis_sources="coarse"), dict(verification="inliers")),
+    (dict(sync_keep_coarse=True, hypothesis_sources="coarse"), dict(sync_keep_coarse=True)),  # Pi^0 is in the input
+])
+def test_options_that_keep_pi0_do_nothing_where_pi0_is_in_the_input_or_unverified(synth, tiny_vit_path, monkeypatch,
+                                                                                  option, reference):
     _, obs = _scene(synth, n=3, seed=1)
-    plain = prose.estimate(obs, _fast_config(tiny_vit_path, sync=False, hypothesis_sources="input"))
-    kept = prose.estimate(obs, _fast_config(tiny_vit_path, sync=False, **{"hypothesis_sources": "input", **option}))
+    calls = _recorded_registrations(monkeypatch)
+    plain = prose.estimate(obs, _fast_config(tiny_vit_path, **{"hypothesis_sources": "input", **reference}))
+    kept = prose.estimate(obs, _fast_config(tiny_vit_path, **{"hypothesis_sources": "input", **option}))
+    assert len(plain.poses) == len(kept.poses) == 2 and len(calls) == 4
+    assert all(len(sources) == 1 for _, sources, _ in calls)  # no further hypothesis source
     for a, b in zip(plain.poses, kept.poses):
         np.testing.assert_array_equal(a.T, b.T)
         inputs = (e.diagnostics.registration_input[a.instance] for e in (plain, kept))
@@ -384,15 +393,19 @@ def test_coarse_hypothesis_source_on_relay_pairs_uses_their_own_pi0(synth, tiny_
     calls = _recorded_registrations(monkeypatch)
     est = prose.estimate(obs, _fast_config(tiny_vit_path, match_union=False, relay_instances=2,
                                            hypothesis_sources="coarse"))
-    samples, features = est.diagnostics.samples, est.diagnostics.features
+    d = est.diagnostics
+    samples, features, blocks = d.samples, d.features, d.instances
     relayed = calls[len(est.poses):]
     assert relayed
     for instance, sources, _ in relayed:
         assert len(sources) == 2
-        pi0 = [_point_pairs(samples[i][nn.source], samples[instance][nn.target])
-               for i in samples if i not in (instance, est.anchor)
-               for nn in [nearest_neighbours(features[i], features[instance])]]
-        assert sources[1] in pi0
+        # the relay i is the instance whose synchronised read-out onto this one is the input
+        relays = [i for i in samples if i not in (instance, est.anchor)
+                  for synced in [read_out(d.sync.block(blocks.index(i), blocks.index(instance)), "argmax")]
+                  if _point_pairs(samples[i][synced.source], samples[instance][synced.target]) == sources[0]]
+        assert len(relays) == 1
+        nn = nearest_neighbours(features[relays[0]], features[instance])
+        assert sources[1] == _point_pairs(samples[relays[0]][nn.source], samples[instance][nn.target])
 
 
 @pytest.mark.slow
