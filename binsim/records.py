@@ -71,6 +71,10 @@ class PairRecord:
     covisibility : float or None
         Fraction of the anchor's samples with a right target among the instance's samples
         (the precision ceiling); None when the method declares no matches.
+    relative_rotation_deg : float or None
+        The GT turn between the anchor and the target, degrees in [0, 180], the least over the
+        object's symmetries (:func:`binsim.eval.pose_error.re_sym` of the two GT poses); None in
+        records written before it was kept.
     """
 
     method: str
@@ -94,6 +98,7 @@ class PairRecord:
     timings_s: Mapping[str, float] = field(default_factory=dict)
     correspondences: Mapping[str, StagePrecision] = field(default_factory=dict)
     covisibility: Optional[float] = None
+    relative_rotation_deg: Optional[float] = None
 
     def __post_init__(self):
         if not isinstance(self.errors, PoseErrors):
@@ -144,6 +149,7 @@ class PairRecord:
                                         "chance": _finite_or_none(p.chance)}
                                 for stage, p in self.correspondences.items()},
             "covisibility": None if self.covisibility is None else _finite_or_none(self.covisibility),
+            "relative_rotation_deg": self.relative_rotation_deg,
         }
 
     @classmethod
@@ -172,6 +178,8 @@ class PairRecord:
                     for stage, p in data.get("correspondences", {}).items()
                 },
                 covisibility=None if data.get("covisibility") is None else float(data["covisibility"]),
+                relative_rotation_deg=(None if data.get("relative_rotation_deg") is None
+                                       else float(data["relative_rotation_deg"])),
             )
         except KeyError as err:
             raise BopFormatError(f"{where}: missing field {err.args[0]!r}") from None

@@ -131,7 +131,7 @@ def ar_vs_axis(results: Mapping, key: str, path: Path) -> Path:
 
 
 def _method_panel(ax, method: str, ylabel: str) -> None:
-    """Title, axis labels, legend and grid of one per-method panel over the instance count."""
+    """Title, axis labels (x: the instance count), legend and grid of one per-method panel."""
     ax.set_title(method, fontsize=9)
     ax.set_xlabel("instances")
     ax.set_ylabel(ylabel)
@@ -159,23 +159,45 @@ def runtime_vs_instances(results: Mapping, path: Path) -> Path:
 def precision_vs_instances(results: Mapping, path: Path) -> Path:
     """Correspondence precision per stage vs instance count (chance dashed, co-visibility ceiling
     dotted), one panel per method that declares its matches."""
+    by_method = {method: {float(c): summary for c, summary in by_count.items()}
+                 for method, by_count in results["pooled"]["precision_by_inst_count"].items()}
+    return _precision_panels(by_method, "instances", None, path)
+
+
+def precision_vs_rotation(results: Mapping, path: Path) -> Path:
+    """Correspondence precision per stage vs the pair's relative rotation (bins of
+    :data:`binsim.runner.summaries.ROTATION_EDGES_DEG`, at their centres), as
+    :func:`precision_vs_instances`."""
+    by_method = {}
+    for method, summary in results["pooled"]["summaries"].items():
+        bins = summary.get("correspondences_by_rotation", {})
+        if bins:
+            by_method[method] = {np.mean([float(e) for e in label.split("-")]): bins[label] for label in bins}
+    ticks = sorted({x for bins in by_method.values() for x in bins})
+    return _precision_panels(by_method, "relative rotation (deg, bin centres)", ticks, path)
+
+
+def _precision_panels(by_method: Mapping[str, Mapping[float, Mapping]], xlabel: str, ticks, path: Path) -> Path:
+    """One panel per method: precision per stage (solid), its chance (dashed) and the co-visibility
+    ceiling (dotted) over x, from :func:`binsim.runner.summaries.correspondence_summary` mappings."""
     plt = pyplot()
-    by_method = results["pooled"]["precision_by_inst_count"]
     fig, axes = plt.subplots(1, len(by_method), figsize=(4.5 * len(by_method), 3.8), squeeze=False)
-    for ax, (method, by_count) in zip(axes[0], by_method.items()):
-        counts = sorted(by_count, key=float)
-        x = [float(c) for c in counts]
-        by_stage = {c: {f["stage"]: f for f in by_count[c]["stages"]} for c in counts}
-        stages = list(dict.fromkeys(s for c in counts for s in by_stage[c]))
+    for ax, (method, by_x) in zip(axes[0], by_method.items()):
+        x = sorted(by_x)
+        by_stage = {v: {f["stage"]: f for f in by_x[v]["stages"]} for v in x}
+        stages = list(dict.fromkeys(s for v in x for s in by_stage[v]))
         for k, stage in enumerate(stages):
             colour = f"C{k}"
-            cells = [by_stage[c].get(stage, {}) for c in counts]
+            cells = [by_stage[v].get(stage, {}) for v in x]
             value = lambda key: [100 * v if (v := cell.get(key)) is not None else np.nan for cell in cells]  # noqa: E731
             ax.plot(x, value("precision"), marker="o", color=colour, label=stage)
             ax.plot(x, value("chance"), "--", marker="x", color=colour, linewidth=0.8)
-        ceiling = [100 * by_count[c]["covisibility"] if by_count[c]["covisibility"] is not None else np.nan for c in counts]
+        ceiling = [100 * by_x[v]["covisibility"] if by_x[v]["covisibility"] is not None else np.nan for v in x]
         ax.plot(x, ceiling, ":", marker="s", color="0.3", label="co-visibility ceiling")
         _method_panel(ax, method, "right matches (%); chance dashed")
+        ax.set_xlabel(xlabel)
+        if ticks is not None:
+            ax.set_xticks(ticks)
     return save_figure(fig, path)
 
 
@@ -199,4 +221,7 @@ def write_plots(results: Mapping, folder: Path) -> list[tuple[str, Path]]:
     if results["pooled"]["precision_by_inst_count"]:
         out.append(("Correspondence precision per stage vs instance count",
                     precision_vs_instances(results, folder / "precision_vs_instances.png")))
+    if any(s.get("correspondences_by_rotation") for s in results["pooled"]["summaries"].values()):
+        out.append(("Correspondence precision per stage vs relative rotation of the pair",
+                    precision_vs_rotation(results, folder / "precision_vs_rotation.png")))
     return out

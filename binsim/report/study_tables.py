@@ -11,7 +11,9 @@ from typing import Any, Mapping
 
 from binsim.eval.params import PRENCH_DIFFICULTIES
 from binsim.report.gain_table import correlation_line, gain_table
-from binsim.report.summary_table import PRECISION_COLUMNS, SUMMARY_COLUMNS, precision_cells, summary_cells
+from binsim.report.summary_table import (
+    PRECISION_COLUMNS, SUMMARY_COLUMNS, precision_cells, rotation_precision_table, summary_cells,
+)
 from binsim.report.table import Column, Table, to_markdown
 
 _POINT = (Column("point", "point"), Column("settings", "settings"))
@@ -76,5 +78,6 @@ def results_markdown(results: Mapping[str, Any]) -> str:
     precision = precision_table(results)
     if precision.rows:
         parts += ["", "Correspondence precision per stage and instance count, pooled over the points (%):", "",
-                  to_markdown(precision)]
+                  to_markdown(precision), "", "The same per relative rotation of the pair (%):", "",
+                  to_markdown(rotation_precision_table(results["pooled"]["summaries"]))]
     return "\n".join(parts) + "\n"

@@ -78,6 +78,18 @@ def precision_table(summaries: Mapping[str, Mapping[str, Any]]) -> Table:
     return Table.build(columns, rows)
 
 
+def rotation_precision_table(summaries: Mapping[str, Mapping[str, Any]]) -> Table:
+    """Correspondence precision per method, relative-rotation bin (the GT turn between anchor and
+    target, symmetry-aware) and stage, in %; no rows when no method declares matches (or the
+    summaries predate the bins)."""
+    columns = [Column("method", "method"), Column("rotation", "relative rotation (deg)"), Column("stage", "stage"),
+               *PRECISION_COLUMNS]
+    rows = [[method, label, figures["stage"], *precision_cells(figures, summary["covisibility"])]
+            for method, f in summaries.items() for label, summary in f.get("correspondences_by_rotation", {}).items()
+            for figures in summary["stages"]]
+    return Table.build(columns, rows)
+
+
 def markdown_summary(summaries: Mapping[str, Mapping[str, Any]], *, title: str) -> str:
     """``summary.md``: the summary table, AR per difficulty and instance-count bin, and the
     correspondence precision of the methods that declare their matches."""
@@ -91,5 +103,6 @@ def markdown_summary(summaries: Mapping[str, Mapping[str, Any]], *, title: str) 
         parts += ["", "Correspondence precision per stage (right = within "
                   f"{CORRESPONDENCE_TOL_DIAMETER_FRACTION:g} x diameter of the true counterpart, symmetry-aware; "
                   "chance = random targets; ceiling = anchor samples with any right target):", "",
-                  to_markdown(precision)]
+                  to_markdown(precision), "", "The same per relative rotation of the pair:", "",
+                  to_markdown(rotation_precision_table(summaries))]
     return "\n".join(parts) + "\n"

@@ -18,6 +18,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
+from binsim.eval.pose_error import re_sym
 from binsim.executors import make_executor, ordered_results, submission_window
 from binsim.methods.base import MethodInput, MethodOutput, as_output
 from binsim.methods.registry import process_method
@@ -89,6 +90,7 @@ def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], opt
                 elapsed = time.perf_counter() - start
                 for pair in entry["pairs"]:
                     j = gt_ids.index(pair["gt_id"])
+                    turn_deg = re_sym(obs.poses[entry["anchor"]], obs.poses[pair["gt_id"]], model.eval_model.symmetries)
                     pose = output.poses.get(j)
                     precision, ceiling = pair_correspondences(output, j, anchor_index, obs.poses[entry["anchor"]],
                                                               obs.poses[pair["gt_id"]], model)
@@ -102,7 +104,7 @@ def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], opt
                         pose_abs=None if pose is None else pose @ obs.poses[entry["anchor"]],
                         confidence=output.confidence.get(j), failed=output.failed.get(j),
                         time_s=elapsed, timings_s=dict(output.timings_s),
-                        correspondences=precision, covisibility=ceiling,
+                        correspondences=precision, covisibility=ceiling, relative_rotation_deg=turn_deg,
                     ))
     return records
 

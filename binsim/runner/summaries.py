@@ -13,6 +13,16 @@ from binsim.records import PairRecord
 #: Lower edges of the instance-count bins used in every table (2-2, 3-4, 5-7, ..., 45+).
 INSTANCE_COUNT_EDGES = (2, 3, 5, 8, 12, 20, 30, 45)
 
+#: Edges of the bins of a pair's relative rotation (the GT turn between anchor and target, degrees).
+ROTATION_EDGES_DEG = (0, 30, 60, 90, 180)
+
+
+def rotation_bin(angle_deg: float) -> str:
+    """The ``"lo-hi"`` label of the :data:`ROTATION_EDGES_DEG` bin holding ``angle_deg`` (180 in the last)."""
+    k = int(np.searchsorted(ROTATION_EDGES_DEG, angle_deg, side="right")) - 1
+    k = min(max(k, 0), len(ROTATION_EDGES_DEG) - 2)
+    return f"{ROTATION_EDGES_DEG[k]}-{ROTATION_EDGES_DEG[k + 1]}"
+
 
 def correspondence_summary(records: Sequence[PairRecord]) -> dict[str, Any]:
     """Mean correspondence precision per stage (pipeline order) over the pairs with matches.
@@ -42,10 +52,21 @@ def correspondence_summary(records: Sequence[PairRecord]) -> dict[str, Any]:
     return {"stages": out, "covisibility": float(np.mean(ceilings)) if ceilings else None}
 
 
+def correspondences_by_rotation(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
+    """:func:`correspondence_summary` per relative-rotation bin (:func:`rotation_bin`), bins in
+    increasing order, over the records that declare matches and carry ``relative_rotation_deg``
+    (bins without such records left out)."""
+    groups: dict[str, list] = defaultdict(list)
+    for record in records:
+        if record.correspondences and record.relative_rotation_deg is not None:
+            groups[rotation_bin(record.relative_rotation_deg)].append(record)
+    return {label: correspondence_summary(groups[label]) for label in sorted(groups, key=lambda b: float(b.split("-")[0]))}
+
+
 def method_summaries(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
     """Per method: every figure (:class:`binsim.eval.scoring.Summary` as a dict) overall and per
     PRENCH difficulty, instance-count bin, object and scene; and its correspondence precision
-    (:func:`correspondence_summary`)."""
+    (:func:`correspondence_summary`), overall and per relative rotation (:func:`correspondences_by_rotation`)."""
     by_method: dict[str, list] = defaultdict(list)
     for record in records:
         by_method[record.method].append(record)
@@ -54,6 +75,7 @@ def method_summaries(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]
         targets = [r.target() for r in chosen]
         out[method] = {
             "correspondences": correspondence_summary(chosen),
+            "correspondences_by_rotation": correspondences_by_rotation(chosen),
             "overall": summarize(targets).to_dict(),
             "by_difficulty": {k: v.to_dict() for k, v in summarize_by(targets, "difficulty").items()},
             "by_instance_count": {

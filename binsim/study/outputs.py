@@ -15,7 +15,7 @@ from binsim.report import plots, qualitative
 from binsim.report.gain_table import correlation_line, gain_table
 from binsim.report.html import write_report
 from binsim.report.study_tables import difficulty_table, method_table, precision_table, results_markdown, results_table
-from binsim.report.summary_table import breakdown_table, summary_table
+from binsim.report.summary_table import breakdown_table, rotation_precision_table, summary_table
 from binsim.report.table import to_csv, to_html
 from binsim.study.aggregate import aggregate
 from binsim.study.qualitative_data import correspondence_data, pose_contour_masks, select_pairs
@@ -89,6 +89,9 @@ def write_outputs(
         ("Correspondence precision per stage vs instance count (pooled)",
          "<p>Right = within the tolerance of the true counterpart (symmetry-aware); chance = random targets; "
          "ceiling = anchor samples with any right target.</p>" + to_html(precision_table(results))),
+        ("Correspondence precision per stage vs relative rotation (pooled)",
+         "<p>The GT turn between the anchor and the target, the least over the object's symmetries.</p>"
+         + to_html(rotation_precision_table(pooled))),
         ("Pooled over all points", to_html(summary_table(pooled)) + "<p>AR per PRENCH difficulty (overlap with the "
                                    "anchor):</p>" + to_html(breakdown_table(pooled, count_bins=False))),
     ]

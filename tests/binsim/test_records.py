@@ -36,6 +36,14 @@ def test_json_round_trip(estimated):
     assert np.isinf(back.errors.vsd[1]) and (back.pose_abs is None) is (not estimated)
 
 
+def test_records_written_before_the_relative_rotation_read_without_it():
+    data = _record().to_json()
+    assert data.pop("relative_rotation_deg") is None
+    assert PairRecord.from_json(data).relative_rotation_deg is None
+    turned = PairRecord.from_json({**_record().to_json(), "relative_rotation_deg": 135.5})
+    assert turned.relative_rotation_deg == 135.5 and turned.to_json()["relative_rotation_deg"] == 135.5
+
+
 def test_a_bad_field_is_named():
     data = _record().to_json()
     del data["visib_fract"]

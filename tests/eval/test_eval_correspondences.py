@@ -99,6 +99,40 @@ def test_a_pairs_declared_matches_are_scored_and_summarised(planted):
     assert "| planted | coarse | 2 | 2.0 | 50.0 |" in text and "| planted | sync | 2 | 6.0 | 100.0 |" in text
 
 
+@pytest.mark.parametrize("angle_deg, label", [(0.0, "0-30"), (29.9, "0-30"), (30.0, "30-60"), (89.9, "60-90"),
+                                              (90.0, "90-180"), (180.0, "90-180")])
+def test_rotation_bins(angle_deg, label):
+    from binsim.runner.summaries import rotation_bin
+
+    assert rotation_bin(angle_deg) == label
+
+
+def test_precision_is_summarised_per_relative_rotation():
+    from binsim.eval.correspondences import StagePrecision
+    from binsim.eval.target_errors import PoseErrors
+    from binsim.records import PairRecord
+    from binsim.report.summary_table import markdown_summary
+    from binsim.runner.summaries import method_summaries
+
+    def record(turn_deg, precision, gt_id, matches=True):
+        return PairRecord(method="m", scene_id=0, im_id=0, obj_id=1, anchor=0, gt_id=gt_id, difficulty="hard",
+                          overlap=0.1, inst_count=4, im_width_px=64, diameter_m=0.02, symmetric=False,
+                          visib_fract=1.0, errors=PoseErrors.missing(),
+                          correspondences={"coarse": StagePrecision(10, precision, 0.1)} if matches else {},
+                          covisibility=0.5 if matches else None, relative_rotation_deg=turn_deg)
+
+    records = [record(10.0, 0.4, 1), record(20.0, 0.2, 2), record(120.0, 0.0, 3), record(None, 1.0, 4),
+               record(45.0, 1.0, 5, matches=False)]
+    back = [PairRecord.from_json(r.to_json()) for r in records]
+    assert [r.relative_rotation_deg for r in back] == [10.0, 20.0, 120.0, None, 45.0]
+    by_rotation = method_summaries(back)["m"]["correspondences_by_rotation"]
+    assert list(by_rotation) == ["0-30", "90-180"]  # no turn recorded: left out; no matches: no figures
+    low, high = by_rotation["0-30"]["stages"][0], by_rotation["90-180"]["stages"][0]
+    assert (low["pairs"], high["pairs"]) == (2, 1)
+    assert low["precision"] == pytest.approx(0.3) and high["precision"] == 0.0
+    assert "| m | 0-30 | coarse | 2 | 10.0 | 30.0 | 10.0 | 50.0 |" in markdown_summary(method_summaries(back), title="t")
+
+
 def test_right_targets_equal_the_brute_force_minimum_over_symmetries():
     rng = np.random.default_rng(1)
     syms = np.stack([np.eye(4)] + [_pose([0, 0, a], rng.normal(0, 0.01, 3)) for a in np.linspace(0.3, 6.0, 20)])

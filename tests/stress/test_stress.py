@@ -38,7 +38,7 @@ def test_every_output_file_is_written(tiny_run):
     names = {p.name for p in pngs}
     assert {"ar_vs_instances.png", "gain_vs_instances.png", "ar_by_difficulty.png", "ar_vs_visible_fraction.png",
             "ar_vs_camera_elevation_deg.png", "runtime_vs_instances.png", "precision_vs_instances.png",
-            "correspondences.png", "pose_0.png"} <= names
+            "precision_vs_rotation.png", "correspondences.png", "pose_0.png"} <= names
     assert (tiny_run / "report.html").read_text().count("data:image/png;base64,") == len(pngs)
 
 
@@ -54,6 +54,18 @@ def test_correspondence_precision_per_stage_is_pooled_per_instance_count(tiny_ru
         assert figures["pairs"] == 4 and 0.0 <= figures["chance"] <= 1.0 and 0.0 <= figures["precision"] <= 1.0
     assert 0.0 < by_count["prose"]["3"]["covisibility"] <= 1.0
     assert "Correspondence precision per stage" in (tiny_run / "results.md").read_text()
+
+
+def test_correspondence_precision_is_pooled_per_relative_rotation(tiny_run):
+    results = json.loads((tiny_run / "results.json").read_text())
+    by_rotation = results["pooled"]["summaries"]["prose"]["correspondences_by_rotation"]
+    assert by_rotation and set(by_rotation) <= {"0-30", "30-60", "60-90", "90-180"}
+    pairs = [next(f["pairs"] for f in summary["stages"] if f["stage"] == "coarse") for summary in by_rotation.values()]
+    coarse_pairs = {count: next(f["pairs"] for f in summary["stages"] if f["stage"] == "coarse")
+                    for count, summary in results["pooled"]["precision_by_inst_count"]["prose"].items()}
+    assert sum(pairs) == sum(coarse_pairs.values())  # every pair with matches lands in one bin
+    assert "per relative rotation" in (tiny_run / "results.md").read_text()
+    assert "vs relative rotation" in (tiny_run / "report.html").read_text()
 
 
 def test_plots_are_non_empty_images(tiny_run):
