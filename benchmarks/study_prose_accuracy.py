@@ -194,6 +194,9 @@ VARIANTS.update({
     "+view-coarse": paper_plus(verification="view", verification_refine_iterations=20,
                                verification_photometric_weight=0.5, verification_photometric_gate=0.6,
                                verification_flips=8),
+    # the XFeat backend (needs --xfeat-model) against the ViT without the crop rotation search XFeat cannot use
+    "current-rot1-coarse": {"sync": False, "appearance_rotations": 1},
+    "current-xfeat-coarse": {"sync": False, "appearance_descriptor": "xfeat", "appearance_rotations": 1},
 })
 
 STAGES = ("appearance", "geometry", "coarse", "sync", "reg_input", "inliers")
@@ -239,12 +242,20 @@ def turned_model(model: DatasetModel, turns: int) -> DatasetModel:
     return dataclasses.replace(model, symmetries=group)
 
 
-def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool, turns: dict[int, int]):
+def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool, turns: dict[int, int],
+                 xfeat_model: str | None = None):
     """Per-pair rows, TargetErrors, seconds per image and turned-symmetry TargetErrors of every variant on one dataset.
 
-    Features are computed once per image for all variants that share their feature settings.
+    Features are computed once per image for all variants that share their feature settings; the
+    variants with ``appearance_descriptor = "xfeat"`` get ``xfeat_model``.
     """
-    configs = {name: ProseConfig(**VARIANTS[name]) for name in names}
+    def config(name):
+        overrides = VARIANTS[name]
+        if overrides.get("appearance_descriptor") == "xfeat":
+            overrides = {**overrides, "xfeat_model": xfeat_model}
+        return ProseConfig(**overrides)
+
+    configs = {name: config(name) for name in names}
     extractors = {}
     for name, config in configs.items():
         key = repr(sorted(config.feature_settings().items()))
@@ -385,6 +396,7 @@ def main(argv=None):
     parser.add_argument("--vsd", action="store_true", help="score VSD too (AR = BOP19 AR; default: (MSSD+MSPD)/2)")
     parser.add_argument("--turns", nargs="+", type=obj_turns, default=[], metavar="OBJ:N",
                         help="also score object OBJ as if its N turns about the model z axis were symmetries")
+    parser.add_argument("--xfeat-model", help="ONNX model of the xfeat variants (benchmarks/export_xfeat_onnx.py)")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args(argv)
     print(describe_machine(("numpy", "onnxruntime", "open3d-cpu")))
@@ -398,7 +410,8 @@ def main(argv=None):
                  "|---|---|---|---|---|---|---|"]
     for dataset in args.datasets:
         scenes = args.scenes if args.scenes is not None else scene_ids(dataset, "test")
-        per_variant = run_variants(dataset, args.variant, scenes, args.max_pairs_per_image, args.vsd, dict(args.turns))
+        per_variant = run_variants(dataset, args.variant, scenes, args.max_pairs_per_image, args.vsd, dict(args.turns),
+                                   args.xfeat_model)
         for name, (rows, targets, seconds, turned) in per_variant.items():
             row = summary_row(rows, targets, seconds, args.vsd, turned)
             results[f"{dataset.name}/{name}"] = {"summary": row, "pairs": rows}

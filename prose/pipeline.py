@@ -25,6 +25,7 @@ from .features.keypoint import SIFT_SIZE_FRACTION, sift_descriptors, to_gray
 from .features.geometry import FpfhParams, OnnxPointDescriptor, fpfh, object_size
 from .features.rectify import face_on_view
 from .features.vit_model import default_vit
+from .features.xfeat import XFeatDescriptor
 from .lift import InstanceCloud, lift_instance
 from .matching import (
     block_offsets,
@@ -500,6 +501,7 @@ class ProseEstimator:
         self.config = config
         self._vit: ViTExtractor | None = None
         self._point_model: OnnxPointDescriptor | None = None
+        self._xfeat: XFeatDescriptor | None = None
 
     def appearance_model(self) -> ViTExtractor:
         """The ViT extractor (opened on first use; the default model is cut and cached then)."""
@@ -513,6 +515,12 @@ class ProseEstimator:
                 path, crop_size=c.crop_size, padding=c.crop_padding, batch_size=c.vit_batch_size, providers=c.providers
             )
         return self._vit
+
+    def xfeat_model(self) -> XFeatDescriptor:
+        """The dense local-feature model of ``appearance_descriptor = "xfeat"`` (opened on first use)."""
+        if self._xfeat is None:
+            self._xfeat = XFeatDescriptor(self.config.xfeat_model, providers=self.config.providers)
+        return self._xfeat
 
     def point_model(self) -> OnnxPointDescriptor:
         """The ONNX point-descriptor plug-in (opened on first use)."""
@@ -687,6 +695,8 @@ class ProseEstimator:
         """
         c = self.config
         ids = sorted(clouds)
+        if c.appearance_descriptor == "xfeat":
+            return self.xfeat_model().describe(obs.image, {i: pixels[i] for i in ids}), dict.fromkeys(ids, 0.0)
         angles_rad = tuple(2.0 * np.pi * r / c.appearance_rotations for r in range(c.appearance_rotations))
         vit = self.appearance_model()
         views = self._face_on_views(obs, clouds) if c.crop_rectification != "none" else dict.fromkeys(ids)
