@@ -252,6 +252,8 @@ def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool, turns:
     def config(name):
         overrides = VARIANTS[name]
         if overrides.get("appearance_descriptor") == "xfeat":
+            if xfeat_model is None:
+                raise SystemExit(f"variant {name} needs --xfeat-model PATH (benchmarks/export_xfeat_onnx.py writes one)")
             overrides = {**overrides, "xfeat_model": xfeat_model}
         return ProseConfig(**overrides)
 

@@ -685,7 +685,8 @@ class ProseEstimator:
     def _appearance(
         self, obs: Observation, clouds: Mapping[int, InstanceCloud], anchor: int, pixels: Mapping[int, np.ndarray]
     ) -> tuple[dict[int, np.ndarray], dict[int, float]]:
-        """ViT features at the sampled pixels, each non-anchor crop at its best-matching rotation (and view).
+        """Appearance features at the sampled pixels: ViT tokens, each non-anchor crop at its best-matching
+        rotation (and view), or with ``appearance_descriptor = "xfeat"`` the dense descriptors of the whole image.
 
         Returns
         -------

@@ -147,23 +147,26 @@ def best_rotation(reference: np.ndarray, candidates: np.ndarray) -> int:
     return int(np.argmax(scores))
 
 
-def sample_grid(grid: np.ndarray, xy: np.ndarray) -> np.ndarray:
+def sample_grid(grid: np.ndarray, xy: np.ndarray, cell_px: int = PATCH) -> np.ndarray:
     """Bilinear sampling of a feature grid, clamped at the border.
 
     Parameters
     ----------
     grid : (h, w, C) float32
-        Token grid; token (i, j) has its centre at crop pixel (14 j + 6.5, 14 i + 6.5).
+        Feature grid; cell (i, j) covers pixels [cell_px j, cell_px (j + 1)) x [cell_px i, cell_px (i + 1)),
+        its centre at pixel (cell_px j + (cell_px - 1) / 2, cell_px i + (cell_px - 1) / 2).
     xy : (n, 2) float64
-        Crop pixel coordinates (x, y).
+        Pixel coordinates (x, y) (for the ViT: crop pixels).
+    cell_px : int, optional
+        Pixels per cell side (the ViT's patch, 14).
 
     Returns
     -------
     (n, C) float32
     """
     h, w = grid.shape[:2]
-    gx = np.clip((xy[:, 0] - (PATCH - 1) / 2.0) / PATCH, 0.0, w - 1.0)
-    gy = np.clip((xy[:, 1] - (PATCH - 1) / 2.0) / PATCH, 0.0, h - 1.0)
+    gx = np.clip((xy[:, 0] - (cell_px - 1) / 2.0) / cell_px, 0.0, w - 1.0)
+    gy = np.clip((xy[:, 1] - (cell_px - 1) / 2.0) / cell_px, 0.0, h - 1.0)
     x0 = np.minimum(np.floor(gx).astype(np.int64), max(w - 2, 0))
     y0 = np.minimum(np.floor(gy).astype(np.int64), max(h - 2, 0))
     x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
