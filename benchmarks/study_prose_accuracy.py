@@ -249,7 +249,7 @@ def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool, turns:
     Features are computed once per image for all variants that share their feature settings; the
     variants with ``appearance_descriptor = "xfeat"`` get ``xfeat_model``.
     """
-    def config(name):
+    def config_of(name):
         overrides = VARIANTS[name]
         if overrides.get("appearance_descriptor") == "xfeat":
             if xfeat_model is None:
@@ -257,7 +257,7 @@ def run_variants(dataset: Path, names, scenes, max_pairs: int, vsd: bool, turns:
             overrides = {**overrides, "xfeat_model": xfeat_model}
         return ProseConfig(**overrides)
 
-    configs = {name: config(name) for name in names}
+    configs = {name: config_of(name) for name in names}
     extractors = {}
     for name, config in configs.items():
         key = repr(sorted(config.feature_settings().items()))

@@ -323,6 +323,8 @@ def relative_poses(
     t0 = time.perf_counter()
     pi0_as_source = (config.verification == "view" and config.hypothesis_sources == "coarse" and config.sync
                      and not config.sync_keep_coarse)
+    # whether a pair without precomputed matches needs its Pi^0: as the input, joined to it, or as a source
+    pi0_needed = (config.sync_keep_coarse or pi0_as_source) if config.sync else config.match_candidates == 1
 
     def correspondences(i: int, j: int):
         """(registration input, Pi^0 or None, single-modality matches) from instance i to instance j.
@@ -335,8 +337,7 @@ def relative_poses(
             synced = (read_out(sync_result.block(instances.index(i), instances.index(j)), config.sync_readout,
                                threshold=config.sync_readout_threshold, fraction=config.sync_readout_fraction)
                       if config.sync else None)
-            needed = (config.sync_keep_coarse if config.sync else config.match_candidates == 1) or pi0_as_source
-            nearest = nearest_neighbours(features[i], features[j]) if needed else None
+            nearest = nearest_neighbours(features[i], features[j]) if pi0_needed else None
             single = {name: nearest_neighbours(f[i], f[j]) for name, f in (modality_features or {}).items()}
         if config.sync:
             corr = union(synced, nearest) if config.sync_keep_coarse else synced

@@ -56,3 +56,9 @@ PRENCH_DEPTH_TOL_DIAMETER_FRACTION = 0.01
 #: within this fraction of the object diameter of the anchor sample's true counterpart
 #: (:mod:`binsim.eval.correspondences`).
 CORRESPONDENCE_TOL_DIAMETER_FRACTION = 0.05
+
+#: Edges of the bins of a pair's relative rotation (the GT turn between anchor and target, degrees)
+#: in the correspondence-precision figures.
+ROTATION_EDGES_DEG = (0, 30, 60, 90, 180)
+#: Their ``"lo-hi"`` labels, in increasing order.
+ROTATION_BINS = tuple(f"{lo}-{hi}" for lo, hi in zip(ROTATION_EDGES_DEG[:-1], ROTATION_EDGES_DEG[1:]))

@@ -13,7 +13,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from binsim.eval.params import PRENCH_DIFFICULTIES
+from binsim.eval.params import PRENCH_DIFFICULTIES, ROTATION_BINS, ROTATION_EDGES_DEG
 from binsim.report.figures import pyplot, save_figure
 
 
@@ -130,10 +130,10 @@ def ar_vs_axis(results: Mapping, key: str, path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def _method_panel(ax, method: str, ylabel: str) -> None:
-    """Title, axis labels (x: the instance count), legend and grid of one per-method panel."""
+def _method_panel(ax, method: str, ylabel: str, xlabel: str = "instances") -> None:
+    """Title, axis labels, legend and grid of one per-method panel."""
     ax.set_title(method, fontsize=9)
-    ax.set_xlabel("instances")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
@@ -166,13 +166,13 @@ def precision_vs_instances(results: Mapping, path: Path) -> Path:
 
 def precision_vs_rotation(results: Mapping, path: Path) -> Path:
     """Correspondence precision per stage vs the pair's relative rotation (bins of
-    :data:`binsim.runner.summaries.ROTATION_EDGES_DEG`, at their centres), as
-    :func:`precision_vs_instances`."""
+    :data:`binsim.eval.params.ROTATION_EDGES_DEG`, at their centres), as :func:`precision_vs_instances`."""
+    centres = {label: (lo + hi) / 2 for label, lo, hi in zip(ROTATION_BINS, ROTATION_EDGES_DEG[:-1], ROTATION_EDGES_DEG[1:])}
     by_method = {}
     for method, summary in results["pooled"]["summaries"].items():
         bins = summary.get("correspondences_by_rotation", {})
         if bins:
-            by_method[method] = {np.mean([float(e) for e in label.split("-")]): bins[label] for label in bins}
+            by_method[method] = {centres[label]: bins[label] for label in bins}
     ticks = sorted({x for bins in by_method.values() for x in bins})
     return _precision_panels(by_method, "relative rotation (deg, bin centres)", ticks, path)
 
@@ -194,8 +194,7 @@ def _precision_panels(by_method: Mapping[str, Mapping[float, Mapping]], xlabel: 
             ax.plot(x, value("chance"), "--", marker="x", color=colour, linewidth=0.8)
         ceiling = [100 * by_x[v]["covisibility"] if by_x[v]["covisibility"] is not None else np.nan for v in x]
         ax.plot(x, ceiling, ":", marker="s", color="0.3", label="co-visibility ceiling")
-        _method_panel(ax, method, "right matches (%); chance dashed")
-        ax.set_xlabel(xlabel)
+        _method_panel(ax, method, "right matches (%); chance dashed", xlabel)
         if ticks is not None:
             ax.set_xticks(ticks)
     return save_figure(fig, path)

@@ -84,13 +84,14 @@ def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], opt
                 anchor=anchor_index, gt_poses=obs.poses[gt_ids],
             )
             model = models[entry["obj_id"]]
+            turns_deg = {pair["gt_id"]: re_sym(obs.poses[entry["anchor"]], obs.poses[pair["gt_id"]],
+                                               model.eval_model.symmetries) for pair in entry["pairs"]}
             for name, method in methods.items():
                 start = time.perf_counter()
                 output = run_method(method, problem, name=name, n_instances=len(gt_ids), anchor=anchor_index)
                 elapsed = time.perf_counter() - start
                 for pair in entry["pairs"]:
                     j = gt_ids.index(pair["gt_id"])
-                    turn_deg = re_sym(obs.poses[entry["anchor"]], obs.poses[pair["gt_id"]], model.eval_model.symmetries)
                     pose = output.poses.get(j)
                     precision, ceiling = pair_correspondences(output, j, anchor_index, obs.poses[entry["anchor"]],
                                                               obs.poses[pair["gt_id"]], model)
@@ -104,7 +105,7 @@ def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], opt
                         pose_abs=None if pose is None else pose @ obs.poses[entry["anchor"]],
                         confidence=output.confidence.get(j), failed=output.failed.get(j),
                         time_s=elapsed, timings_s=dict(output.timings_s),
-                        correspondences=precision, covisibility=ceiling, relative_rotation_deg=turn_deg,
+                        correspondences=precision, covisibility=ceiling, relative_rotation_deg=turns_deg[pair["gt_id"]],
                     ))
     return records
 

@@ -7,21 +7,18 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from binsim.eval.params import ROTATION_BINS, ROTATION_EDGES_DEG
 from binsim.eval.scoring import instance_count_bin, summarize, summarize_by
 from binsim.records import PairRecord
 
 #: Lower edges of the instance-count bins used in every table (2-2, 3-4, 5-7, ..., 45+).
 INSTANCE_COUNT_EDGES = (2, 3, 5, 8, 12, 20, 30, 45)
 
-#: Edges of the bins of a pair's relative rotation (the GT turn between anchor and target, degrees).
-ROTATION_EDGES_DEG = (0, 30, 60, 90, 180)
-
 
 def rotation_bin(angle_deg: float) -> str:
-    """The ``"lo-hi"`` label of the :data:`ROTATION_EDGES_DEG` bin holding ``angle_deg`` (180 in the last)."""
+    """The :data:`ROTATION_BINS` label of the bin holding ``angle_deg`` (180 in the last)."""
     k = int(np.searchsorted(ROTATION_EDGES_DEG, angle_deg, side="right")) - 1
-    k = min(max(k, 0), len(ROTATION_EDGES_DEG) - 2)
-    return f"{ROTATION_EDGES_DEG[k]}-{ROTATION_EDGES_DEG[k + 1]}"
+    return ROTATION_BINS[min(max(k, 0), len(ROTATION_BINS) - 1)]
 
 
 def correspondence_summary(records: Sequence[PairRecord]) -> dict[str, Any]:
@@ -60,7 +57,7 @@ def correspondences_by_rotation(records: Sequence[PairRecord]) -> dict[str, dict
     for record in records:
         if record.correspondences and record.relative_rotation_deg is not None:
             groups[rotation_bin(record.relative_rotation_deg)].append(record)
-    return {label: correspondence_summary(groups[label]) for label in sorted(groups, key=lambda b: float(b.split("-")[0]))}
+    return {label: correspondence_summary(groups[label]) for label in ROTATION_BINS if label in groups}
 
 
 def method_summaries(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:

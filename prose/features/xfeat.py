@@ -75,8 +75,8 @@ class XFeatDescriptor:
             pixels = pixels[..., None]
         if pixels.ndim != 3 or pixels.shape[2] not in (1, 3):
             raise ValueError(f"image must have shape (H, W), (H, W, 1) or (H, W, 3); got {np.shape(image)}")
-        pixels = np.repeat(pixels.mean(axis=2, keepdims=True), self._channels, axis=2) \
-            if pixels.shape[2] != self._channels else pixels
+        if pixels.shape[2] != self._channels:  # to gray, repeated over the model's channels
+            pixels = np.repeat(pixels.mean(axis=2, keepdims=True), self._channels, axis=2)
         h, w = pixels.shape[:2]
         padded = np.pad(pixels, ((0, -h % PAD_MULTIPLE), (0, -w % PAD_MULTIPLE), (0, 0)), mode="edge")
         batch = np.ascontiguousarray(padded.transpose(2, 0, 1)[None])
