@@ -71,7 +71,7 @@ def quick_scene():
     scenario = load_scenario(ROOT / "scenarios" / "quick.yaml")
     assets = dataset_assets(scenario)
     obj_ids, targets = compose_scene(
-        scenario, rng=np.random.default_rng(seeding.scene_stream(scenario.seed, 0, seeding.COMPOSITION))
+        scenario, rng=np.random.default_rng(seeding.scene_stream(scenario.seed, 0, seeding.COMPOSITION)), scene_index=0
     )
     container = container_of(scenario)
     state, _ = settle_pile(

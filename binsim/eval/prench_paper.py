@@ -51,3 +51,24 @@ def paper_stats(name: str) -> dict[str, Any]:
         **dict.fromkeys(_DISTRIBUTIONS),
         "source": CITATION,
     }
+
+
+#: Where the AR figures come from.
+AR_CITATION = ("PROSE, Tab. 'Quantitative results on PRENCH' (row 3), the supplementary table of the "
+               "synchronisation's effect (before / after) and Sec. 'Extended ablation studies' (per difficulty)")
+
+#: name -> {binsim method: BOP AR in % on the real dataset}. ``prose-coarse`` is the paper's
+#: "before" (no synchronisation), ``prose`` its "after" (the method).
+PAPER_AR = MappingProxyType({
+    "IC-BIN": MappingProxyType({"prose": 38.0, "prose-coarse": 37.6}),
+    "IC-MI": MappingProxyType({"prose": 70.3, "prose-coarse": 71.2}),
+    "XYZ-IBD": MappingProxyType({"prose": 55.8, "prose-coarse": 53.2}),
+})
+
+#: name -> {difficulty: BOP AR in % of PROSE}, only where the paper's text gives the number
+#: (its per-difficulty figure is not in the source).
+PAPER_AR_BY_DIFFICULTY = MappingProxyType({
+    "IC-BIN": MappingProxyType({}),
+    "IC-MI": MappingProxyType({"hard": 37.8}),
+    "XYZ-IBD": MappingProxyType({"easy": 72.9, "medium": 48.8}),
+})

@@ -31,7 +31,7 @@ MASK_BYTES_PER_PX = 1
 def scene_memory_bytes(scenario: Scenario) -> int:
     """Estimated peak memory of generating one scene of ``scenario``, bytes (module docstring)."""
     width, height = scenario.camera.resolution
-    instances = scenario.instances[1] * scenario.targets_per_scene[1] + scenario.placement.distractors[1]
+    instances = scenario.max_instances_per_target * scenario.targets_per_scene[1] + scenario.placement.distractors[1]
     held_scenes = 1 if scenario.prench.mix is None else 2
     per_px = WORKING_BYTES_PER_PX + held_scenes * scenario.images_per_scene * (
         HELD_BYTES_PER_PX + MASK_BYTES_PER_PX * instances)

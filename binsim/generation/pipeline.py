@@ -74,18 +74,32 @@ def dataset_assets(scenario: Scenario, *, cache_dir: Path | None | object = None
     return assets
 
 
-def compose_scene(scenario: Scenario, *, rng: np.random.Generator) -> tuple[list[int], list[bool]]:
-    """Which instances a scene holds: (obj_id per instance, target flag per instance)."""
+def balanced_target(seed: int, scene_index: int, n_objects: int) -> int:
+    """The target obj_id (1-based) of scene ``scene_index`` when objects are drawn ``balanced``.
+
+    Scenes ``b * n_objects`` to ``(b + 1) * n_objects - 1`` take every object once, in the
+    order of a permutation drawn from block ``b``'s own stream, so a scene's object depends
+    only on (seed, scene index).
+    """
+    block, position = divmod(scene_index, n_objects)
+    order = np.random.default_rng(seeding.object_order_stream(seed, block)).permutation(n_objects)
+    return int(order[position]) + 1
+
+
+def compose_scene(scenario: Scenario, *, rng: np.random.Generator, scene_index: int) -> tuple[list[int], list[bool]]:
+    """Which instances scene ``scene_index`` holds: (obj_id per instance, target flag per instance).
+
+    ``rng`` draws the targets (``object_draw: random``), their counts and the distractors.
+    """
     n_objects = len(scenario.objects)
-    n_targets = int(rng.integers(scenario.targets_per_scene[0], scenario.targets_per_scene[1] + 1))
-    target_ids = sorted(int(i) + 1 for i in rng.choice(n_objects, size=n_targets, replace=False))
+    if scenario.object_draw == "balanced":
+        target_ids = [balanced_target(scenario.seed, scene_index, n_objects)]
+    else:
+        n_targets = int(rng.integers(scenario.targets_per_scene[0], scenario.targets_per_scene[1] + 1))
+        target_ids = sorted(int(i) + 1 for i in rng.choice(n_objects, size=n_targets, replace=False))
     obj_ids, targets = [], []
-    distribution = scenario.instance_distribution
     for obj_id in target_ids:
-        if distribution is None:
-            count = int(rng.integers(scenario.instances[0], scenario.instances[1] + 1))
-        else:
-            count = int(rng.choice([v for v, _ in distribution], p=[w for _, w in distribution]))
+        count = scenario.counts_of(obj_id).draw(rng)
         obj_ids += [obj_id] * count
         targets += [True] * count
     families = scenario.placement.distractor_families
@@ -130,7 +144,8 @@ def settle_scene(
     reseeds, start = [], time.perf_counter()
     for replacement in range(RESEEDS + 1):
         stream = partial(seeding.scene_stream, scenario.seed, scene_index, replacement=replacement)
-        obj_ids, targets = compose_scene(scenario, rng=np.random.default_rng(stream(seeding.COMPOSITION)))
+        obj_ids, targets = compose_scene(scenario, rng=np.random.default_rng(stream(seeding.COMPOSITION)),
+                                       scene_index=scene_index)
         try:
             state, _ = settle_pile(assets, obj_ids, targets, container_of(scenario), config=scenario.physics,
                                    seed_sequence=stream(seeding.PHYSICS, candidate=candidate),

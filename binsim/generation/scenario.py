@@ -16,7 +16,8 @@ Example (``scenarios/quick.yaml``)::
     sensor: ideal                  # or {name: xyz_alm, overrides: {sigma_d_px: 0.4}}
 
 Instance counts: ``instances: [min, max]`` (uniform) or a distribution
-``instances: {values: [3, 10, 30], weights: [0.2, 0.5, 0.3]}``. PRENCH metadata:
+``instances: {values: [3, 10, 30], weights: [0.2, 0.5, 0.3]}``; an object entry may carry its
+own ``instances`` (either form), which replaces the scenario's for that object. PRENCH metadata:
 ``prench: {overlap: symmetric}`` (or ``plain``; ``binsim.eval.prench``) and optionally a
 difficulty mix to aim at, ``prench: {mix: {easy: 0.40, medium: 0.44, hard: 0.16},
 candidates: 4}`` (``binsim.generation.prench_mix``: each written scene is chosen among
@@ -42,14 +43,15 @@ from assets_procedural.params import resolve_params
 from binsim.eval.params import PRENCH_DIFFICULTIES
 from binsim.generation.lighting import LIGHTING_KEYS, LightingConfig, read_lighting
 from binsim.generation.scenario_sections import (
-    MIX_SUM_TOLERANCE, CameraConfig, ObjectConfig, PhysicsConfig, PlacementConfig, PrenchConfig,
+    MAX_INSTANCES_PER_TARGET, MIX_SUM_TOLERANCE, CameraConfig, InstanceCounts, ObjectConfig, PhysicsConfig,
+    PlacementConfig, PrenchConfig,
 )
-from binsim.io.config_reader import ConfigError, KeyReader, field_default, read_settings, setting, span
+from binsim.io.config_reader import ConfigError, KeyReader, field_default, one_of, read_settings, setting, span
 from binsim.io.messages import shorten
 from binsim.generation.sensors import SensorChoice, SensorParameterError, UnknownSensorError, get_sensor
 from binsim.io.yaml_io import read_yaml
 
-__all__ = ["CameraConfig", "ConfigError", "KeyReader", "LightingConfig", "ObjectConfig", "PhysicsConfig",
+__all__ = ["CameraConfig", "ConfigError", "InstanceCounts", "KeyReader", "LightingConfig", "ObjectConfig", "PhysicsConfig",
            "PlacementConfig", "PrenchConfig", "Scenario", "load_scenario", "scenario_from_dict"]
 
 
@@ -66,9 +68,17 @@ class Scenario:
         The dataset's objects; obj_id = position + 1.
     targets_per_scene : (int, int)
         Range of how many different objects appear as multi-instance targets in one scene.
+    object_draw : {"random", "balanced"}
+        How a scene's target objects are chosen: ``random``, uniformly and independently per
+        scene; ``balanced`` (one target per scene), every block of as many scenes as there are
+        objects takes each object once, in a seeded order (:func:`balanced_target`), as real
+        datasets record the same number of scenes per object. Over a few dozen scenes,
+        ``random`` draws some objects several times and others never, and the objects differ
+        in difficulty.
     instances : (int, int)
         Range of the instance count of each target object in a scene (with
-        ``instance_distribution``: its smallest and largest value).
+        ``instance_distribution``: its smallest and largest value); an object's own
+        ``ObjectConfig.instances`` replaces it (:meth:`counts_of`).
     instance_distribution : tuple of (int, float) or None
         (count, probability) pairs the instance count is drawn from; None: uniform over
         ``instances``.
@@ -87,7 +97,8 @@ class Scenario:
     seed: int = setting(0, low=0, high=2**63 - 1, integer=True, required_in_code=True)
     objects: tuple[ObjectConfig, ...]
     targets_per_scene: tuple[int, int] = (1, 1)
-    instances: tuple[int, int] = span((5, 10), low=1, high=200, integer=True)
+    object_draw: str = one_of("random", ("random", "balanced"))
+    instances: tuple[int, int] = span((5, 10), low=1, high=MAX_INSTANCES_PER_TARGET, integer=True)
     instance_distribution: tuple[tuple[int, float], ...] | None = None
     label_richness: float | None = setting(None, low=0.0, high=1.0)
     images_per_scene: int = setting(1, low=1, high=1000, integer=True)
@@ -103,15 +114,28 @@ class Scenario:
         """Plain-data form (what ``binsim_manifest.json`` records); round-trips through ``from_dict``."""
         data = asdict(self)
         data.pop("source")
-        data["objects"] = [{"family": o.family, "params": dict(o.params)} for o in self.objects]
+        data["objects"] = [{"family": o.family, "params": dict(o.params),
+                            **({} if o.instances is None else {"instances": o.instances.to_data()})}
+                           for o in self.objects]
         for key in _RELEASE_KEYS:  # at their defaults, left out: older scenarios keep their fingerprints
             if data["placement"][key] == field_default(PlacementConfig, key):
                 del data["placement"][key]
+        if self.object_draw == field_default(Scenario, "object_draw"):
+            del data["object_draw"]
         data["prench"] = self.prench.to_dict()
-        distribution = data.pop("instance_distribution")
-        if distribution is not None:
-            data["instances"] = {"values": [v for v, _ in distribution], "weights": [w for _, w in distribution]}
+        if data.pop("instance_distribution") is not None:
+            data["instances"] = InstanceCounts(self.instances, self.instance_distribution).to_data()
         return json.loads(json.dumps(data))
+
+    def counts_of(self, obj_id: int) -> InstanceCounts:
+        """The instance counts of target object ``obj_id`` (1-based): its own, else the scenario's."""
+        own = self.objects[obj_id - 1].instances
+        return own if own is not None else InstanceCounts(self.instances, self.instance_distribution)
+
+    @property
+    def max_instances_per_target(self) -> int:
+        """The largest count any target object can be drawn with."""
+        return max(self.counts_of(i + 1).span[1] for i in range(len(self.objects)))
 
     def fingerprint(self) -> str:
         """Hash of everything that determines the generated files (not the source path)."""
@@ -132,7 +156,7 @@ _RELEASE_KEYS = ("release", "drop_zone_fraction", "table_pose", "yaw_spread_deg"
 def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Scenario:
     """Validate a plain mapping (parsed YAML) into a :class:`Scenario`."""
     top = KeyReader(data, source, "", _TOP_KEYS)
-    distribution = _instance_distribution(top)
+    distribution = _instance_distribution(top, "instances")
     if distribution is not None:  # the range setting reads the distribution's span
         counts = [v for v, _ in distribution]
         top = KeyReader({**data, "instances": [min(counts), max(counts)]}, source, "", _TOP_KEYS)
@@ -143,12 +167,15 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
     targets = top.range("targets_per_scene", list(field_default(Scenario, "targets_per_scene")), low=1,
                         high=len(objects), integer=True)
     sensor = _sensor(top)
+    settings = read_settings(top, Scenario)
+    if settings["object_draw"] == "balanced" and targets != (1, 1):
+        raise top.error("object_draw", f"= balanced needs targets_per_scene: 1; got {list(targets)}")
     return Scenario(
         name=name,
         objects=objects,
         targets_per_scene=targets,
         instance_distribution=distribution,
-        **read_settings(top, Scenario),
+        **settings,
         placement=_placement(top, objects),
         camera=_camera(top, sensor),
         lighting=read_lighting(top.child("lighting", LIGHTING_KEYS)),
@@ -159,15 +186,15 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
     )
 
 
-def _instance_distribution(top: KeyReader) -> tuple[tuple[int, float], ...] | None:
-    """``instances: {values: [...], weights: [...]}`` as (count, probability) pairs; None for a range."""
-    if not isinstance(top.raw("instances"), Mapping):
+def _instance_distribution(reader: KeyReader, name: str) -> tuple[tuple[int, float], ...] | None:
+    """``NAME: {values: [...], weights: [...]}`` as (count, probability) pairs; None for a range."""
+    if not isinstance(reader.raw(name), Mapping):
         return None
-    r = top.child("instances", ("values", "weights"))
-    values, weights = r.raw("values"), r.raw("weights")
+    r = reader.child(name, ("values", "weights"))
+    values, weights, high = r.raw("values"), r.raw("weights"), MAX_INSTANCES_PER_TARGET
     if (not isinstance(values, list) or not values or len(set(map(str, values))) != len(values)
-            or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 200 for v in values)):
-        raise r.error("values", f"must be a non-empty list of distinct integers in [1, 200]; got {shorten(values)}")
+            or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= high for v in values)):
+        raise r.error("values", f"must be a non-empty list of distinct integers in [1, {high}]; got {shorten(values)}")
     if (not isinstance(weights, list) or len(weights) != len(values)
             or not all(isinstance(w, (int, float)) and not isinstance(w, bool) and 0 <= w < float("inf")
                        for w in weights) or not sum(weights) > 0):
@@ -201,7 +228,7 @@ def _objects(top: KeyReader) -> tuple[ObjectConfig, ...]:
         raise top.error("objects", f"must be a non-empty list of {{family, params}} mappings; got {shorten(raw)}")
     out = []
     for i, item in enumerate(raw):
-        reader = KeyReader(item, top.source, f"objects[{i}]", ("family", "params"))
+        reader = KeyReader(item, top.source, f"objects[{i}]", ("family", "params", "instances"))
         family = reader.raw("family")
         if family not in ap.FAMILIES:
             raise reader.error("family", f"= {shorten(family)} is not a known family; allowed: {list(ap.FAMILIES)}")
@@ -210,8 +237,19 @@ def _objects(top: KeyReader) -> tuple[ObjectConfig, ...]:
             resolve_params(family, ap.recipe(family).params, params, None)
         except ap.ParamError as err:
             raise reader.error("params", f"is invalid: {err}") from None
-        out.append(ObjectConfig(family=family, params=dict(sorted(params.items()))))
+        out.append(ObjectConfig(family=family, params=dict(sorted(params.items())), instances=_object_counts(reader)))
     return tuple(out)
+
+
+def _object_counts(reader: KeyReader) -> InstanceCounts | None:
+    """An object entry's own ``instances`` (a count, ``[min, max]`` or a distribution); None without one."""
+    if not reader.has("instances"):
+        return None
+    distribution = _instance_distribution(reader, "instances")
+    if distribution is not None:
+        counts = [v for v, _ in distribution]
+        return InstanceCounts((min(counts), max(counts)), distribution)
+    return InstanceCounts(reader.range("instances", None, low=1, high=MAX_INSTANCES_PER_TARGET, integer=True))
 
 
 def _placement(top: KeyReader, objects: tuple[ObjectConfig, ...]) -> PlacementConfig:

@@ -11,8 +11,49 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
+import numpy as np
+
 from binsim.eval.params import PRENCH_DIFFICULTIES, PRENCH_OVERLAP_DEFAULT, PRENCH_OVERLAPS
 from binsim.io.config_reader import one_of, setting, span
+
+
+#: Most instances of one target object a scene may hold.
+MAX_INSTANCES_PER_TARGET = 200
+
+
+@dataclass(frozen=True)
+class InstanceCounts:
+    """How many copies of one target object a scene holds.
+
+    Attributes
+    ----------
+    span : (int, int)
+        Smallest and largest count; the count is uniform over it when ``distribution`` is None.
+    distribution : tuple of (int, float) or None
+        (count, probability) pairs the count is drawn from (probabilities sum to 1).
+    """
+
+    span: tuple[int, int]
+    distribution: tuple[tuple[int, float], ...] | None = None
+
+    def draw(self, rng: np.random.Generator) -> int:
+        """One count, from ``rng`` (one ``integers`` draw for a span, one ``choice`` for a distribution)."""
+        if self.distribution is None:
+            return int(rng.integers(self.span[0], self.span[1] + 1))
+        return int(rng.choice([v for v, _ in self.distribution], p=[w for _, w in self.distribution]))
+
+    @property
+    def mean(self) -> float:
+        """Expected count."""
+        if self.distribution is None:
+            return (self.span[0] + self.span[1]) / 2
+        return float(sum(v * w for v, w in self.distribution))
+
+    def to_data(self) -> list[int] | dict[str, list]:
+        """The YAML form: ``[min, max]`` or ``{values: [...], weights: [...]}``."""
+        if self.distribution is None:
+            return list(self.span)
+        return {"values": [v for v, _ in self.distribution], "weights": [w for _, w in self.distribution]}
 
 
 @dataclass(frozen=True)
@@ -25,10 +66,14 @@ class ObjectConfig:
         Recipe name (``binsim assets list``).
     params : mapping name -> value
         Fixed parameters (SI units); the rest are drawn once per dataset from the scenario seed.
+    instances : InstanceCounts or None
+        This object's instance counts when it is a target; None: the scenario's ``instances``.
+        (Bulky parts fill a tote with fewer copies than small ones.)
     """
 
     family: str
     params: Mapping[str, float] = field(default_factory=dict)
+    instances: InstanceCounts | None = None
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-_OBJECTS, _SCENES = 1, 2
+_OBJECTS, _SCENES, _OBJECT_ORDER = 1, 2, 3
 #: Sub-streams of a scene.
 COMPOSITION, PHYSICS, VIEWS, SENSOR = 0, 1, 2, 3
 
@@ -16,6 +16,11 @@ COMPOSITION, PHYSICS, VIEWS, SENSOR = 0, 1, 2, 3
 def object_stream(seed: int, obj_index: int) -> np.random.SeedSequence:
     """Stream that fixes the parameters and appearance of object ``obj_index`` (0-based)."""
     return np.random.SeedSequence([seed, _OBJECTS, obj_index])
+
+
+def object_order_stream(seed: int, block: int) -> np.random.SeedSequence:
+    """Stream of the order in which block ``block`` of scenes (one scene per object) takes the objects."""
+    return np.random.SeedSequence([seed, _OBJECT_ORDER, block])
 
 
 def scene_stream(

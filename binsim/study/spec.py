@@ -216,6 +216,14 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", folder: 
         raise SweepError(str(err)) from None
 
 
+def _check_instances_apply(scenario: Scenario, *, swept: bool, source: str) -> None:
+    """Refuse a sweep that sets ``instances`` on a base whose objects carry their own counts (it would not apply)."""
+    own = [f"objects[{i}] ({o.family})" for i, o in enumerate(scenario.objects) if o.instances is not None]
+    if swept and own:
+        raise SweepError(f"{source}: sets instances, but {scenario.source} gives {', '.join(own)} their own "
+                         f"instances, which replace the scenario's; remove those to sweep the count")
+
+
 def _sweep_from_dict(data: Mapping[str, Any], source: str, folder: Path) -> Sweep:
     top = KeyReader(data, source, "", _TOP)
     name = top.raw("name")
@@ -267,6 +275,7 @@ def _sweep_from_dict(data: Mapping[str, Any], source: str, folder: Path) -> Swee
         if isinstance(point_scenes, bool) or not isinstance(point_scenes, int) or point_scenes < 1:
             raise SweepError(f"{source}: axes: scenes values must be integers >= 1; got {shorten(point_scenes)}")
         scenario = scenario_from_dict(scenario_data, source=f"{source} point {index} ({where}) on {scenario_source}")
+        _check_instances_apply(scenario, swept=("instances",) in override_paths or "instances" in values, source=source)
         points.append(SweepPoint(index, settings, scenario, point_scenes))
     return Sweep(
         name=name,

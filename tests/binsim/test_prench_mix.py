@@ -12,9 +12,9 @@ import pytest
 from binsim.bop.prench_entries import annotate_image, overlap_kind
 from binsim.generation.dataset import generate_and_write_scene, generate_dataset, prepare_dataset
 from binsim.generation.limits import HELD_BYTES_PER_PX, MASK_BYTES_PER_PX, scene_memory_bytes
-from binsim.generation.pipeline import GenerateOptions, compose_scene
+from binsim.generation.pipeline import GenerateOptions, balanced_target, compose_scene
 from binsim.generation.prench_mix import choose_candidate, format_mix, mix_distance, mix_summary, pair_counts
-from binsim.generation.scenario import scenario_from_dict
+from binsim.generation.scenario import ConfigError, scenario_from_dict
 from binsim.runner.problems import checked_entries
 
 TARGET = {"easy": 0.2, "medium": 0.3, "hard": 0.5}
@@ -119,16 +119,51 @@ def test_an_instance_distribution_is_drawn_from_and_the_range_form_draws_as_befo
     assert scenario.instances == (3, 7) and scenario.instance_distribution == ((3, 0.25), (7, 0.75))
     assert scenario.to_dict()["instances"] == {"values": [3, 7], "weights": [0.25, 0.75]}
     assert scenario_from_dict(scenario.to_dict(), source="x.yaml") == scenario
-    counts = [len(compose_scene(scenario, rng=np.random.default_rng(i))[0]) for i in range(400)]
+    counts = [len(compose_scene(scenario, rng=np.random.default_rng(i), scene_index=i)[0]) for i in range(400)]
     assert set(counts) == {3, 7} and counts.count(7) / 400 == pytest.approx(0.75, abs=0.06)
-    assert counts == [len(compose_scene(scenario, rng=np.random.default_rng(i))[0]) for i in range(400)]
+    assert counts == [len(compose_scene(scenario, rng=np.random.default_rng(i), scene_index=i)[0]) for i in range(400)]
     plain = tiny_scenario(instances=[3, 6])
     assert "instance_distribution" not in plain.to_dict() and plain.to_dict()["instances"] == [3, 6]
     for seed in range(20):  # the [min, max] form makes exactly today's draws
         rng, expected = np.random.default_rng(seed), np.random.default_rng(seed)
         n_targets = int(expected.integers(1, 2))
         expected.choice(1, size=n_targets, replace=False)
-        assert len(compose_scene(plain, rng=rng)[0]) == int(expected.integers(3, 7))
+        assert len(compose_scene(plain, rng=rng, scene_index=seed)[0]) == int(expected.integers(3, 7))
+
+
+def test_an_object_with_its_own_instances_draws_them_and_the_others_draw_the_scenarios(tiny_scenario):
+    objects = [{"family": "hex_nut", "instances": {"values": [20, 30], "weights": [1, 1]}},
+               {"family": "spur_gear", "instances": [2, 3]}, {"family": "hex_bolt"}]
+    scenario = tiny_scenario(objects=objects, instances=[5, 6])
+    assert scenario.counts_of(1).distribution == ((20, 0.5), (30, 0.5)) and scenario.counts_of(2).span == (2, 3)
+    assert scenario.counts_of(3).span == (5, 6) and scenario.max_instances_per_target == 30
+    assert scenario_from_dict(scenario.to_dict(), source="x.yaml") == scenario
+    assert "instances" not in scenario.to_dict()["objects"][2]  # no own counts: the entry is as before
+    allowed = {1: {20, 30}, 2: {2, 3}, 3: {5, 6}}
+    for seed in range(30):
+        obj_ids, _ = compose_scene(scenario, rng=np.random.default_rng(seed), scene_index=seed)
+        assert len(set(obj_ids)) == 1 and len(obj_ids) in allowed[obj_ids[0]]
+
+
+def test_balanced_draws_take_every_object_once_per_block_and_random_draws_as_before(tiny_scenario):
+    families = ["hex_nut", "spur_gear", "hex_bolt", "l_bracket"]
+    scenario = tiny_scenario(objects=[{"family": f} for f in families], object_draw="balanced")
+    drawn = [compose_scene(scenario, rng=np.random.default_rng(i), scene_index=i)[0][0] for i in range(12)]
+    assert all(sorted(drawn[b:b + 4]) == [1, 2, 3, 4] for b in (0, 4, 8))
+    assert len({tuple(drawn[b:b + 4]) for b in (0, 4, 8)}) > 1  # each block draws its own order
+    assert drawn == [balanced_target(0, i, 4) for i in range(12)]  # the scene index and seed alone fix it
+    assert scenario.to_dict()["object_draw"] == "balanced" and scenario_from_dict(scenario.to_dict()) == scenario
+    plain = tiny_scenario(objects=[{"family": f} for f in families])
+    assert "object_draw" not in plain.to_dict()  # the default leaves existing fingerprints as they were
+    with pytest.raises(ConfigError, match=r"tiny.yaml: object_draw = balanced needs targets_per_scene: 1; got \[1, 2\]"):
+        tiny_scenario(objects=[{"family": f} for f in families], object_draw="balanced", targets_per_scene=[1, 2])
+
+
+def test_an_objects_bad_instances_are_refused_by_key(tiny_scenario):
+    with pytest.raises(ConfigError, match=r"tiny.yaml: objects\[0\].instances must be an integer or a \[min, max\]"):
+        tiny_scenario(objects=[{"family": "hex_nut", "instances": "many"}])
+    with pytest.raises(ConfigError, match=r"objects\[0\].instances.values must be a non-empty list of distinct"):
+        tiny_scenario(objects=[{"family": "hex_nut", "instances": {"values": [0], "weights": [1]}}])
 
 
 def test_a_mix_target_counts_two_held_scenes_in_the_memory_estimate(tiny_scenario):

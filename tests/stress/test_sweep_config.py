@@ -63,6 +63,8 @@ def test_sensor_axis_resolves_the_preset_per_point():
      r"gain\.after = 'prose' is not one of the sweep's methods \['identity', 'oracle'\]"),
     ({"methods": ["identity"], "gain": {"before": "identity", "after": "identity"}}, r"gain\.after must differ"),
     ({"gain": {"before": "identity", "after": "oracle", "by": 1}}, r"gain: unknown key\(s\) \['by'\]"),
+    ({"base": {**BASE, "objects": [{"family": "hex_nut", "instances": [2, 3]}]}},
+     r"s\.yaml: sets instances, but .* gives objects\[0\] \(hex_nut\) their own instances, which replace"),
 ])
 def test_errors_name_the_file_and_the_key(changes, message):
     with pytest.raises(SweepError, match=message):
