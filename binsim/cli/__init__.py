@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from typing import Sequence
 
 from assets_procedural import ParamError, UnknownFamilyError
@@ -21,6 +22,7 @@ from binsim.bop.reader import BopFormatError
 from binsim.methods.registry import UnknownMethodError
 from binsim.generation.physics.model import PileError
 from binsim.runner.run_folder import RunMismatchError
+from binsim.io.messages import BinsimWarning
 from binsim.generation.sensors import UnknownSensorError
 
 #: Errors caused by user input: printed as one line, exit status 2, no traceback.
@@ -44,14 +46,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _print_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Binsim's warnings as one ``binsim: warning:`` line each; others as Python prints them."""
+    if issubclass(category, BinsimWarning):
+        print(f"binsim: warning: {message}", file=sys.stderr)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
-        return int(args.run(args) or 0)
-    except USER_ERRORS as err:
-        print(f"binsim: error: {err}", file=sys.stderr)
-        return 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", BinsimWarning)
+        warnings.showwarning = _print_warning
+        try:
+            return int(args.run(args) or 0)
+        except USER_ERRORS as err:
+            print(f"binsim: error: {err}", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":

@@ -25,7 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--no-vsd", action="store_true", help="skip VSD (faster; AR is then (MSSD+MSPD)/2)")
     scale_out.add_arguments(parser)
     parser.add_argument("--force", action="store_true",
-                        help="discard OUT's records when they come from another dataset, options or code version")
+                        help="discard OUT's records and evaluate again (needed when they come from another "
+                             "dataset, options or code version)")
     parser.set_defaults(run=run_eval)
 
 

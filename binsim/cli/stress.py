@@ -21,7 +21,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="folder of the per-point datasets, shared between runs (default: OUT/datasets)")
     scale_out.add_arguments(stress)
     stress.add_argument("--force", action="store_true",
-                        help="discard evaluation records of OUT that come from other options or code versions")
+                        help="discard OUT's evaluation records and evaluate again (needed when they come from "
+                             "other options or code versions)")
     stress.add_argument("--compare", type=Path, default=None, metavar="BASELINE_RESULTS.json",
                         help="fail (exit 1) naming the points whose AR dropped below this baseline")
     stress.add_argument("--tolerance", type=float, default=0.02,

@@ -1,8 +1,9 @@
-"""Values quoted in error messages, cut to a readable length."""
+"""Values quoted in error messages, cut to a readable length; warnings for the user."""
 
 from __future__ import annotations
 
 import reprlib
+import warnings
 from typing import Any
 
 #: Characters of a quoted value kept in a message.
@@ -21,3 +22,13 @@ def shorten(value: Any, limit: int = MAX_QUOTED_CHARS) -> str:
     """
     text = _REPR.repr(value)
     return text if len(text) <= limit else f"{text[:limit]}..."
+
+
+class BinsimWarning(UserWarning):
+    """Something in the user's input that binsim works around: the command goes on, the user is told
+    (the ``binsim`` command prints it as one ``binsim: warning:`` line)."""
+
+
+def warn(message: str) -> None:
+    """Issue ``message`` as a :class:`BinsimWarning`."""
+    warnings.warn(message, BinsimWarning, stacklevel=2)

@@ -22,7 +22,8 @@ from binsim.eval.pose_error import re_sym
 from binsim.scaleout.executors import make_executor, ordered_results, submission_window
 from binsim.methods.base import MethodInput, MethodOutput, as_output
 from binsim.methods.registry import process_method
-from binsim.runner.records import RECORDS_FILE, PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
+from binsim.io.messages import warn
+from binsim.runner.records import RECORDS_FILE, PairRecord, append_batch, read_records, repair_records
 from binsim.runner.pair_errors import pair_correspondences, pair_errors
 from binsim.runner.problems import image_problems
 from binsim.runner.run_folder import eval_fingerprint, open_run_folder
@@ -125,7 +126,9 @@ def evaluate_dataset(
     """Evaluate methods on (a subset of) the scenes of a dataset; resumable. Returns all records.
 
     ``out_dir`` resumes only records of the same dataset, options and code
-    (:mod:`binsim.runner.run_folder`); ``force`` discards those of another run instead of refusing.
+    (:mod:`binsim.runner.run_folder`); ``force`` discards its records and evaluates everything
+    again. What resuming drops of the records file (a torn line, a batch cut short, a repeated
+    batch) is warned of (:func:`binsim.io.messages.warn`); an edited line is refused.
     One task per (scene, method), run on ``executor`` (default: a pool of ``workers``
     processes); records are appended as each task is scored (with one worker too, so a kill
     loses at most the task in flight) and in (scene, method) order whatever order the tasks
@@ -140,8 +143,10 @@ def evaluate_dataset(
     fingerprint = eval_fingerprint(dataset, {m: options.method_options.get(m, {}) for m in method_names},
                                    split=options.split, sensor=options.sensor, vsd=options.vsd)
     open_run_folder(out_dir, fingerprint, RECORDS_FILE, force=force)
-    drop_torn_tail(records_path)
-    done = complete_batches(records_path)
+    repaired = repair_records(records_path)
+    for message in repaired.dropped:
+        warn(message)
+    done = set(repaired.batches)
     wanted = sorted(scenes) if scenes is not None else scene_ids(Path(dataset), options.split)
     own = executor is None
     pool = executor or make_executor(workers)
@@ -153,7 +158,7 @@ def evaluate_dataset(
         calls = [((s, m), evaluate_scene, (dataset_path, s, [m], options)) for s, m in tasks]
         window = submission_window(pool, workers)
         for (scene_id, method), records in ordered_results(pool, calls, window=window, progress=progress):
-            append_batch(records_path, records, scene_id=scene_id, methods=[method])
+            append_batch(records_path, records, scene_id=scene_id, method=method)
     finally:
         if own:
             pool.shutdown(cancel_futures=True)

@@ -3,12 +3,15 @@
 A :class:`PairRecord` is written by the runner (:mod:`binsim.runner`), read back by the study
 aggregation, the tables and the figures. On disk the records of a run are one JSON object per
 line (``records.jsonl``), appended one (scene, method) batch at a time; each batch ends with a
-``{"done": true, "scene_id": S, "method": M}`` line. A batch cut short by a kill (and a torn
-last line) is ignored on reading and evaluated again.
+line carrying its id, its record count and the sha256 of its record lines
+(:func:`scan_records`). A batch cut short by a kill (and a torn last line) is dropped with a
+message and evaluated again; a repeated batch is dropped with a message naming both; an edited
+or mistyped line is refused naming the file, the line and the field.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections import defaultdict
 from dataclasses import dataclass, field
@@ -21,6 +24,8 @@ from binsim.bop.reader import BopFormatError
 from binsim.bop.results_csv import Estimate
 from binsim.eval.correspondences import StagePrecision
 from binsim.eval.target_errors import PoseErrors, TargetErrors
+from binsim.io.atomic import write_bytes_atomic
+from binsim.io.messages import shorten
 
 RECORDS_FILE = "records.jsonl"
 
@@ -154,37 +159,121 @@ class PairRecord:
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any], *, where: str = "record") -> "PairRecord":
-        """Inverse of :meth:`to_json`; a missing or malformed field raises naming ``where`` and the field."""
-        try:
-            e = data["errors"]
-            num = lambda v: np.inf if v is None else float(v)  # noqa: E731
-            errors = PoseErrors(
-                **{k: num(e[k]) for k in _ERROR_FIELDS},
-                vsd=None if e["vsd"] is None else np.array([num(v) for v in e["vsd"]]),
-                estimated=bool(e["estimated"]),
-            )
-            return cls(
-                method=str(data["method"]), scene_id=int(data["scene_id"]), im_id=int(data["im_id"]),
-                obj_id=int(data["obj_id"]), anchor=int(data["anchor"]), gt_id=int(data["gt_id"]),
-                difficulty=str(data["difficulty"]), overlap=float(data["overlap"]),
-                inst_count=int(data["inst_count"]), im_width_px=int(data["im_width_px"]),
-                diameter_m=float(data["diameter_m"]), symmetric=bool(data["symmetric"]),
-                visib_fract=float(data["visib_fract"]), errors=errors, pose_abs=data["pose_abs"],
-                confidence=None if data["confidence"] is None else float(data["confidence"]),
-                failed=data["failed"], time_s=float(data["time_s"]),
-                timings_s={str(k): float(v) for k, v in data["timings_s"].items()},
-                correspondences={
-                    str(stage): StagePrecision(int(p["matches"]), _nan_if_none(p["precision"]), _nan_if_none(p["chance"]))
-                    for stage, p in data.get("correspondences", {}).items()
-                },
-                covisibility=None if data.get("covisibility") is None else float(data["covisibility"]),
-                relative_rotation_deg=(None if data.get("relative_rotation_deg") is None
-                                       else float(data["relative_rotation_deg"])),
-            )
-        except KeyError as err:
-            raise BopFormatError(f"{where}: missing field {err.args[0]!r}") from None
-        except (TypeError, ValueError) as err:
-            raise BopFormatError(f"{where}: malformed field ({err})") from None
+        """Inverse of :meth:`to_json`; a missing or mistyped field raises naming ``where`` and the field.
+
+        Types are checked, not coerced: a scene id ``"zero"`` or ``1.5`` is refused, not read
+        as another number.
+        """
+        if not isinstance(data, Mapping):
+            raise BopFormatError(f"{where}: expected a JSON object; got {shorten(data)}")
+        field_of = _Fields(data, where)
+        e = _Fields(field_of.mapping("errors"), f"{where}, field 'errors'")
+        vsd = e.numbers("vsd", nulls=True)
+        errors = PoseErrors(
+            **{k: _inf_if_none(e.number(k, optional=True)) for k in _ERROR_FIELDS},
+            vsd=None if vsd is None else np.array([_inf_if_none(v) for v in vsd]),
+            estimated=e.boolean("estimated"),
+        )
+        pose = field_of.numbers("pose_abs", length=16)
+        failed = field_of.string("failed", optional=True)
+        timings = field_of.mapping("timings_s")
+        stages = field_of.mapping("correspondences", optional=True)
+        return cls(
+            method=field_of.string("method"), scene_id=field_of.integer("scene_id"), im_id=field_of.integer("im_id"),
+            obj_id=field_of.integer("obj_id"), anchor=field_of.integer("anchor"), gt_id=field_of.integer("gt_id"),
+            difficulty=field_of.string("difficulty"), overlap=field_of.number("overlap"),
+            inst_count=field_of.integer("inst_count"), im_width_px=field_of.integer("im_width_px"),
+            diameter_m=field_of.number("diameter_m"), symmetric=field_of.boolean("symmetric"),
+            visib_fract=field_of.number("visib_fract"), errors=errors, pose_abs=pose,
+            confidence=field_of.number("confidence", optional=True), failed=failed,
+            time_s=field_of.number("time_s"),
+            timings_s={str(k): _Fields(timings, f"{where}, field 'timings_s'").number(k) for k in timings},
+            correspondences={str(stage): _stage_precision(p, f"{where}, field 'correspondences.{stage}'")
+                             for stage, p in stages.items()},
+            covisibility=field_of.number("covisibility", optional=True),
+            relative_rotation_deg=field_of.number("relative_rotation_deg", optional=True),
+        )
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+@dataclass(frozen=True)
+class _Fields:
+    """Typed reads of the fields of one JSON object; a wrong one raises naming ``where`` and the field."""
+
+    data: Mapping[str, Any]
+    where: str
+
+    def _get(self, key: str, optional: bool) -> Any:
+        if key not in self.data:
+            if optional:
+                return None
+            raise BopFormatError(f"{self.where}: missing field {key!r}")
+        return self.data[key]
+
+    def _refuse(self, key: str, expected: str) -> BopFormatError:
+        return BopFormatError(f"{self.where}, field {key!r}: expected {expected}; got {shorten(self.data[key])}")
+
+    def integer(self, key: str) -> int:
+        value = self._get(key, optional=False)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self._refuse(key, "an integer")
+        return value
+
+    def number(self, key: str, *, optional: bool = False) -> float | None:
+        value = self._get(key, optional)
+        if value is None and optional:
+            return None
+        if not _is_number(value):
+            raise self._refuse(key, "a number" + (" or null" if optional else ""))
+        return float(value)
+
+    def string(self, key: str, *, optional: bool = False) -> str | None:
+        value = self._get(key, optional)
+        if value is None and optional:
+            return None
+        if not isinstance(value, str):
+            raise self._refuse(key, "a string" + (" or null" if optional else ""))
+        return value
+
+    def numbers(self, key: str, *, length: int | None = None, nulls: bool = False) -> list | None:
+        """A list of numbers (and nulls, with ``nulls``), of ``length`` when given; the field may be null."""
+        value = self._get(key, optional=False)
+        if value is None:
+            return None
+        if not (isinstance(value, list) and (length is None or len(value) == length)
+                and all(_is_number(v) or (nulls and v is None) for v in value)):
+            count = "" if length is None else f"{length} "
+            raise self._refuse(key, f"a list of {count}numbers{' or nulls' if nulls else ''}, or null")
+        return value
+
+    def boolean(self, key: str) -> bool:
+        value = self._get(key, optional=False)
+        if not isinstance(value, bool):
+            raise self._refuse(key, "true or false")
+        return value
+
+    def mapping(self, key: str, *, optional: bool = False) -> Mapping[str, Any]:
+        value = self._get(key, optional)
+        if value is None and optional:
+            return {}
+        if not isinstance(value, Mapping):
+            raise self._refuse(key, "a JSON object")
+        return value
+
+
+def _stage_precision(data: Any, where: str) -> StagePrecision:
+    if not isinstance(data, Mapping):
+        raise BopFormatError(f"{where}: expected a JSON object; got {shorten(data)}")
+    fields = _Fields(data, where)
+    return StagePrecision(fields.integer("matches"), _nan_if_none(fields.number("precision", optional=True)),
+                          _nan_if_none(fields.number("chance", optional=True)))
+
+
+def _inf_if_none(value: float | None) -> float:
+    return np.inf if value is None else value
 
 
 def _finite_or_none(value: float) -> float | None:
@@ -195,74 +284,147 @@ def _nan_if_none(value: float | None) -> float:
     return float("nan") if value is None else float(value)
 
 
-def read_records(path: Path) -> list[PairRecord]:
-    """The records of the (scene, method) batches of ``path`` that were written completely.
+@dataclass(frozen=True)
+class RecordsScan:
+    """What :func:`scan_records` found in a records file.
+
+    Attributes
+    ----------
+    batches : mapping (scene_id, method) -> list of PairRecord
+        The complete, checked batches, in file order; a repeated batch only once (its first copy).
+    kept : bytes
+        The file's bytes without what was dropped (the lines of the kept batches, in order).
+    dropped : tuple of str
+        One message per part dropped: a torn last line, a batch cut short at the end of the
+        file, a repeated batch (naming its lines and the lines of the copy kept).
+    """
+
+    batches: Mapping[tuple[int, str], list[PairRecord]]
+    kept: bytes
+    dropped: tuple[str, ...]
+
+
+def batch_id(scene_id: int, method: str) -> str:
+    """The id a batch's end line carries: ``"<scene_id>:<method>"``."""
+    return f"{scene_id}:{method}"
+
+
+def scan_records(path: Path) -> RecordsScan:
+    """Read and check every line of a records file.
+
+    A batch is its record lines followed by its end line ``{"done": true, "batch": ID,
+    "scene_id": S, "method": M, "records": N, "sha256": HEX}``, HEX the sha256 of the N record
+    lines as written (each with its newline). A torn last line (no newline), record lines after
+    the last end line (a batch cut short by a kill) and a batch already read are dropped, each
+    with a message in :attr:`RecordsScan.dropped`.
 
     Raises
     ------
     BopFormatError
-        A line other than the last that is not JSON, or a record with a bad field (naming the
-        file and the line).
+        Naming the file, the line and the field: a line that is not a JSON object, a record
+        with a missing or mistyped field or of another scene or method than its batch, an end
+        line whose count or checksum does not match its records (an edited file), records
+        before an end line that do not belong to its batch.
     """
     path = Path(path)
     if not path.exists():
-        return []
-    lines = _lines(path)
-    parsed = []
-    for number, line in enumerate(lines, start=1):
-        try:
-            parsed.append((number, json.loads(line)))
-        except ValueError:
-            if number == len(lines):
-                break
-            raise BopFormatError(f"{path} line {number}: not a JSON record") from None
-    complete = {(r["scene_id"], r["method"]) for _, r in parsed if r.get("done")}
-    return [
-        PairRecord.from_json(r, where=f"{path} line {number}")
-        for number, r in parsed
-        if not r.get("done") and (r["scene_id"], r["method"]) in complete
-    ]
+        return RecordsScan({}, b"", ())
+    data = path.read_bytes()
+    *lines, tail = data.split(b"\n")
+    dropped = [f"{path} line {len(lines) + 1}: a torn last line (an interrupted write), cut"] if tail else []
+    batches: dict[tuple[int, str], list[PairRecord]] = {}
+    first_line: dict[tuple[int, str], int] = {}
+    kept: list[bytes] = []
+    pending: list[tuple[int, bytes, Any]] = []
+    for number, raw in enumerate(lines, start=1):
+        item = _json_line(path, number, raw)
+        if item.get("done") is not True:
+            pending.append((number, raw, item))
+            continue
+        key, records = _checked_batch(path, number, item, pending)
+        body, pending = pending, []
+        if key in batches:
+            dropped.append(f"{path} {_line_span(body[0][0] if body else number, number)}: batch {batch_id(*key)} "
+                           f"repeats the one ending at line {first_line[key]}, dropped")
+            continue
+        batches[key], first_line[key] = records, number
+        kept += [line for _, line, _ in body] + [raw]
+    if pending:
+        dropped.append(f"{path} {_line_span(pending[0][0], pending[-1][0])}: records without their batch's end line "
+                       "(an interrupted run), dropped; they are evaluated again")
+    return RecordsScan(batches, b"".join(line + b"\n" for line in kept), tuple(dropped))
+
+
+def _line_span(first: int, last: int) -> str:
+    return f"line {first}" if first == last else f"lines {first}-{last}"
+
+
+def _json_line(path: Path, number: int, raw: bytes) -> dict:
+    where = f"{path} line {number}"
+    try:
+        item = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise BopFormatError(f"{where}: not UTF-8 text (byte {err.start}); expected JSON lines of binsim records") from None
+    except ValueError:
+        raise BopFormatError(f"{where}: not a JSON record") from None
+    if not isinstance(item, dict):
+        raise BopFormatError(f"{where}: expected a JSON object; got {shorten(item)}")
+    return item
+
+
+def _checked_batch(path: Path, number: int, end: dict, pending: list) -> tuple[tuple[int, str], list[PairRecord]]:
+    """The key and the records of the batch that ``end`` (line ``number``) closes; ``pending`` holds
+    the (line number, bytes, JSON object) of the record lines since the previous end line."""
+    fields = _Fields(end, f"{path} line {number} (batch end)")
+    key = fields.integer("scene_id"), fields.string("method")
+    count, digest, given_id = fields.integer("records"), fields.string("sha256"), fields.string("batch")
+    if given_id != batch_id(*key):
+        raise BopFormatError(f"{fields.where}, field 'batch': expected {batch_id(*key)!r}; got {shorten(given_id)}")
+    records = [PairRecord.from_json(item, where=f"{path} line {n}") for n, _, item in pending]
+    for (n, _, _), record in zip(pending, records):
+        if (record.scene_id, record.method) != key:
+            raise BopFormatError(f"{path} line {n}, fields 'scene_id' and 'method': a record of scene "
+                                 f"{record.scene_id}, method {record.method!r} in batch {batch_id(*key)}")
+    first = pending[0][0] if pending else number
+    if count != len(pending):
+        raise BopFormatError(
+            f"{path} line {number}, field 'records': batch {batch_id(*key)} counts {count} records, but "
+            f"{_line_span(first, number - 1) if pending else 'no line'} before it hold {len(pending)} (an edited file); "
+            "pass --force to evaluate again")
+    if hashlib.sha256(b"".join(line + b"\n" for _, line, _ in pending)).hexdigest() != digest:
+        raise BopFormatError(
+            f"{path} {_line_span(first, number)}: batch {batch_id(*key)} does not match its field 'sha256' (edited "
+            "after it was written); pass --force to evaluate again")
+    return key, records
+
+
+def read_records(path: Path) -> list[PairRecord]:
+    """The records of the complete batches of ``path``, in file order (:func:`scan_records`)."""
+    return [record for batch in scan_records(path).batches.values() for record in batch]
 
 
 def complete_batches(path: Path) -> set[tuple[int, str]]:
-    """(scene, method) batches of ``path`` that end with their ``done`` line."""
-    path = Path(path)
-    if not path.exists():
-        return set()
-    out = set()
-    for number, line in enumerate(_lines(path), start=1):
-        if '"done": true' in line:
-            try:
-                record = json.loads(line)
-                out.add((int(record["scene_id"]), str(record["method"])))
-            except (ValueError, KeyError, TypeError):
-                raise BopFormatError(f"{path} line {number}: not a batch end line") from None
-    return out
+    """(scene, method) batches of ``path`` that were written completely (:func:`scan_records`)."""
+    return set(scan_records(path).batches)
 
 
-def _lines(path: Path) -> list[str]:
-    try:
-        return path.read_bytes().decode("utf-8").splitlines()
-    except UnicodeDecodeError as err:
-        raise BopFormatError(f"{path}: not UTF-8 text (byte {err.start}); expected JSON lines of binsim records") from None
+def repair_records(path: Path) -> RecordsScan:
+    """Rewrite ``path`` without what :func:`scan_records` drops, so that batches appended next start
+    clean; returns the scan (its ``dropped`` messages say what was removed)."""
+    scan = scan_records(path)
+    if scan.dropped:
+        write_bytes_atomic(Path(path), scan.kept)
+    return scan
 
 
-def drop_torn_tail(path: Path) -> None:
-    """Cut a last line left incomplete by a kill, so that appended batches start on a fresh line."""
-    path = Path(path)
-    if not path.exists():
-        return
-    data = path.read_bytes()
-    if data and not data.endswith(b"\n"):
-        path.write_bytes(data[: data.rfind(b"\n") + 1])
-
-
-def append_batch(path: Path, records: Iterable[PairRecord], *, scene_id: int, methods: Iterable[str]) -> None:
-    """Append the records of one scene and their ``done`` lines (one per method) in one write."""
-    ends = [{"done": True, "scene_id": scene_id, "method": m} for m in methods]
-    lines = "".join(json.dumps(item) + "\n" for item in [*(r.to_json() for r in records), *ends])
-    with open(path, "a") as handle:
-        handle.write(lines)
+def append_batch(path: Path, records: Iterable[PairRecord], *, scene_id: int, method: str) -> None:
+    """Append the records of one (scene, method) batch and its end line in one write."""
+    lines = [json.dumps(r.to_json()) + "\n" for r in records]
+    body = "".join(lines).encode()
+    end = {"done": True, "batch": batch_id(scene_id, method), "scene_id": scene_id, "method": method,
+           "records": len(lines), "sha256": hashlib.sha256(body).hexdigest()}
+    with open(path, "ab") as handle:
+        handle.write(body + (json.dumps(end) + "\n").encode())
 
 
 def bop_estimates(records: Iterable[PairRecord], method: str) -> list[Estimate]:

@@ -15,7 +15,7 @@ produced the records. The fingerprint names
 
 A rerun must agree on everything but the methods; a method already in the folder must agree
 on its entry; a new method is added. Anything else is refused (:class:`RunMismatchError`)
-unless ``force``, which discards the old records and starts fresh.
+unless ``force``, which discards the old records (matching or not) and starts fresh.
 """
 
 from __future__ import annotations
@@ -114,7 +114,7 @@ def open_run_folder(out_dir: Path, fingerprint: Mapping[str, Any], records_file:
     ------
     RunMismatchError
         The folder holds records of another run (the message lists the differing fields), or
-        records without a fingerprint; not with ``force``, which deletes those records.
+        records without a fingerprint; not with ``force``, which deletes the records in any case.
     """
     out_dir = Path(out_dir)
     path, records = out_dir / FINGERPRINT_FILE, out_dir / records_file
@@ -138,7 +138,7 @@ def open_run_folder(out_dir: Path, fingerprint: Mapping[str, Any], records_file:
                 f"{out_dir} holds records of another run ({'; '.join(problems[:3])}"
                 f"{'; ...' if len(problems) > 3 else ''}); pass --force to discard them, or use another --out"
             )
-        if problems:
+        if problems or force:
             records.unlink()
         else:
             merged["methods"] = {**old["methods"], **merged["methods"]}

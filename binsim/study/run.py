@@ -77,7 +77,8 @@ def run_points(
     progress : callable, optional
         Called with 1 per task (:func:`task_count` in all), done now or before.
     force : bool
-        Discard evaluation records of another code version instead of refusing them.
+        Discard the evaluation records in the run folder and evaluate again (instead of resuming,
+        or of refusing records of another code version).
     """
     data_dir = Path(run_dir) / "datasets" if data_dir is None else Path(data_dir)
     for point in sweep.points:
@@ -88,8 +89,9 @@ def run_points(
     parallel = executor is not None and not isinstance(executor, InlineExecutor)
 
     def run_group(points: list[SweepPoint]) -> list[PointRun]:
+        # the points of a group share their evaluation folders: force clears them once, for the first
         return [run_point(sweep, point, run_dir, data_dir, workers=workers, executor=executor, parallel=parallel,
-                          log=log, progress=progress, force=force) for point in points]
+                          log=log, progress=progress, force=force and i == 0) for i, point in enumerate(points)]
 
     done = map_in_threads(run_group, list(groups.values()), parallel=parallel)
     by_index = {run.point.index: run for runs in done for run in runs}
@@ -127,11 +129,16 @@ def run_point(
     generate_dataset(point.scenario, dataset, scenes=point.scenes, workers=workers, executor=executor,
                      progress=progress)
 
+    first_of_tag = {}
+    for spec in sweep.methods:
+        first_of_tag.setdefault(spec.tag, spec)
+
     def evaluate(spec: MethodSpec) -> list:
         options = EvalOptions(vsd=sweep.vsd, method_options={spec.name: spec.options})
         records = evaluate_dataset(
             dataset, [spec.name], eval_folder(run_dir, point, spec.tag, sweep.vsd), options=options,
-            scenes=range(point.scenes), workers=workers, executor=executor, progress=progress, force=force,
+            scenes=range(point.scenes), workers=workers, executor=executor, progress=progress,
+            force=force and first_of_tag[spec.tag] is spec,
         )
         if log:
             log(f"[{point.point_id}] evaluated {spec.name}")

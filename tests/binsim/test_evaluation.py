@@ -13,6 +13,7 @@ from binsim.bop.results_csv import format_results_csv, read_results_csv
 from binsim.cli import main as binsim_main
 from binsim.generation.dataset import generate_dataset
 from binsim.methods.registry import UnknownMethodError, available_methods, get_method
+from binsim.io.messages import BinsimWarning
 from binsim.runner.records import RECORDS_FILE, bop_estimates, read_records
 from binsim.runner.evaluate import evaluate_dataset
 from binsim.runner.score_csv import score_results
@@ -83,7 +84,11 @@ def test_an_interrupted_evaluation_resumes(dataset, tmp_path):
     lines = (tmp_path / RECORDS_FILE).read_text().splitlines()
     # simulate a kill in the middle of writing scene 1: a partial batch and a torn line
     (tmp_path / RECORDS_FILE).write_text("\n".join(lines + [lines[0].replace('"scene_id": 0', '"scene_id": 1'), '{"meth']) )
-    records = evaluate_dataset(dataset, ["identity"], tmp_path)
+    with pytest.warns(BinsimWarning) as caught:
+        records = evaluate_dataset(dataset, ["identity"], tmp_path)
+    assert [str(w.message).split(": ", 1)[1] for w in caught] == [
+        "a torn last line (an interrupted write), cut",
+        "records without their batch's end line (an interrupted run), dropped; they are evaluated again"]
     assert {r.scene_id for r in records} == {0, 1}
     assert len([r for r in read_records(tmp_path / RECORDS_FILE) if r.scene_id == 0]) == len(lines) - 1
 

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
+import re
 
 import numpy as np
 import pytest
 
 from binsim.bop.reader import BopFormatError
 from binsim.eval.target_errors import PoseErrors
-from binsim.runner.records import PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
+from binsim.runner.records import PairRecord, append_batch, complete_batches, read_records, repair_records
 
 
 def _record(scene_id=0, method="m", estimated=True):
@@ -51,16 +53,69 @@ def test_a_bad_field_is_named():
         PairRecord.from_json(data, where="records.jsonl line 7")
 
 
-def test_batches_torn_tail_and_incomplete_batch(tmp_path):
+def _lines(path):
+    return path.read_text().splitlines()
+
+
+def test_a_batch_ends_with_its_id_count_and_checksum(tmp_path):
     path = tmp_path / "records.jsonl"
-    append_batch(path, [_record(0), _record(0)], scene_id=0, methods=["m"])
-    # a kill while scene 1 was written: its records without the done line, then a torn line
-    with open(path, "a") as handle:
+    append_batch(path, [_record(0), _record(0)], scene_id=0, method="m")
+    end = json.loads(_lines(path)[-1])
+    body = "".join(line + "\n" for line in _lines(path)[:2]).encode()
+    assert end == {"done": True, "batch": "0:m", "scene_id": 0, "method": "m", "records": 2,
+                   "sha256": hashlib.sha256(body).hexdigest()}
+    assert complete_batches(path) == {(0, "m")} and len(read_records(path)) == 2
+
+
+def test_a_torn_tail_and_a_batch_cut_short_are_dropped_and_not_counted_after_a_resume(tmp_path):
+    """The issue's case: a kill tore the last batch, the resume appended it whole: 2 pairs, not 3."""
+    path = tmp_path / "records.jsonl"
+    append_batch(path, [_record(0)], scene_id=0, method="m")
+    with open(path, "a") as handle:  # a kill while scene 1 was written: one record whole, one torn
         handle.write(json.dumps(_record(1).to_json()) + "\n" + '{"meth')
-    assert [r.scene_id for r in read_records(path)] == [0, 0]
-    assert complete_batches(path) == {(0, "m")}
-    drop_torn_tail(path)
-    assert path.read_text().endswith("\n") and len(path.read_text().splitlines()) == 4
-    path.write_text(path.read_text() + "not json\n" + json.dumps({"done": True, "scene_id": 0, "method": "m"}) + "\n")
-    with pytest.raises(BopFormatError, match="line 5: not a JSON record"):
+    assert [r.scene_id for r in read_records(path)] == [0]
+    scan = repair_records(path)
+    assert [m.split(": ")[1] for m in scan.dropped] == [
+        "a torn last line (an interrupted write), cut",
+        "records without their batch's end line (an interrupted run), dropped; they are evaluated again"]
+    assert "line 4" in scan.dropped[0] and "line 3:" in scan.dropped[1]
+    assert len(_lines(path)) == 2 and path.read_text().endswith("\n")
+    append_batch(path, [_record(1)], scene_id=1, method="m")
+    assert [r.scene_id for r in read_records(path)] == [0, 1]
+    assert repair_records(path).dropped == ()
+
+
+def test_a_repeated_batch_is_dropped_naming_both(tmp_path):
+    path = tmp_path / "records.jsonl"
+    append_batch(path, [_record(0), _record(0)], scene_id=0, method="m")
+    append_batch(path, [_record(1)], scene_id=1, method="m")
+    path.write_text(path.read_text() + "".join(line + "\n" for line in _lines(path)[:3]))
+    scan = repair_records(path)
+    assert scan.dropped == (f"{path} lines 6-8: batch 0:m repeats the one ending at line 3, dropped",)
+    assert [r.scene_id for r in read_records(path)] == [0, 0, 1] and len(_lines(path)) == 5
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda lines: [lines[0].replace('"scene_id": 0', '"scene_id": "zero"'), *lines[1:]],
+     r"line 1, field 'scene_id': expected an integer; got 'zero'"),
+    (lambda lines: [lines[0].replace('"im_id": 3', '"im_id": 3.5'), *lines[1:]],
+     r"line 1, field 'im_id': expected an integer; got 3.5"),
+    (lambda lines: [lines[0].replace('"mssd_m": 0.01', '"mssd_m": "x"'), *lines[1:]],
+     r"line 1, field 'errors', field 'mssd_m': expected a number or null; got 'x'"),
+    (lambda lines: [lines[0].replace('"im_id": 3', '"im_id": 4'), *lines[1:]],
+     r"lines 1-3: batch 0:m does not match its field 'sha256' \(edited after it was written\); pass --force"),
+    (lambda lines: [lines[0], lines[2]],
+     r"line 2, field 'records': batch 0:m counts 2 records, but line 1 before it hold 1"),
+    (lambda lines: [lines[0], lines[1], lines[2].replace('"batch": "0:m"', '"batch": "7:m"')],
+     r"line 3 \(batch end\), field 'batch': expected '0:m'; got '7:m'"),
+    (lambda lines: [lines[0].replace('"scene_id": 0', '"scene_id": 1'), *lines[1:]],
+     r"line 1, fields 'scene_id' and 'method': a record of scene 1, method 'm' in batch 0:m"),
+    (lambda lines: ["[1, 2]", *lines], r"line 1: expected a JSON object; got \[1, 2\]"),
+    (lambda lines: ["not json", *lines], r"line 1: not a JSON record"),
+])
+def test_an_edited_line_is_refused_naming_file_line_and_field(tmp_path, edit, message):
+    path = tmp_path / "records.jsonl"
+    append_batch(path, [_record(0), _record(0)], scene_id=0, method="m")
+    path.write_text("".join(line + "\n" for line in edit(_lines(path))))
+    with pytest.raises(BopFormatError, match=f"^{re.escape(str(path))} {message}"):
         read_records(path)

@@ -110,4 +110,35 @@ def test_a_records_file_of_garbage_names_the_file(dataset, tmp_path, capsys):
     capsys.readouterr()
     assert binsim_main(argv) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and f"{tmp_path / RECORDS_FILE}: not UTF-8" in err
+    assert err.count("\n") == 1 and f"{tmp_path / RECORDS_FILE} line 1: not a JSON record" in err
+
+
+def test_an_edited_record_is_refused_and_force_evaluates_everything_again(dataset, tmp_path, capsys):
+    argv = ["eval", str(dataset), "--method", "oracle", "--out", str(tmp_path), "--scenes", "0", "--no-vsd"]
+    assert binsim_main(argv) == 0
+    path = tmp_path / RECORDS_FILE
+    fresh = path.read_bytes()
+    lines = fresh.decode().splitlines()
+    edited = json.loads(lines[0])
+    edited["errors"]["mssd_m"] = 0.5
+    path.write_text("\n".join([json.dumps(edited), *lines[1:]]) + "\n")
+    capsys.readouterr()
+    assert binsim_main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{path} lines 1-" in err and "does not match its field 'sha256'" in err
+    assert binsim_main([*argv, "--force"]) == 0
+    assert [r.errors.mssd_m for r in read_records(path)] == [json.loads(line)["errors"]["mssd_m"] for line in lines[:-1]]
+
+
+def test_a_torn_tail_is_cut_with_a_warning_line(dataset, tmp_path, capsys):
+    argv = ["eval", str(dataset), "--method", "identity", "--out", str(tmp_path), "--scenes", "0", "--no-vsd"]
+    assert binsim_main(argv) == 0
+    path = tmp_path / RECORDS_FILE
+    whole = path.read_bytes()
+    path.write_bytes(whole + b'{"method": "iden')
+    capsys.readouterr()
+    assert binsim_main(argv) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if line.startswith("binsim: warning:")]
+    torn = len(whole.splitlines()) + 1
+    assert warnings == [f"binsim: warning: {path} line {torn}: a torn last line (an interrupted write), cut"]
+    assert path.read_bytes() == whole
