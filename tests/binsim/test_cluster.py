@@ -30,8 +30,9 @@ pytest.importorskip("distributed")
 ROOT = Path(__file__).resolve().parents[2]
 #: prose-coarse at the tiny sweep's small settings (scenarios/sweep_tiny.yaml).
 SMALL_PROSE = {"n_samples": 64, "crop_size": 112, "ransac_iterations": 4000}
-#: Fields of a scene's manifest entry and of a pair record that are wall-clock timings.
-TIMINGS = ("timings_s", "time_s")
+#: Fields of a scene's manifest entry and of a records line that are wall-clock timings, or depend
+#: on them (a batch's sha256 covers its records' timings).
+TIMINGS = ("timings_s", "time_s", "sha256")
 
 
 def data_files(root: Path) -> dict[str, object]:
