@@ -15,7 +15,7 @@ from binsim.cli import sensors as sensors_cmd
 from binsim.cli import stats as stats_cmd
 from binsim.cli import score as score_cmd
 from binsim.cli import stress as stress_cmd
-from binsim.scaleout.cluster import ClusterError
+from binsim.scaleout.scheduler_address import ClusterError
 from binsim.generation.scenario import ConfigError
 from binsim.generation.dataset import DatasetMismatchError
 from binsim.bop.reader import BopFormatError

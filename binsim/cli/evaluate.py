@@ -44,6 +44,7 @@ def run_eval(args: argparse.Namespace) -> int:
     from binsim.runner.evaluate import EvalOptions, evaluate_dataset
     from binsim.runner.summaries import method_summaries
 
+    scale_out.check_arguments(args)
     out = check_writable_folder(args.out)
     options = EvalOptions(split=args.split, sensor=args.sensor, vsd=not args.no_vsd)
     scenes = len(args.scenes) if args.scenes else len(scene_ids(args.dataset, args.split))

@@ -46,9 +46,9 @@ def run_generate(args: argparse.Namespace) -> int:
     from binsim.report.table import to_markdown
     from binsim.runner.dataset_stats import dataset_stats
 
-    for flag, value in (("--scenes", args.scenes), ("--workers", args.workers)):
-        if value < 1:
-            raise ConfigError(f"{flag} must be >= 1; got {value}")
+    if args.scenes < 1:
+        raise ConfigError(f"--scenes must be >= 1; got {args.scenes}")
+    scale_out.check_arguments(args)
     scenario = load_scenario(args.scenario)
     changes = {}
     if args.seed is not None:

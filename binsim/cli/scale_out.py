@@ -20,17 +20,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def check_arguments(args: argparse.Namespace) -> None:
+    """Refuse a ``--workers`` count beyond this machine, or a malformed ``--scheduler`` (without
+    connecting), before any work."""
+    from binsim.scaleout.scheduler_address import check_process_count, local_workers, tcp_host_port
+
+    check_process_count(args.workers, "--workers")
+    if args.scheduler is not None and local_workers(args.scheduler) is None:
+        tcp_host_port(args.scheduler)
+
+
 @contextmanager
 def opened_executor(args: argparse.Namespace) -> Iterator[Executor]:
     """The executor the options ask for, shut down (pending tasks cancelled) on leaving.
 
     On Dask, prints the dashboard's address to stderr when the scheduler serves one.
     """
-    from binsim.scaleout.cluster import ClusterError
     from binsim.scaleout.executors import make_executor
 
-    if args.workers < 1:
-        raise ClusterError(f"--workers must be >= 1; got {args.workers}")
+    check_arguments(args)
     executor = make_executor(args.workers, args.scheduler)
     try:
         dashboard = getattr(executor, "dashboard", None)

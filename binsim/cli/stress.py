@@ -41,6 +41,7 @@ def run_stress(args: argparse.Namespace) -> int:
     from binsim.study.run import run_points, task_count
     from binsim.study.spec import load_sweep
 
+    scale_out.check_arguments(args)
     sweep = load_sweep(args.sweep)
     if args.tolerance < 0:
         raise SweepError(f"--tolerance must be >= 0; got {args.tolerance}")

@@ -23,24 +23,10 @@ import uuid
 from concurrent.futures import Executor, Future
 from pathlib import Path
 
-#: ``--scheduler`` prefix that starts a local cluster: ``local:K`` for K worker processes.
-LOCAL_PREFIX = "local:"
-#: How long the client waits for the scheduler, and then for its first worker, seconds.
+from binsim.scaleout.scheduler_address import ClusterError, check_scheduler_answers, local_workers
+
+#: How long the client waits for the scheduler's answer, and then for its first worker, seconds.
 CONNECT_TIMEOUT_S = 30
-
-
-class ClusterError(ValueError):
-    """A scheduler that cannot be used: bad ``--scheduler`` value, unreachable, or no shared storage."""
-
-
-def local_workers(scheduler: str) -> int | None:
-    """K of ``local:K`` (a positive integer), or None for the address of a running scheduler."""
-    if not scheduler.startswith(LOCAL_PREFIX):
-        return None
-    count = scheduler[len(LOCAL_PREFIX):]
-    if not count.isdigit() or int(count) < 1:
-        raise ClusterError(f"--scheduler {scheduler}: expected local:K with K a positive integer (e.g. local:2)")
-    return int(count)
 
 
 class DaskExecutor(Executor):
@@ -86,8 +72,19 @@ def _has_bokeh() -> bool:
 
 
 def connect(scheduler: str) -> DaskExecutor:
-    """An executor on the scheduler at ``scheduler``, or on a new local cluster for ``local:K``."""
+    """An executor on the scheduler at ``scheduler``, or on a new local cluster for ``local:K``.
+
+    Every step is bounded by :data:`CONNECT_TIMEOUT_S`: the scheduler's handshake
+    (:func:`binsim.scaleout.scheduler_address.check_scheduler_answers`), the client's connection,
+    the first worker.
+
+    Raises
+    ------
+    ClusterError
+        A malformed address, a ``local:K`` beyond this machine, or a step that fails or times out.
+    """
     try:
+        import dask
         from distributed import Client, LocalCluster
     except ImportError as err:
         raise ClusterError(
@@ -98,8 +95,10 @@ def connect(scheduler: str) -> DaskExecutor:
         cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=":0",
                                silence_logs=logging.ERROR)
         return DaskExecutor(Client(cluster, timeout=CONNECT_TIMEOUT_S), cluster)
+    check_scheduler_answers(scheduler, timeout_s=CONNECT_TIMEOUT_S)
     try:
-        client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        with dask.config.set({"distributed.comm.timeouts.connect": f"{CONNECT_TIMEOUT_S}s"}):
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError, ValueError) as err:
         raise ClusterError(
             f"--scheduler {scheduler}: no Dask scheduler reachable there within {CONNECT_TIMEOUT_S} s ({err}); "

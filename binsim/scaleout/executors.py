@@ -32,7 +32,7 @@ def make_executor(workers: int, scheduler: str | None = None) -> Executor:
 
     The caller owns it: ``shutdown()`` also closes a Dask client and its local cluster.
     """
-    if scheduler:
+    if scheduler is not None:
         from binsim.scaleout.cluster import connect
 
         return connect(scheduler)

@@ -62,7 +62,7 @@ SCENARIO_CASES = [
      _replace("seed: 0\n", "seed: 0\nimages_per_scene: 1000\n").replace("[160, 120]", "[8192, 8192]"),
      [], "camera.resolution = [8192, 8192] with images_per_scene = 1000 needs about"),
     ("scenes-0", SCENARIO, ["--scenes", "0"], "--scenes must be >= 1; got 0"),
-    ("workers-0", SCENARIO, ["--workers", "0"], "--workers must be >= 1; got 0"),
+    ("workers-0", SCENARIO, ["--workers", "0"], "--workers must be between 1 and"),
     ("images-per-scene-0", SCENARIO, ["--images-per-scene", "0"], "images_per_scene"),
     ("prench-overlap", _replace("seed: 0\n", "seed: 0\nprench: {overlap: mirror}\n"), [],
      "scenario.yaml: prench.overlap = 'mirror' is not one of the allowed values ['symmetric', 'plain']"),

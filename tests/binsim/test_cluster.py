@@ -16,7 +16,9 @@ import yaml
 import binsim.scaleout.cluster as cluster
 import binsim.study.run as study_run
 from binsim.cli import main as binsim_main
-from binsim.scaleout.cluster import ClusterError, check_workers_see, local_workers
+from binsim.scaleout import scheduler_address
+from binsim.scaleout.cluster import ClusterError, check_workers_see
+from binsim.scaleout.scheduler_address import local_workers
 from binsim.scaleout.executors import make_executor
 from binsim.generation.dataset import generate_dataset
 from binsim.methods import registry
@@ -89,7 +91,8 @@ def dask_executor(user_cache):
     executor.shutdown()
 
 
-def test_local_scheduler_names_its_worker_count():
+def test_local_scheduler_names_its_worker_count(monkeypatch):
+    monkeypatch.setattr(scheduler_address, "max_local_processes", lambda: 3)
     assert local_workers("local:3") == 3
     assert local_workers("tcp://10.0.0.5:8786") is None
     for bad in ("local:0", "local:two", "local:"):
