@@ -33,10 +33,12 @@ def check_positive(name: str, value, *, allow_zero: bool = False) -> None:
         raise ValueError(f"{name} must be a finite number {bound}; got {value!r}")
 
 
-def check_int(name: str, value, *, minimum: int) -> None:
-    """Raise ``ValueError`` unless ``value`` is an integer >= ``minimum``."""
-    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}; got {value!r}")
+def check_int(name: str, value, *, minimum: int, maximum: int | None = None) -> None:
+    """Raise ``ValueError`` unless ``value`` is an integer >= ``minimum`` (and <= ``maximum``)."""
+    if (not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < minimum
+            or (maximum is not None and value > maximum)):
+        expected = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+        raise ValueError(f"{name} must be an integer {expected}; got {value!r}")
 
 
 def check_choice(name: str, value, choices) -> None:

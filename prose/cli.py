@@ -25,6 +25,7 @@ import json
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +33,7 @@ import numpy as np
 from .config import ProseConfig
 from .features.fuse import MODES
 from .io import read_bop_image, read_npz
+from .limits import PROGRESS_INSTANCES
 from .pipeline import ProseEstimator
 from .results import Estimate
 
@@ -89,6 +91,19 @@ def _write_json(path: Path, payload: dict) -> None:
             os.unlink(tmp)
 
 
+def _estimate_with_progress(estimator: ProseEstimator, obs) -> Estimate:
+    """``estimator.estimate(obs)``; from :data:`prose.limits.PROGRESS_INSTANCES` instances on, with a
+    line on stderr as each half starts (features; matching, synchronisation and registration)."""
+    if obs.n_instances < PROGRESS_INSTANCES:
+        return estimator.estimate(obs)
+    start = time.perf_counter()
+    print(f"prose: {obs.n_instances} instances: features of each instance ...", file=sys.stderr, flush=True)
+    frame = estimator.frame_features(obs)
+    print(f"prose: features in {time.perf_counter() - start:.1f} s; matching, synchronisation and registration "
+          f"of {obs.n_instances - 1} pairs ...", file=sys.stderr, flush=True)
+    return estimator.estimate_from_features(frame)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``prose`` console script; returns the exit status."""
     parser = _parser()
@@ -109,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
             obs = read_bop_image(args.scene, args.image, anchor=args.anchor)
         else:
             obs = read_npz(args.npz, anchor=args.anchor)
-        est = ProseEstimator(config).estimate(obs)
+        est = _estimate_with_progress(ProseEstimator(config), obs)
     except (OSError, KeyError, ValueError) as err:
         message = err.args[0] if isinstance(err, KeyError) and err.args else err
         print(f"prose: error: {message}", file=sys.stderr)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from ._checks import check_choice, check_int, check_positive
 from .features.fuse import FUSIONS, MODES
 from .features.vit_model import DEFAULT_BLOCK
+from .limits import COUNT_LIMITS
 from .sync import SOLVERS as SYNC_SOLVERS
 
 GEOMETRY_DESCRIPTORS = ("fpfh", "onnx")
@@ -68,6 +69,8 @@ class ProseConfig:
     - geometry_descriptor "fpfh" (paper: dGeDi, whose weights are not public).
     - numpy RANSAC seeded per (seed, instance) (paper: Open3D's, which is not deterministic).
 
+    The integer count options are bounded by :data:`prose.limits.COUNT_LIMITS`.
+
     Sampling and features
     ---------------------
     n_samples : int
@@ -107,7 +110,7 @@ class ProseConfig:
         Voxel side of the downsampling before FPFH, as a fraction of the object size
         (0 = every point; see :class:`prose.features.geometry.FpfhParams`).
     providers : tuple of str or None
-        onnxruntime execution providers; None = CUDA when available, then CPU.
+        onnxruntime execution providers (a list is stored as a tuple); None = CUDA when available, then CPU.
     cache_dir : str or None
         Cache folder of the cut default ViT; None = ``$XDG_CACHE_HOME/prose`` or ``~/.cache/prose``.
 
@@ -260,7 +263,8 @@ class ProseConfig:
 
     def __post_init__(self):
         p = "ProseConfig."
-        check_int(p + "n_samples", self.n_samples, minimum=3)
+        for name, (low, high) in COUNT_LIMITS.items():
+            check_int(p + name, getattr(self, name), minimum=low, maximum=high)
         check_choice(p + "features", self.features, MODES)
         check_positive(p + "appearance_weight", self.appearance_weight, allow_zero=True)
         check_positive(p + "geometry_weight", self.geometry_weight, allow_zero=True)
@@ -271,48 +275,36 @@ class ProseConfig:
             if value is not None and not isinstance(value, str):
                 raise ValueError(f"{p}{name} must be a path string or None; got {value!r}")
         check_int(p + "vit_block", self.vit_block, minimum=-1)
-        check_int(p + "crop_size", self.crop_size, minimum=14)
         if self.crop_size % 14:
             raise ValueError(f"{p}crop_size must be a multiple of 14; got {self.crop_size}")
         check_positive(p + "crop_padding", self.crop_padding, allow_zero=True)
-        check_int(p + "vit_batch_size", self.vit_batch_size, minimum=1)
         check_choice(p + "geometry_descriptor", self.geometry_descriptor, GEOMETRY_DESCRIPTORS)
         if self.geometry_descriptor == "onnx" and self.features != "appearance" and self.point_model is None:
             raise ValueError(f"{p}point_model must be the path of an ONNX model when geometry_descriptor='onnx'; got None")
         check_positive(p + "fpfh_normal_radius", self.fpfh_normal_radius)
         check_positive(p + "fpfh_feature_radius", self.fpfh_feature_radius)
-        check_int(p + "fpfh_normal_max_nn", self.fpfh_normal_max_nn, minimum=3)
-        check_int(p + "fpfh_feature_max_nn", self.fpfh_feature_max_nn, minimum=3)
         check_positive(p + "fpfh_voxel", self.fpfh_voxel, allow_zero=True)
         check_choice(p + "fusion", self.fusion, FUSIONS)
-        check_int(p + "appearance_rotations", self.appearance_rotations, minimum=1)
-        if self.providers is not None and (
-            not isinstance(self.providers, tuple) or not all(isinstance(x, str) for x in self.providers)
-        ):
-            raise ValueError(f"{p}providers must be a tuple of provider names or None; got {self.providers!r}")
-        check_int(p + "min_points", self.min_points, minimum=3)
+        if self.providers is not None:
+            if not isinstance(self.providers, (list, tuple)) or not all(isinstance(x, str) for x in self.providers):
+                raise ValueError(f"{p}providers must be a list or tuple of provider names, or None; got {self.providers!r}")
+            object.__setattr__(self, "providers", tuple(self.providers))  # a YAML list (YAML has no tuple)
         for name in ("sync", "icp", "match_union"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{p}{name} must be True or False; got {getattr(self, name)!r}")
         check_positive(p + "alpha", self.alpha, allow_zero=True)
         check_positive(p + "lambda_", self.lambda_)
-        check_int(p + "sync_iterations", self.sync_iterations, minimum=1)
         check_positive(p + "sync_tol", self.sync_tol)
         check_positive(p + "sync_mu", self.sync_mu)
         if self.sync_rank is not None:
             check_int(p + "sync_rank", self.sync_rank, minimum=1)
         check_choice(p + "sync_solver", self.sync_solver, SYNC_SOLVERS)
         check_positive(p + "ransac_threshold", self.ransac_threshold)
-        check_int(p + "ransac_iterations", self.ransac_iterations, minimum=1)
         check_positive(p + "ransac_confidence", self.ransac_confidence)
         if self.ransac_confidence > 1:
             raise ValueError(f"{p}ransac_confidence must be in (0, 1]; got {self.ransac_confidence!r}")
-        check_int(p + "ransac_batch_size", self.ransac_batch_size, minimum=1)
-        check_int(p + "ransac_local_refits", self.ransac_local_refits, minimum=0)
         check_choice(p + "verification", self.verification, VERIFICATIONS)
-        check_int(p + "verification_hypotheses", self.verification_hypotheses, minimum=1)
         check_positive(p + "verification_tolerance", self.verification_tolerance)
-        check_int(p + "verification_refine_iterations", self.verification_refine_iterations, minimum=0)
         check_positive(p + "verification_refine_distance", self.verification_refine_distance)
         check_positive(p + "verification_refine_size_fraction", self.verification_refine_size_fraction, allow_zero=True)
         check_positive(p + "verification_photometric_weight", self.verification_photometric_weight, allow_zero=True)
@@ -320,10 +312,8 @@ class ProseConfig:
         check_positive(p + "verification_photometric_gate", self.verification_photometric_gate, allow_zero=True)
         if self.verification_photometric_gate > 1:
             raise ValueError(f"{p}verification_photometric_gate must be in [0, 1]; got {self.verification_photometric_gate!r}")
-        check_int(p + "verification_flips", self.verification_flips, minimum=0)
         check_choice(p + "hypothesis_sources", self.hypothesis_sources, HYPOTHESIS_SOURCES)
         check_positive(p + "icp_max_distance", self.icp_max_distance)
-        check_int(p + "icp_iterations", self.icp_iterations, minimum=1)
         check_int(p + "seed", self.seed, minimum=0)
 
     @classmethod

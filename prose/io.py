@@ -11,7 +11,8 @@ here), ``mask_visib/{im:06d}_{gt:06d}.png`` (visible masks, nonzero = inside),
 
 NPZ file keys: ``image`` (H, W, 3) RGB or (H, W) gray uint8; ``depth`` (H, W) float
 metres, 0 = missing; ``K`` (3, 3); ``masks`` (H, W) integer id map (0 = background,
-k = instance k, 1-based) or (N, H, W) bool; optional ``anchor`` (0-based int).
+k = instance k, 1-based) or (N, H, W) bool, disjoint (a pixel belongs to one visible mask at
+most); optional ``anchor`` (0-based instance index, one integer).
 
 Both readers refuse a depth map whose median measured value is outside
 :data:`PLAUSIBLE_MEDIAN_DEPTH_M` (millimetres given as metres, or a wrong ``depth_scale``),
@@ -161,6 +162,24 @@ def read_bop_image(scene_dir, im_id: int, *, anchor: int | None = None) -> Obser
     return Observation(image=image, depth=depth, K=K.reshape(3, 3), masks=masks, anchor=anchor)
 
 
+def _stored_anchor(value: np.ndarray, path: Path) -> int:
+    """The file's ``anchor``: one integer (a 0-d integer array), not a fraction nor an array."""
+    if value.shape != () or not np.issubdtype(value.dtype, np.integer):
+        shown = value.item() if value.size == 1 else f"an array of shape {value.shape}"
+        raise ValueError(f"{path} key 'anchor': expected one integer (a 0-based instance index); "
+                         f"got {reprlib.repr(shown)} of dtype {value.dtype}")
+    return int(value)
+
+
+def _check_disjoint(masks: np.ndarray, path: Path) -> None:
+    """Refuse (N, H, W) visible masks that share pixels: a pixel shows one instance at most."""
+    shared = masks.sum(axis=0) > 1
+    if shared.any():
+        first = np.flatnonzero(masks[:, shared][:, 0])
+        raise ValueError(f"{path} key 'masks': visible masks overlap on {int(shared.sum())} pixels (first: "
+                         f"instances {first.tolist()}); visible masks must be disjoint, one instance per pixel")
+
+
 def read_npz(path, *, anchor: int | None = None) -> Observation:
     """An Observation from an .npz file (keys in the module docstring).
 
@@ -181,14 +200,17 @@ def read_npz(path, *, anchor: int | None = None) -> Observation:
                 raise KeyError(f"{path} lacks the keys {missing}; expected {list(NPZ_KEYS)} (+ optional 'anchor'), "
                                f"got {reprlib.repr(data.files)}")
             arrays = {k: data[k] for k in NPZ_KEYS}
-            stored = int(data["anchor"]) if "anchor" in data.files else None
+            stored = data["anchor"] if "anchor" in data.files else None
     except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError) as err:  # ValueError: pickled data
         raise ValueError(f"{path}: not a readable npz file ({type(err).__name__}: {str(err)[:120]}); "
                          f"expected numpy.savez arrays {list(NPZ_KEYS)}") from None
     if np.issubdtype(np.asarray(arrays["depth"]).dtype, np.number):
         check_depth_unit(np.asarray(arrays["depth"], dtype=np.float64), f"{path} key 'depth'",
                          "pass depth in metres (millimetres / 1000)")
+    if anchor is None and stored is not None:
+        anchor = _stored_anchor(stored, path)
     masks = arrays.pop("masks")
     if masks.ndim == 3:
         masks = masks.astype(bool)
-    return Observation(masks=masks, anchor=anchor if anchor is not None else stored, **arrays)
+        _check_disjoint(masks, path)
+    return Observation(masks=masks, anchor=anchor, **arrays)

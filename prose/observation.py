@@ -8,6 +8,7 @@ from typing import Sequence
 import numpy as np
 
 from ._checks import as_intrinsics
+from .limits import MAX_INSTANCES
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -66,7 +67,7 @@ class Observation:
     K : (3, 3) float64
         Camera matrix (OpenCV axes: x right, y down, z forward).
     masks : (N, H, W) bool
-        Visible instance masks. Accepts an (H, W) int id map (0 = background, k = instance
+        Visible instance masks, 2 <= N <= :data:`prose.limits.MAX_INSTANCES` (200). Accepts an (H, W) int id map (0 = background, k = instance
         k, 1-based) or a list of (H, W) bool masks; stored as a stack. Instance ids used
         everywhere in prose are 0-based indices into this stack (id-map value - 1).
     anchor : int or None
@@ -101,8 +102,9 @@ class Observation:
         if image.shape[:2] != depth.shape:
             raise ValueError(f"image and depth must have the same H, W; got {image.shape[:2]} and {depth.shape}")
         masks = masks_from_input(self.masks, depth.shape)
-        if masks.shape[0] < 2:
-            raise ValueError(f"masks must describe at least 2 instances; got {masks.shape[0]}")
+        if not 2 <= masks.shape[0] <= MAX_INSTANCES:
+            raise ValueError(f"masks must describe between 2 and {MAX_INSTANCES} instances "
+                             f"(prose.limits.MAX_INSTANCES); got {masks.shape[0]}")
         if self.anchor is not None and (
             not isinstance(self.anchor, (int, np.integer)) or not 0 <= self.anchor < masks.shape[0]
         ):

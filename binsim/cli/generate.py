@@ -41,13 +41,13 @@ def run_generate(args: argparse.Namespace) -> int:
     from binsim.generation.dataset import generate_dataset
     from binsim.generation.prench_mix import format_mix
     from binsim.generation.pipeline import GenerateOptions
-    from binsim.generation.limits import check_scene_memory
+    from binsim.generation.limits import MAX_SCENES, check_scene_memory
     from binsim.report.prench_stats import stats_table
     from binsim.report.table import to_markdown
     from binsim.runner.dataset_stats import dataset_stats
 
-    if args.scenes < 1:
-        raise ConfigError(f"--scenes must be >= 1; got {args.scenes}")
+    if not 1 <= args.scenes <= MAX_SCENES:
+        raise ConfigError(f"--scenes must be between 1 and {MAX_SCENES}; got {args.scenes}")
     scale_out.check_arguments(args)
     scenario = load_scenario(args.scenario)
     changes = {}

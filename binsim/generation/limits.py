@@ -1,4 +1,12 @@
-"""Memory a scene needs, estimated from its scenario, against what the machine has.
+"""Size limits of binsim's inputs, in one place, and the memory a scene needs against what the
+machine has.
+
+The limits are checked where a file or option is read, by the reader of that file
+(scenario: :mod:`binsim.generation.scenario`; sweep: :mod:`binsim.study.spec`; ``--scenes``:
+the commands), and the messages name the file and the field. The limits of prose's own
+inputs (instances per frame, its count options) are prose's (:mod:`prose.limits`).
+
+Memory:
 
 Generation holds every view of a scene until the scene is written, and renders and simulates
 the sensor of one view at a time through float64 stages. Measured peak RSS of one-scene
@@ -15,8 +23,23 @@ scenario with a PRENCH mix target holds two candidate scenes' views at a time
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
-from binsim.generation.scenario import ConfigError, Scenario
+from binsim.io.config_reader import ConfigError
+
+if TYPE_CHECKING:  # the scenario reader imports the limits below
+    from binsim.generation.scenario import Scenario
+
+#: Instances of one object in a scene (a scenario's ``instances``).
+MAX_INSTANCES = 200
+#: Width and height of a camera image, pixels (a scenario's ``camera.resolution``).
+RESOLUTION_PX = (16, 8192)
+#: Views of one scene (a scenario's ``images_per_scene``).
+MAX_IMAGES_PER_SCENE = 1000
+#: Scenes of a dataset or of a sweep point (``--scenes``, a sweep's ``scenes`` and its axis values).
+MAX_SCENES = 100_000
+#: Points a sweep expands into (the product of its axes' lengths in grid mode).
+MAX_SWEEP_POINTS = 1000
 
 #: Bytes that do not grow with the image: interpreter, assets, physics model, GL context.
 FIXED_BYTES = 300 * 2**20
@@ -28,7 +51,7 @@ HELD_BYTES_PER_PX = 20
 MASK_BYTES_PER_PX = 1
 
 
-def scene_memory_bytes(scenario: Scenario) -> int:
+def scene_memory_bytes(scenario: "Scenario") -> int:
     """Estimated peak memory of generating one scene of ``scenario``, bytes (module docstring)."""
     width, height = scenario.camera.resolution
     instances = scenario.instances[1] * scenario.targets_per_scene[1] + scenario.placement.distractors[1]
@@ -43,7 +66,7 @@ def machine_memory_bytes() -> int:
     return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
 
 
-def check_scene_memory(scenario: Scenario, *, workers: int, available_bytes: int | None = None) -> None:
+def check_scene_memory(scenario: "Scenario", *, workers: int, available_bytes: int | None = None) -> None:
     """Refuse a scenario whose scenes, ``workers`` at a time, need more memory than the machine has.
 
     Raises

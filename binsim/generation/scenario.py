@@ -40,6 +40,7 @@ from typing import Any, Mapping
 import assets_procedural as ap
 from assets_procedural.params import resolve_params
 from binsim.eval.params import PRENCH_DIFFICULTIES
+from binsim.generation.limits import MAX_IMAGES_PER_SCENE, MAX_INSTANCES, RESOLUTION_PX
 from binsim.generation.lighting import LIGHTING_KEYS, LightingConfig, read_lighting
 from binsim.generation.scenario_sections import (
     MIX_SUM_TOLERANCE, CameraConfig, ObjectConfig, PhysicsConfig, PlacementConfig, PrenchConfig,
@@ -87,10 +88,10 @@ class Scenario:
     seed: int = setting(0, low=0, high=2**63 - 1, integer=True, required_in_code=True)
     objects: tuple[ObjectConfig, ...]
     targets_per_scene: tuple[int, int] = (1, 1)
-    instances: tuple[int, int] = span((5, 10), low=1, high=200, integer=True)
+    instances: tuple[int, int] = span((5, 10), low=1, high=MAX_INSTANCES, integer=True)
     instance_distribution: tuple[tuple[int, float], ...] | None = None
     label_richness: float | None = setting(None, low=0.0, high=1.0)
-    images_per_scene: int = setting(1, low=1, high=1000, integer=True)
+    images_per_scene: int = setting(1, low=1, high=MAX_IMAGES_PER_SCENE, integer=True)
     placement: PlacementConfig = PlacementConfig()
     camera: CameraConfig = CameraConfig()
     lighting: LightingConfig = LightingConfig()
@@ -166,8 +167,9 @@ def _instance_distribution(top: KeyReader) -> tuple[tuple[int, float], ...] | No
     r = top.child("instances", ("values", "weights"))
     values, weights = r.raw("values"), r.raw("weights")
     if (not isinstance(values, list) or not values or len(set(map(str, values))) != len(values)
-            or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 200 for v in values)):
-        raise r.error("values", f"must be a non-empty list of distinct integers in [1, 200]; got {shorten(values)}")
+            or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= MAX_INSTANCES for v in values)):
+        raise r.error("values", f"must be a non-empty list of distinct integers in [1, {MAX_INSTANCES}]; "
+                                f"got {shorten(values)}")
     if (not isinstance(weights, list) or len(weights) != len(values)
             or not all(isinstance(w, (int, float)) and not isinstance(w, bool) and 0 <= w < float("inf")
                        for w in weights) or not sum(weights) > 0):
@@ -240,8 +242,10 @@ def _camera(top: KeyReader, sensor: SensorChoice) -> CameraConfig:
     r = top.child("camera", tuple(f.name for f in fields(CameraConfig)))
     native = get_sensor(sensor).intrinsics
     res = r.raw("resolution", [native.width, native.height])
-    if not (isinstance(res, (list, tuple)) and len(res) == 2 and all(isinstance(v, int) and 16 <= v <= 8192 for v in res)):
-        raise r.error("resolution", f"must be [width, height] integers in [16, 8192]; got {shorten(res)}")
+    low, high = RESOLUTION_PX
+    if not (isinstance(res, (list, tuple)) and len(res) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) and low <= v <= high for v in res)):
+        raise r.error("resolution", f"must be [width, height] integers in [{low}, {high}]; got {shorten(res)}")
     preset = native.scaled_to(int(res[0]), int(res[1]))
     return CameraConfig(
         resolution=(int(res[0]), int(res[1])),

@@ -36,10 +36,12 @@ from __future__ import annotations
 
 import copy
 import itertools
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
+from binsim.generation.limits import MAX_SCENES, MAX_SWEEP_POINTS
 from binsim.generation.scenario import ConfigError, KeyReader, Scenario, scenario_from_dict
 from binsim.io.messages import shorten
 from binsim.study.key_paths import SWEEP_KEYS, SweepError, check_key_path, set_key_path, value_label
@@ -191,10 +193,15 @@ def _axes(top: KeyReader) -> tuple[Axis, ...]:
 def _combinations(axes: tuple[Axis, ...], mode: str, top: KeyReader) -> list[tuple[tuple[str, Any], ...]]:
     if not axes:
         return [()]
+    lengths = {a.key: len(a.values) for a in axes}
+    if mode == "zip" and len(set(lengths.values())) != 1:
+        raise top.error("axes", f"must have equal numbers of values in zip mode; got {lengths}")
+    count = len(axes[0].values) if mode == "zip" else math.prod(lengths.values())
+    if count > MAX_SWEEP_POINTS:
+        sizes = " x ".join(f"{n} {key}" for key, n in lengths.items())
+        raise top.error("axes", f"expand to {count} points ({mode}: {shorten(sizes)}); a sweep has at most "
+                                f"{MAX_SWEEP_POINTS}")
     if mode == "zip":
-        lengths = {a.key: len(a.values) for a in axes}
-        if len(set(lengths.values())) != 1:
-            raise top.error("axes", f"must have equal numbers of values in zip mode; got {lengths}")
         return [tuple((a.key, a.values[i]) for a in axes) for i in range(len(axes[0].values))]
     return [tuple(zip([a.key for a in axes], combo)) for combo in itertools.product(*[a.values for a in axes])]
 
@@ -234,7 +241,7 @@ def _sweep_from_dict(data: Mapping[str, Any], source: str, folder: Path) -> Swee
         override_paths[parts] = value
     mode = top.choice("mode", "grid", MODES)
     axes = _axes(top)
-    scenes = top.integer("scenes", 1, low=1, high=100_000)
+    scenes = top.integer("scenes", 1, low=1, high=MAX_SCENES)
     seed = top.raw("seed")
     if seed is not None:
         seed = top.integer("seed", None, low=0, high=2**63 - 1)
@@ -264,8 +271,9 @@ def _sweep_from_dict(data: Mapping[str, Any], source: str, folder: Path) -> Swee
         if seed is not None:
             scenario_data["seed"] = seed
         point_scenes = values.get("scenes", scenes)
-        if isinstance(point_scenes, bool) or not isinstance(point_scenes, int) or point_scenes < 1:
-            raise SweepError(f"{source}: axes: scenes values must be integers >= 1; got {shorten(point_scenes)}")
+        if isinstance(point_scenes, bool) or not isinstance(point_scenes, int) or not 1 <= point_scenes <= MAX_SCENES:
+            raise SweepError(f"{source}: axes: scenes values must be integers in [1, {MAX_SCENES}]; "
+                             f"got {shorten(point_scenes)}")
         scenario = scenario_from_dict(scenario_data, source=f"{source} point {index} ({where}) on {scenario_source}")
         points.append(SweepPoint(index, settings, scenario, point_scenes))
     return Sweep(

@@ -28,6 +28,8 @@ ALIAS_BOMB = 'a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]\n' +
     f"{chr(98 + i)}: &{chr(98 + i)} [{','.join(['*' + chr(97 + i)] * 9)}]\n" for i in range(8)
 )
 
+TINY_SWEEP = (REPO / "scenarios" / "sweep_tiny.yaml").read_text()
+
 #: Longest message accepted: values are quoted shortened, so a line stays readable.
 MAX_MESSAGE_CHARS = 400
 
@@ -61,7 +63,8 @@ SCENARIO_CASES = [
     ("memory-per-scene",
      _replace("seed: 0\n", "seed: 0\nimages_per_scene: 1000\n").replace("[160, 120]", "[8192, 8192]"),
      [], "camera.resolution = [8192, 8192] with images_per_scene = 1000 needs about"),
-    ("scenes-0", SCENARIO, ["--scenes", "0"], "--scenes must be >= 1; got 0"),
+    ("scenes-0", SCENARIO, ["--scenes", "0"], "--scenes must be between 1 and 100000; got 0"),
+    ("scenes-huge", SCENARIO, ["--scenes", "10000000"], "--scenes must be between 1 and 100000; got 10000000"),
     ("workers-0", SCENARIO, ["--workers", "0"], "--workers must be between 1 and"),
     ("images-per-scene-0", SCENARIO, ["--images-per-scene", "0"], "images_per_scene"),
     ("prench-overlap", _replace("seed: 0\n", "seed: 0\nprench: {overlap: mirror}\n"), [],
@@ -113,15 +116,33 @@ def test_a_bad_scenario_fails_with_one_line(tmp_path, capsys, text, argv, expect
     (bytes(range(256)) * 4, "not UTF-8"),
     (ALIAS_BOMB, "aliases expand the document"),
     ("points: {}\npoints: {}\n", "duplicate key 'points'"),
-    ((REPO / "scenarios" / "sweep_tiny.yaml").read_text().replace("[160, 120], fx: 160", "[8192, 8192], fx: 8192")
+    (TINY_SWEEP.replace("[160, 120], fx: 160", "[8192, 8192], fx: 8192")
      .replace("instances: 3", "instances: 3\n  images_per_scene: 1000"),
      "camera.resolution = [8192, 8192] with images_per_scene = 1000 needs about"),
-], ids=["binary-garbage", "alias-bomb", "duplicate-key", "memory-per-scene"])
+    (TINY_SWEEP.replace("    values: [[80, 90], [60, 70]]",
+                        f"    values: {[[80, 90]] * 1000}\n  - key: camera.azimuth_deg\n    values: {[[0, 10]] * 1000}"),
+     "sweep.yaml: axes expand to 1000000 points (grid: '1000 camera.elevation_deg x 1000 camera.azimuth_deg'); "
+     "a sweep has at most 1000"),
+    (TINY_SWEEP.replace("sync_iterations: 8}", "sync_iterations: 8, appearance_rotations: 1000000}"),
+     "methods[1].options are refused by 'prose': ProseConfig.appearance_rotations must be an integer in [1, 36]"),
+    (TINY_SWEEP.replace("scenes: 1\n", "scenes: 1000000\n"), "scenes = 1000000 is outside the allowed range [1, 100000]"),
+    (TINY_SWEEP.replace("axes:\n", "axes:\n  - key: scenes\n    values: [1, 1000000]\n"),
+     "axes: scenes values must be integers in [1, 100000]; got 1000000"),
+], ids=["binary-garbage", "alias-bomb", "duplicate-key", "memory-per-scene", "million-points", "rotations-million",
+        "scenes-million", "axis-scenes-million"])
 def test_a_bad_sweep_file_fails_with_one_line(tmp_path, capsys, text, expected):
     path = tmp_path / "sweep.yaml"
     path.write_bytes(text if isinstance(text, bytes) else text.encode())
     status = binsim_main(["stress", str(path), "--out", str(tmp_path / "run")])
     _assert_one_clean_line(status, capsys.readouterr().err, expected, tmp_path)
+
+
+def test_a_sweep_may_give_onnx_providers_as_a_yaml_list(tmp_path):
+    from binsim.study.spec import load_sweep
+
+    path = tmp_path / "sweep.yaml"
+    path.write_text(TINY_SWEEP.replace("sync_iterations: 8}", "sync_iterations: 8, providers: [CPUExecutionProvider]}"))
+    assert load_sweep(path).methods[1].options["providers"] == ["CPUExecutionProvider"]
 
 
 @pytest.fixture(scope="module")

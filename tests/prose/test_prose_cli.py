@@ -90,6 +90,20 @@ def test_cli_anchor_and_npz(tmp_path, scene, vit):
     assert json.loads(out.read_text())["anchor"] == 1
 
 
+def test_cli_prints_a_progress_line_per_half_on_many_instances(tmp_path, scene, vit, capsys, monkeypatch):
+    import prose.cli
+
+    path = tmp_path / "frame.npz"
+    np.savez(path, image=scene.image, depth=scene.depth, K=scene.K, masks=scene.ids)
+    argv = ["estimate", "--npz", str(path), "--model", vit, "--samples", "60", "--no-sync"]
+    assert main(argv) == 0 and capsys.readouterr().err == ""
+    monkeypatch.setattr(prose.cli, "PROGRESS_INSTANCES", 3)
+    assert main(argv) == 0
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0] == "prose: 3 instances: features of each instance ..." and len(lines) == 2
+    assert lines[1].startswith("prose: features in ") and lines[1].endswith("registration of 2 pairs ...")
+
+
 def test_cli_reports_bad_input(tmp_path, scene, vit, capsys):
     folder = write_bop_scene(tmp_path / "scene", scene)
     assert main(["estimate", "--scene", str(folder), "--image", "9", "--model", vit]) == 2
@@ -154,6 +168,12 @@ BAD_INPUTS = [
     ("onnx-garbage", lambda s: _npz(s), ["--model", "GARBAGE"], "not a loadable ONNX model"),
     ("onnx-truncated", lambda s: _npz(s), ["--model", "TRUNCATED"], "not a loadable ONNX model"),
     ("out-is-a-folder", lambda s: _npz(s), ["--model", "GARBAGE", "--out", "TMP"], "is a folder"),
+    ("npz-anchor-fraction", lambda s: _npz(s, anchor=np.float64(1.5)), [],
+     "key 'anchor': expected one integer (a 0-based instance index); got 1.5 of dtype float64"),
+    ("npz-anchor-array", lambda s: _npz(s, anchor=np.array([0, 1])), [],
+     "key 'anchor': expected one integer (a 0-based instance index); got 'an array of shape (2,)'"),
+    ("npz-masks-overlap", lambda s: _npz(s, masks=np.stack([s.ids == 1, (s.ids == 1) | (s.ids == 2), s.ids == 3])), [],
+     "key 'masks': visible masks overlap on"),
     ("bop-k-strings", _edit_json("scene_camera.json", lambda e: e.__setitem__("cam_K", ["f"] * 9)), [], "cam_K"),
     ("bop-k-huge", _edit_json("scene_camera.json", lambda e: e.__setitem__("cam_K", list(range(10**5)))), [], "cam_K"),
     ("bop-depth-scale-string", _edit_json("scene_camera.json", lambda e: e.__setitem__("depth_scale", "x")), [],

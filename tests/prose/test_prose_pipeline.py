@@ -151,7 +151,10 @@ def _good_arrays():
         (dict(depth=np.full((8, 10), 500, np.uint16)), "depth must be float32 metres"),
         (dict(image=np.zeros((8, 10, 4), np.uint8)), r"image must be \(H, W, 3\) RGB or \(H, W\) gray; got shape \(8, 10, 4\)"),
         (dict(image=np.zeros((8, 10, 3), np.float32)), "image must be uint8; got dtype float32"),
-        (dict(masks=np.where(np.arange(10) < 5, 1, 0)[None].repeat(8, 0).astype(np.int32)), "at least 2 instances; got 1"),
+        (dict(masks=np.where(np.arange(10) < 5, 1, 0)[None].repeat(8, 0).astype(np.int32)),
+         r"between 2 and 200 instances \(prose.limits.MAX_INSTANCES\); got 1"),
+        (dict(masks=np.pad([[201]], ((0, 7), (0, 9))).astype(np.int32)),
+         r"between 2 and 200 instances \(prose.limits.MAX_INSTANCES\); got 201"),
         (dict(anchor=2), r"anchor must be an instance index in \[0, 1\]; got 2"),
     ],
 )
@@ -172,7 +175,10 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        (dict(n_samples=2), "ProseConfig.n_samples must be an integer >= 3; got 2"),
+        (dict(n_samples=2), r"ProseConfig.n_samples must be an integer in \[3, 4096\]; got 2"),
+        (dict(appearance_rotations=1_000_000), r"ProseConfig.appearance_rotations must be an integer in \[1, 36\]; got 1000000"),
+        (dict(ransac_iterations=10**9), r"ProseConfig.ransac_iterations must be an integer in \[1, 10000000\]"),
+        (dict(crop_size=14 * 100), r"ProseConfig.crop_size must be an integer in \[14, 1022\]; got 1400"),
         (dict(alpha=-0.1), "ProseConfig.alpha must be a finite number >= 0; got -0.1"),
         (dict(lambda_=0), "ProseConfig.lambda_ must be a finite number > 0; got 0"),
         (dict(features="rgb"), "ProseConfig.features must be one of"),
@@ -181,11 +187,12 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(geometry_descriptor="onnx"), "ProseConfig.point_model must be the path of an ONNX model"),
         (dict(sync="yes"), "ProseConfig.sync must be True or False; got 'yes'"),
         (dict(appearance_weight=0, geometry_weight=0), "must not both be 0"),
-        (dict(providers=["CPUExecutionProvider"]), "ProseConfig.providers must be a tuple"),
+        (dict(providers="CPUExecutionProvider"), "ProseConfig.providers must be a list or tuple of provider names"),
+        (dict(providers=[1]), "ProseConfig.providers must be a list or tuple of provider names"),
         (dict(fusion="sum"), "ProseConfig.fusion must be one of"),
-        (dict(appearance_rotations=0), "ProseConfig.appearance_rotations must be an integer >= 1; got 0"),
+        (dict(appearance_rotations=0), r"ProseConfig.appearance_rotations must be an integer in \[1, 36\]; got 0"),
         (dict(fpfh_voxel=-0.01), "ProseConfig.fpfh_voxel must be a finite number >= 0; got -0.01"),
-        (dict(ransac_local_refits=-1), "ProseConfig.ransac_local_refits must be an integer >= 0; got -1"),
+        (dict(ransac_local_refits=-1), r"ProseConfig.ransac_local_refits must be an integer in \[0, 100\]; got -1"),
         (dict(verification="depth"), "ProseConfig.verification must be one of"),
         (dict(match_union=1), "ProseConfig.match_union must be True or False; got 1"),
         (dict(hypothesis_sources="modalities"), "ProseConfig.hypothesis_sources must be one of"),
@@ -203,6 +210,12 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
 def test_config_validation(kwargs, message):
     with pytest.raises(ValueError, match=message):
         prose.ProseConfig(**kwargs)
+
+
+def test_providers_given_as_a_list_are_kept_as_a_tuple():
+    """YAML has no tuple: a sweep's ``providers: [CPUExecutionProvider]`` arrives as a list."""
+    config = prose.ProseConfig(providers=["CPUExecutionProvider"])
+    assert config.providers == ("CPUExecutionProvider",) and config.to_dict()["providers"] == ["CPUExecutionProvider"]
 
 
 def test_config_defaults_are_the_papers_where_not_measured_better():
