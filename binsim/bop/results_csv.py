@@ -20,6 +20,7 @@ import numpy as np
 
 from binsim.bop.layout import M_TO_MM, pose_from_bop
 from binsim.bop.reader import BopFormatError
+from binsim.io.messages import shorten
 
 CSV_COLUMNS = ("scene_id", "im_id", "obj_id", "score", "R", "t", "time")
 #: Rows of an image whose times differ by more than this (seconds) are refused (bop_toolkit's check).
@@ -117,27 +118,57 @@ def read_results_csv(path: Path) -> list[Estimate]:
     """
     path = Path(path)
     try:
-        handle = open(path, newline="")
+        data = path.read_bytes()
     except OSError as err:
         raise BopFormatError(f"cannot read results file {path}: {err.strerror or err}") from None
-    with handle:
-        reader = csv.DictReader(handle)
-        header = reader.fieldnames or []
-        if tuple(header) != CSV_COLUMNS:
-            missing = [c for c in CSV_COLUMNS if c not in header]
-            detail = f"lacks column(s) {missing}" if missing else f"is {','.join(header)}"
-            raise BopFormatError(f"{path}: header {detail}; expected {','.join(CSV_COLUMNS)}")
-        out = []
-        for row in reader:
-            line = reader.line_num
-            where = f"{path} line {line}"
-            if None in row or None in row.values():
-                raise BopFormatError(f"{where}: expected 7 comma-separated fields ({','.join(CSV_COLUMNS)})")
-            out.append(_estimate(row, where, line))
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = data.count(b"\n", 0, err.start) + 1
+        raise BopFormatError(f"{path} line {line}: not UTF-8 text (byte {err.start}); "
+                             f"expected a BOP19 results CSV ({','.join(CSV_COLUMNS)})") from None
+    reader = csv.DictReader(io.StringIO(text, newline=""))
+    try:
+        out = _rows(reader, path)
+    except csv.Error as err:  # e.g. a field over csv.field_size_limit() (128 KiB)
+        raise BopFormatError(f"{path} line {reader.line_num + 1}: not a BOP19 results row ({err})") from None
     if not out:
         raise BopFormatError(f"{path}: no estimates after the header (bop_toolkit's check_results: 'Empty results')")
     _check_image_times(out, path)
     return out
+
+
+def _rows(reader: csv.DictReader, path: Path) -> list[Estimate]:
+    """The estimates of the rows of ``reader`` after checking its header."""
+    header = reader.fieldnames or []
+    if tuple(header) != CSV_COLUMNS:
+        missing = [c for c in CSV_COLUMNS if c not in header]
+        detail = f"lacks column(s) {missing}" if missing else f"is {shorten(','.join(header))}"
+        raise BopFormatError(f"{path}: header {detail}; expected {','.join(CSV_COLUMNS)}")
+    out = []
+    for row in reader:
+        line = reader.line_num
+        where = f"{path} line {line}"
+        if None in row or None in row.values():
+            raise BopFormatError(f"{where}: expected 7 comma-separated fields ({','.join(CSV_COLUMNS)})")
+        out.append(_estimate(row, where, line))
+    return out
+
+
+def filename_warning(path: Path, dataset: str, split: str) -> str | None:
+    """A warning when ``path`` is named ``{method}_{dataset}-{split}.csv`` (bop_toolkit's
+    convention, :func:`bop_results_filename`) for another dataset or split than the one it is
+    scored against; None when it matches or does not follow the convention."""
+    stem = Path(path).name
+    match = re.fullmatch(r"[^_]+_([A-Za-z0-9]+)-([A-Za-z0-9]+)\.csv", stem)
+    if match is None:
+        return None
+    expected = bop_results_filename("m", dataset, split).split("_", 1)[1][:-len(".csv")]
+    named = f"{match.group(1)}-{match.group(2)}"
+    if named.lower() == expected.lower():
+        return None
+    return (f"{path}: the name says dataset-split {named!r} (bop_toolkit reads the dataset from it), but it is scored "
+            f"against {dataset!r} split {split!r} ({expected!r}); check --dataset and --split")
 
 
 def _check_image_times(estimates: list[Estimate], path: Path) -> None:

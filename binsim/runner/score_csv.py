@@ -24,7 +24,7 @@ import numpy as np
 from binsim.bop.layout import MODELS_EVAL_FOLDER, MODELS_FOLDER, suffixed
 from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopFormatError, BopScene, load_json
-from binsim.bop.results_csv import Estimate, duplicate_warnings
+from binsim.bop.results_csv import Estimate, duplicate_warnings, filename_warning
 from binsim.eval.image_errors import image_error_matrices
 from binsim.eval.matching import match_correct, valid_gt_mask
 from binsim.eval.params import (
@@ -36,6 +36,7 @@ from binsim.eval.params import (
     VSD_TAUS,
     VSD_THRESHOLDS,
 )
+from binsim.io.messages import shorten
 from binsim.scaleout.executors import make_executor
 
 #: Warnings of one kind listed one by one before they are summarised.
@@ -65,10 +66,19 @@ def _models(dataset: str, folder: str) -> DatasetModels:
 
 
 def _target_ids(target: Any, index: int, path: Path) -> tuple[int, int, int, int]:
-    try:
-        return tuple(int(target[k]) for k in ("scene_id", "im_id", "obj_id", "inst_count"))
-    except (KeyError, ValueError, TypeError) as err:
-        raise BopFormatError(f"{path} entry {index}: needs integer scene_id, im_id, obj_id, inst_count ({err})") from None
+    """(scene_id, im_id, obj_id, inst_count) of entry ``index`` of a targets file: integers >= 0."""
+    if not isinstance(target, dict):
+        raise BopFormatError(f"{path} entry {index}: expected a mapping with scene_id, im_id, obj_id, inst_count; "
+                             f"got {shorten(target)}")
+    out = []
+    for key in ("scene_id", "im_id", "obj_id", "inst_count"):
+        if key not in target:
+            raise BopFormatError(f"{path} entry {index}: missing field {key!r}")
+        value = target[key]
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise BopFormatError(f"{path} entry {index}, field {key!r}: expected an integer >= 0; got {shorten(value)}")
+        out.append(value)
+    return tuple(out)
 
 
 def score_scene(
@@ -167,7 +177,11 @@ def score_results(
     )
     targets_file = Path(targets_path or dataset / "test_targets_bop19.json")
     by_scene: dict[int, list[tuple[int, int, int]]] = defaultdict(list)
-    for i, target in enumerate(load_json(targets_file)):
+    targets = load_json(targets_file)
+    if not isinstance(targets, list):
+        raise BopFormatError(f"{targets_file}: expected a list of targets (test_targets_bop19.json); "
+                             f"got {type(targets).__name__}")
+    for i, target in enumerate(targets):
         scene_id, im_id, obj_id, inst_count = _target_ids(target, i, targets_file)
         by_scene[scene_id].append((im_id, obj_id, inst_count))
     target_keys = {(s, im, o) for s, items in by_scene.items() for im, o, _ in items}
@@ -196,7 +210,9 @@ def score_results(
     out["n_targets"] = int(sum(len(c) for c in correct["mssd"]))
     out["vsd_evaluated"] = options.vsd
     out["models_folder"] = folder
-    out["warnings"] = estimate_warnings(results, target_keys, models, source or Path("results"))
+    named = filename_warning(source, dataset.resolve().name, split) if source is not None else None
+    out["warnings"] = [named] * (named is not None) + estimate_warnings(results, target_keys, models,
+                                                                        source or Path("results"))
     out["per_target"] = [row for item in scored for row in item["per_target"]]
     return out
 

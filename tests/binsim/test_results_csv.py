@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -46,7 +48,7 @@ def test_unreadable_file_is_named(tmp_path):
     "text, message",
     [
         ("scene_id,im_id,obj_id,score,R,t\n" + ROW, r"header lacks column\(s\) \['time'\]"),
-        ("im_id,scene_id,obj_id,score,R,t,time\n" + ROW, r"header is im_id,scene_id,.*; expected scene_id,im_id"),
+        ("im_id,scene_id,obj_id,score,R,t,time\n" + ROW, r"header is 'im_id,scene_id,.*'; expected scene_id,im_id"),
         (HEADER, r"no estimates after the header .*Empty results"),
         (HEADER + "0,0,1,1.0,1 0 0 0 1 0 0 0,0 0 500,0.1\n", r"line 2: field R has 8 numbers; expected 9"),
         (HEADER + "0,0,1,1.0,1 0 0 0 1 0 0 0 1,0 500,0.1\n", r"line 2: field t has 2 numbers; expected 3"),
@@ -67,6 +69,33 @@ def test_bad_results_csv_names_file_line_and_field(tmp_path, text, message):
     path.write_text(text)
     with pytest.raises(BopFormatError, match=message):
         read_results_csv(path)
+
+
+@pytest.mark.parametrize("data, message", [
+    (bytes(range(256)) * 8, r"bad.csv line 2: not UTF-8 text \(byte 128\); expected a BOP19 results CSV"),
+    ((HEADER + ROW.replace("0 0 500", "0 0 500" + " 1" * 70_000)).encode(),
+     r"bad.csv line 2: not a BOP19 results row \(field larger than field limit \(131072\)\)"),
+    (HEADER.encode() + ROW.encode() + b"0,0,1,1.0,\xff\n", r"bad.csv line 3: not UTF-8 text \(byte \d+\)"),
+], ids=["binary-garbage", "field-over-128-KiB", "bad-byte-on-line-3"])
+def test_a_results_file_that_is_not_csv_text_names_the_line(tmp_path, data, message):
+    path = tmp_path / "bad.csv"
+    path.write_bytes(data)
+    with pytest.raises(BopFormatError, match=message):
+        read_results_csv(path)
+
+
+@pytest.mark.parametrize("name, dataset, split, warned", [
+    ("oracle_lmo-test.csv", "ds", "test", "the name says dataset-split 'lmo-test'"),
+    ("oracle_lmo-test.csv", "lmo", "test", None),
+    ("oracle_xyzibd-test.csv", "xyz_ibd", "test", None),
+    ("oracle_lmo-val.csv", "lmo", "test", "the name says dataset-split 'lmo-val'"),
+    ("results.csv", "lmo", "test", None),
+])
+def test_a_file_named_for_another_dataset_is_warned_of(name, dataset, split, warned):
+    from binsim.bop.results_csv import filename_warning
+
+    message = filename_warning(Path(name), dataset, split)
+    assert (message is None) if warned is None else (warned in message and f"against {dataset!r}" in message)
 
 
 def test_rotations_rounded_to_three_decimals_are_accepted_as_the_nearest_rotation(tmp_path):

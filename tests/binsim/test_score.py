@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from binsim.bop.reader import BopScene
-from binsim.bop.results_csv import Estimate, format_results_csv
+from binsim.bop.results_csv import Estimate, bop_results_filename, format_results_csv
 from binsim.cli import main as binsim_main
 from binsim.runner.score_csv import score_results
 
@@ -76,7 +76,7 @@ def test_two_workers_give_the_same_scores(dataset, estimates, reference):
 
 def test_non_targets_unknown_objects_and_duplicates_are_warned_about(dataset, estimates, tmp_path, capsys):
     extra = [Estimate(9, 0, 1, 0.5, estimates[0].pose, 0.5), Estimate(0, 0, 42, 0.5, estimates[0].pose, 0.5)]
-    path = tmp_path / "m_ds-test.csv"
+    path = tmp_path / bop_results_filename("m", dataset.name, "test")
     text = format_results_csv([*estimates, *extra])
     lines = text.splitlines()
     path.write_text("\n".join([*lines, lines[1]]) + "\n")  # the first row again
@@ -89,6 +89,35 @@ def test_non_targets_unknown_objects_and_duplicates_are_warned_about(dataset, es
     assert f"line {n + 1}: duplicates line 2 (same ids and pose); both are scored" in err
     scores = json.loads((tmp_path / "s" / "scores.json").read_text())
     assert len(scores["warnings"]) == 3
+
+
+def test_a_csv_named_for_another_dataset_is_warned_of(dataset, estimates, tmp_path, capsys):
+    path = tmp_path / "oracle_lmo-test.csv"
+    path.write_text(format_results_csv(estimates))
+    assert binsim_main(["score", "--dataset", str(dataset), "--results", str(path), "--out", str(tmp_path / "s"),
+                        "--no-vsd"]) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if line.startswith("binsim: warning:")]
+    assert warnings == [f"binsim: warning: {path}: the name says dataset-split 'lmo-test' (bop_toolkit reads the "
+                        f"dataset from it), but it is scored against {dataset.name!r} split 'test' "
+                        f"({bop_results_filename('m', dataset.name, 'test')[2:-4]!r}); check --dataset and --split"]
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda t: t[0].__setitem__("inst_count", -1), "entry 0, field 'inst_count': expected an integer >= 0; got -1"),
+    (lambda t: t[1].__setitem__("im_id", "0"), "entry 1, field 'im_id': expected an integer >= 0; got '0'"),
+    (lambda t: t[0].pop("obj_id"), "entry 0: missing field 'obj_id'"),
+    (lambda t: t.__setitem__(0, 7), "entry 0: expected a mapping with scene_id, im_id, obj_id, inst_count; got 7"),
+])
+def test_a_bad_targets_file_is_named_in_one_line(dataset, estimates, tmp_path, capsys, change, message):
+    targets = json.loads((dataset / "test_targets_bop19.json").read_text())
+    change(targets)
+    path = tmp_path / "targets.json"
+    path.write_text(json.dumps(targets))
+    results = tmp_path / bop_results_filename("m", dataset.name, "test")
+    results.write_text(format_results_csv(estimates))
+    assert binsim_main(["score", "--dataset", str(dataset), "--results", str(results), "--targets", str(path),
+                        "--out", str(tmp_path / "s"), "--no-vsd"]) == 2
+    assert capsys.readouterr().err == f"binsim: error: {path} {message}\n"
 
 
 def test_a_missing_models_folder_is_refused(dataset, estimates, tmp_path, capsys):
