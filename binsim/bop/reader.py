@@ -20,6 +20,7 @@ import numpy as np
 from assets_procedural.asset import readonly
 from binsim.bop.images import depth_from_png_counts
 from binsim.bop.layout import image_name, mask_name, pose_from_bop, scene_dir, suffixed
+from binsim.eval.params import ROTATION_ATOL
 from binsim.io.messages import shorten
 
 IMAGE_SUFFIXES = ("png", "jpg", "jpeg", "tif", "tiff")
@@ -185,6 +186,18 @@ def _field(entry: Any, key: str, source: str, length: int | None = None) -> Any:
     return value if length is None else finite_numbers(value, length, f"{source}: field {key!r}")
 
 
+def _pose_field(entry: Any, rotation_key: str, translation_key: str, source: str) -> np.ndarray:
+    """The (4, 4) pose, metres, of a BOP entry's rotation (9 numbers, a rotation within
+    :data:`binsim.eval.params.ROTATION_ATOL`) and translation (3 numbers, mm)."""
+    rotation = _field(entry, rotation_key, source, 9)
+    R = rotation.reshape(3, 3)
+    departure = max(np.abs(R @ R.T - np.eye(3)).max(), abs(np.linalg.det(R) - 1.0))
+    if departure > ROTATION_ATOL:
+        raise BopFormatError(f"{source}: field {rotation_key!r} is not a rotation (R R^T = I and det 1 within "
+                             f"{ROTATION_ATOL}; det {np.linalg.det(R):.4g}); got {shorten(rotation.tolist())}")
+    return pose_from_bop(rotation, _field(entry, translation_key, source, 3))
+
+
 def _number_field(entry: Any, key: str, source: str, default: float | None = None, *, integer: bool = False):
     """A finite number (an integer with ``integer``) ``entry[key]``, or ``default`` when absent."""
     if default is not None and isinstance(entry, dict) and key not in entry:
@@ -227,7 +240,7 @@ class BopScene:
         obj_ids, poses = self.instances(im_id)
         w2c = None
         if "cam_R_w2c" in cam and "cam_t_w2c" in cam:
-            w2c = pose_from_bop(_field(cam, "cam_R_w2c", cam_src, 9), _field(cam, "cam_t_w2c", cam_src, 3))
+            w2c = _pose_field(cam, "cam_R_w2c", "cam_t_w2c", cam_src)
         return ImageGroundTruth(
             scene_id=self.scene_id,
             im_id=im_id,
@@ -257,7 +270,7 @@ class BopScene:
         for gt_id, gt in enumerate(gts):
             src = f"{gt_src} gt {gt_id}"
             obj_ids.append(_number_field(gt, "obj_id", src, integer=True))
-            poses.append(pose_from_bop(_field(gt, "cam_R_m2c", src, 9), _field(gt, "cam_t_m2c", src, 3)))
+            poses.append(_pose_field(gt, "cam_R_m2c", "cam_t_m2c", src))
         return readonly(np.asarray(obj_ids, dtype=np.int64)), readonly(np.asarray(poses).reshape(-1, 4, 4))
 
     def image_gt_info(self, im_id: int, n_gts: int) -> list:
