@@ -58,7 +58,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     with warnings.catch_warnings():
-        warnings.simplefilter("always", BinsimWarning)
+        warnings.simplefilter("default", BinsimWarning)  # each distinct message once
         warnings.showwarning = _print_warning
         try:
             return int(args.run(args) or 0)

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from assets_procedural.asset import readonly
-from binsim.io.messages import shorten
+from binsim.io.messages import shorten, warn
 
 if TYPE_CHECKING:
     from binsim.generation.camera import Camera
@@ -204,7 +204,10 @@ LIGHTING_KEYS = ("presets", "intensity", "colour_temperature_k", "ambient", "sha
 
 
 def read_lighting(reader) -> LightingConfig:
-    """Validate the ``lighting`` section through a ``binsim.generation.scenario.KeyReader`` (errors name file and key)."""
+    """Validate the ``lighting`` section through a ``binsim.generation.scenario.KeyReader`` (errors name file and key).
+
+    An ``intensity`` range from 0 is accepted with a :class:`binsim.io.messages.BinsimWarning`:
+    its views have every lamp off (black images without ambient light)."""
     presets = reader.raw("presets", list(LightingConfig.presets))
     if isinstance(presets, str):
         presets = [presets]
@@ -220,12 +223,14 @@ def read_lighting(reader) -> LightingConfig:
         name: reader.range(name, None, low=low, high=high) if reader.raw(name) is not None else None
         for name, low, high in (("colour_temperature_k", 1500.0, 15000.0), ("ambient", 0.0, 1.0))
     }
-    return LightingConfig(
-        presets=tuple(presets),
-        intensity=reader.range("intensity", list(LightingConfig.intensity), low=0.0, high=3.0),
-        shadows=shadows,
-        **optional,
-    )
+    intensity = reader.range("intensity", list(LightingConfig.intensity), low=0.0, high=3.0)
+    if intensity[0] == 0.0:
+        lit = ("lit by the ambient light alone" if optional["ambient"] is None or optional["ambient"][1] > 0
+               else "black (ambient 0 too)")
+        every = "every view" if intensity[1] == 0.0 else "views drawn near 0"
+        warn(f"{reader.source}: {reader.key('intensity')} = {list(intensity)} turns every lamp off in {every}: "
+             f"those images are {lit}")
+    return LightingConfig(presets=tuple(presets), intensity=intensity, shadows=shadows, **optional)
 
 
 def colour_of_temperature(kelvin: float) -> np.ndarray:

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
 from binsim.generation.camera import Camera, look_at
 from binsim.generation.scenario import ConfigError, scenario_from_dict
 from binsim.generation.lighting import PRESETS, LightingConfig, colour_of_temperature, sample_lighting
+from binsim.io.messages import BinsimWarning
 
 CAMERA = Camera(
     K=np.array([[300.0, 0, 79.5], [0, 300.0, 59.5], [0, 0, 1]]), width=160, height=120,
@@ -31,6 +34,24 @@ def test_lighting_section_is_validated_with_the_key_named():
         _scenario({"shadows": "yes"})
     with pytest.raises(ConfigError, match=r"lighting: unknown key\(s\) \['lights'\]"):
         _scenario({"lights": [1, 3]})
+
+
+@pytest.mark.parametrize("lighting, expected", [
+    ({"intensity": 0}, "l.yaml: lighting.intensity = [0.0, 0.0] turns every lamp off in every view: those images are "
+                       "lit by the ambient light alone"),
+    ({"intensity": [0, 0], "ambient": 0}, "in every view: those images are black (ambient 0 too)"),
+    ({"intensity": [0, 1]}, "lighting.intensity = [0.0, 1.0] turns every lamp off in views drawn near 0"),
+])
+def test_lamps_at_intensity_zero_are_warned_of(lighting, expected):
+    with pytest.warns(BinsimWarning) as caught:
+        _scenario(lighting)
+    assert len(caught) == 1 and expected in str(caught[0].message)
+
+
+def test_lamps_above_zero_give_no_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _scenario({"intensity": [0.1, 0.2]})
 
 
 def test_colour_temperature_runs_from_warm_to_cool():
