@@ -26,7 +26,7 @@ from binsim.generation.lighting import sample_lighting
 from binsim.generation.physics.model import PileError
 from binsim.generation.physics.settle import settle_pile
 from binsim.generation.render import open_renderer
-from binsim.generation.scenario import CameraConfig, Scenario
+from binsim.generation.scenario import CameraConfig, ConfigError, Scenario
 from binsim.generation.scene import Container, SceneState
 from binsim.eval.symmetry import symmetry_transforms
 from binsim.generation.sensors import get_sensor
@@ -171,9 +171,11 @@ def build_scene(
             lighting = sample_lighting(scenario.lighting, camera, np.zeros(3), rng=view_rng)
             frame = renderer.render(camera, lighting)
             if not frame.instance_ids.any():
-                raise ValueError(
-                    f"{scenario.source}: the camera of scene {scene_index} sees no instance; "
-                    "check camera.distance_m / elevation_deg against the container size"
+                c = scenario.camera
+                raise ConfigError(
+                    f"{scenario.source}: the camera of scene {scene_index} sees no instance (camera.distance_m = "
+                    f"{list(c.distance_m)}, elevation_deg = {list(c.elevation_deg)}, fx = {c.fx:g} px at "
+                    f"{width} x {height}); bring the camera closer or widen its view of the container"
                 )
             materials = [assets[inst.obj_id].visual.material for inst in state.instances]
             measured = simulate(sensor, frame.rgb, frame.depth_m, frame.instance_ids, K=camera.K, materials=materials,

@@ -63,6 +63,8 @@ SCENARIO_CASES = [
     ("memory-per-scene",
      _replace("seed: 0\n", "seed: 0\nimages_per_scene: 1000\n").replace("[160, 120]", "[8192, 8192]"),
      [], "camera.resolution = [8192, 8192] with images_per_scene = 1000 needs about"),
+    ("camera-sees-no-instance", _replace("fx: 160, fy: 160, distance_m: [0.4, 0.45]", "fx: 10, fy: 10, distance_m: [9.5, 10]"),
+     ["--scenes", "1"], "the camera of scene 0 sees no instance (camera.distance_m = [9.5, 10.0]"),
     ("scenes-0", SCENARIO, ["--scenes", "0"], "--scenes must be between 1 and 100000; got 0"),
     ("scenes-huge", SCENARIO, ["--scenes", "10000000"], "--scenes must be between 1 and 100000; got 10000000"),
     ("workers-0", SCENARIO, ["--workers", "0"], "--workers must be between 1 and"),
