@@ -30,7 +30,8 @@ class PileAudit:
     escaped : int
         Instances outside the container.
     on_rim : int
-        Instances touching a wall at its top.
+        Instances touching a wall at its top or reaching over the walls
+        (:func:`binsim.generation.physics.pile_checks.on_rim`).
     moving : int
         Instances that move more than ``pile_checks.REST_MAX_MOVE_M`` or turn more than
         ``pile_checks.REST_MAX_TURN_RAD`` over ``pile_checks.REST_WINDOW_S`` of simulation.
@@ -60,7 +61,7 @@ def audit_pile(assets: Mapping[int, ObjectAsset], scene: SceneState, *, config: 
     mujoco.mj_forward(model, data)
     n = len(poses)
     start = pile_checks.body_poses(data, n)
-    rim = pile_checks.on_rim(model, data, physics.wall_geoms, scene.container.wall_height_m)
+    rim = pile_checks.on_rim(model, data, physics.wall_geoms, scene.container)
     depth = pile_checks.penetration_m(model, data)
     mujoco.mj_step(model, data, nstep=max(1, int(round(pile_checks.REST_WINDOW_S / model.opt.timestep))))
     mujoco.mj_forward(model, data)

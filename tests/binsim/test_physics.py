@@ -124,10 +124,37 @@ def test_an_instance_on_the_rim_is_found(nut_asset):
     data = mujoco.MjData(physics.model)
     data.qpos[:3] = [0.17 + 0.005, 0.0, 0.12 + 0.009]  # on the +x wall's top face (the nut is ~24 mm thick)
     mujoco.mj_forward(physics.model, data)
-    assert pile_checks.on_rim(physics.model, data, physics.wall_geoms, BIN.wall_height_m).tolist() == [0]
+    assert pile_checks.on_rim(physics.model, data, physics.wall_geoms, BIN).tolist() == [0]
     data.qpos[:3] = [0.0, 0.0, 0.012]
     mujoco.mj_forward(physics.model, data)
-    assert pile_checks.on_rim(physics.model, data, physics.wall_geoms, BIN.wall_height_m).tolist() == []
+    assert pile_checks.on_rim(physics.model, data, physics.wall_geoms, BIN).tolist() == []
+
+
+def test_an_instance_reaching_over_the_rim_without_touching_it_is_found(nut_asset):
+    """Held up by its neighbours, a part can hang over the wall without a contact on the rim."""
+    physics = build_physics_model({1: nut_asset, 2: nut_asset}, [1, 2], BIN, config=PhysicsConfig())
+    data = mujoco.MjData(physics.model)
+    data.qpos[:3] = [0.17 - 0.005, 0.0, 0.12 + 0.05]  # 5 cm above the +x wall, its outer half beyond the wall
+    data.qpos[7:10] = [0.17 - 0.03, 0.0, 0.012]  # near the same wall, on the floor: inside
+    mujoco.mj_forward(physics.model, data)
+    assert pile_checks.over_rim(physics.model, data, BIN).tolist() == [0]
+    assert pile_checks.on_rim(physics.model, data, physics.wall_geoms, BIN).tolist() == [0]
+    assert len(pile_checks.escaped(pile_checks.body_poses(data, 2), BIN)) == 0  # its origin is inside
+    data.qpos[:3] = [0.0, 0.0, 0.12 + 0.05]
+    mujoco.mj_forward(physics.model, data)
+    assert pile_checks.over_rim(physics.model, data, BIN).tolist() == []
+
+
+def test_a_pile_that_keeps_reaching_over_the_rim_fails_naming_it(nut_asset, monkeypatch):
+    from binsim.generation.physics import settle
+
+    calls = []
+    monkeypatch.setattr(pile_checks, "over_rim", lambda model, data, container: calls.append(1) or np.array([0]))
+    with pytest.raises(PileError, match=r"no valid pile after 2 attempts: attempt 1: instances \[0\] rest on the "
+                                         r"rim of the container; attempt 2: instances \[0\]"):
+        settle_pile({1: nut_asset}, [1] * 3, [True] * 3, BIN, config=PhysicsConfig(max_attempts=2),
+                    seed_sequence=np.random.SeedSequence(0))
+    assert len(calls) >= 2 * (settle.REDROPS + 2)  # each attempt dropped it in again REDROPS times, then failed
 
 
 @pytest.mark.slow

@@ -1,4 +1,5 @@
-"""What makes a settled pile valid: inside the container, off the rim, shallow contacts, at rest.
+"""What makes a settled pile valid: inside the container, off the rim (not touching the walls'
+top, not reaching over them), shallow contacts, at rest.
 
 Pure measurements on MuJoCo state and on pose arrays; ``binsim.generation.physics.settle`` uses them to accept or
 retry a drop, and ``benchmarks/bench_physics.py`` to audit accepted piles independently.
@@ -65,22 +66,43 @@ def penetration_m(model: mujoco.MjModel, data: mujoco.MjData) -> float:
     return max([0.0, *depths])
 
 
-def on_rim(model: mujoco.MjModel, data: mujoco.MjData, wall_geoms: np.ndarray, wall_height_m: float) -> np.ndarray:
-    """Indices of instances (body k -> instance k - 1) touching a wall at or above its top.
+def on_rim(model: mujoco.MjModel, data: mujoco.MjData, wall_geoms: np.ndarray, container: Container) -> np.ndarray:
+    """Indices of instances (body k -> instance k - 1) on the rim: touching a wall at or above its
+    top (a contact within ``RIM_BAND_M`` of it), or reaching over the walls (:func:`over_rim`),
+    which an instance can do resting on its neighbours without touching a wall.
 
     Parameters
     ----------
     wall_geoms : (W,) int
         Geom ids of the container's side walls.
-    wall_height_m : float
-        Height of the walls' top faces above the floor, metres.
+    container : Container
+        Its ``wall_height_m`` (top faces above the floor) and ``inner_size_m``, metres.
     """
     walls = set(int(g) for g in wall_geoms)
-    hits = set()
+    hits = set(over_rim(model, data, container).tolist())
     for contact in _contacts(data):
         g1, g2 = int(contact.geom[0]), int(contact.geom[1])
-        if (g1 in walls) != (g2 in walls) and contact.pos[2] >= wall_height_m - RIM_BAND_M:
+        if (g1 in walls) != (g2 in walls) and contact.pos[2] >= container.wall_height_m - RIM_BAND_M:
             hits.add(int(model.geom_bodyid[g2 if g1 in walls else g1]) - 1)
+    return np.array(sorted(hits), dtype=int)
+
+
+def over_rim(model: mujoco.MjModel, data: mujoco.MjData, container: Container) -> np.ndarray:
+    """Indices of instances with a collision vertex beyond the inner wall faces (in x or y) by more
+    than ``MAX_PENETRATION_M``: below the walls' top that is a wall penetration, above it the
+    instance hangs over the rim.
+
+    Only mesh geoms of the instance bodies (1, 2, ...) are measured: the convex pieces of
+    :mod:`binsim.generation.physics.model`.
+    """
+    half = 0.5 * np.asarray(container.inner_size_m, dtype=np.float64)
+    hits = set()
+    for g in np.flatnonzero((model.geom_bodyid > 0) & (model.geom_type == mujoco.mjtGeom.mjGEOM_MESH)):
+        mesh = model.geom_dataid[g]
+        start, count = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
+        vertices = model.mesh_vert[start:start + count] @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g]
+        if np.any(np.abs(vertices[:, :2]) > half + MAX_PENETRATION_M):
+            hits.add(int(model.geom_bodyid[g]) - 1)
     return np.array(sorted(hits), dtype=int)
 
 

@@ -95,7 +95,7 @@ def _invalid(physics: PhysicsModel, data: mujoco.MjData, container: Container) -
     out = pile_checks.escaped(pile_checks.body_poses(data, n), container)
     if len(out):
         return f"instances {out.tolist()} left the container"
-    rim = pile_checks.on_rim(physics.model, data, physics.wall_geoms, container.wall_height_m)
+    rim = pile_checks.on_rim(physics.model, data, physics.wall_geoms, container)
     if container.mode == "bin" and len(rim):
         return f"instances {rim.tolist()} rest on the rim of the container"
     depth = pile_checks.penetration_m(physics.model, data)
@@ -205,7 +205,7 @@ def drop_once(
         set_guards(physics, False)
         mujoco.mj_forward(model, data)
         stray = np.union1d(pile_checks.escaped(pile_checks.body_poses(data, n), container),
-                           pile_checks.on_rim(model, data, physics.wall_geoms, container.wall_height_m))
+                           pile_checks.on_rim(model, data, physics.wall_geoms, container))
         if container.mode == "bin" and len(stray) and redrops < REDROPS:
             released[stray] = False
             _drop_in(physics, data, plan, stray, released, container, reach=min(REDROP_REACH, plan.zone))
