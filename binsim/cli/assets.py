@@ -87,8 +87,11 @@ def run_export(args: argparse.Namespace) -> int:
 
 
 def run_preview(args: argparse.Namespace) -> int:
+    from binsim.generation.limits import RESOLUTION_PX, check_option
     from binsim.inspection.asset_preview import contact_sheet
 
+    for option, value in zip(("--resolution W", "--resolution H"), args.resolution):
+        check_option(option, value, RESOLUTION_PX)
     check_writable_file(args.out)
     assets = selected_assets(args.families, args.seed)
     contact_sheet(

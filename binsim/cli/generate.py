@@ -36,18 +36,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run_generate(args: argparse.Namespace) -> int:
     from binsim.io.atomic import check_writable_folder
     from binsim.scaleout.cluster import check_workers_see
-    from binsim.generation.scenario import ConfigError, load_scenario
+    from binsim.generation.scenario import load_scenario
     from binsim.cli.progress import progress_bar
     from binsim.generation.dataset import generate_dataset
     from binsim.generation.prench_mix import format_mix
     from binsim.generation.pipeline import GenerateOptions
-    from binsim.generation.limits import MAX_SCENES, check_scene_memory
+    from binsim.generation.limits import MAX_SCENES, check_option, check_scene_memory
     from binsim.report.prench_stats import stats_table
     from binsim.report.table import to_markdown
     from binsim.runner.dataset_stats import dataset_stats
 
-    if not 1 <= args.scenes <= MAX_SCENES:
-        raise ConfigError(f"--scenes must be between 1 and {MAX_SCENES}; got {args.scenes}")
+    check_option("--scenes", args.scenes, (1, MAX_SCENES))
     scale_out.check_arguments(args)
     scenario = load_scenario(args.scenario)
     changes = {}

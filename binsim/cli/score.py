@@ -39,12 +39,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run_score(args: argparse.Namespace) -> int:
     from assets_procedural.export import json_bytes
     from binsim.io.atomic import check_writable_folder, write_bytes_atomic
-    from binsim.bop.reader import BopFormatError
     from binsim.bop.results_csv import read_results_csv
+    from binsim.scaleout.scheduler_address import check_process_count
     from binsim.runner.score_csv import score_results
 
-    if args.workers < 1:
-        raise BopFormatError(f"--workers must be >= 1; got {args.workers}")
+    check_process_count(args.workers, "--workers")
     out = check_writable_folder(args.out)
     results = read_results_csv(args.results)
     scores = score_results(

@@ -63,8 +63,10 @@ def run_list(args: argparse.Namespace) -> int:
 def run_compare(args: argparse.Namespace) -> int:
     from binsim.io.atomic import check_writable_file, write_bytes_atomic
     from binsim.generation.sensors import PRESETS
+    from binsim.generation.limits import SENSOR_SCALE, check_option
     from binsim.inspection.sensor_comparison import comparison_png, scene_from_dataset, views_through_sensors
 
+    check_option("--scale", args.scale, SENSOR_SCALE)
     check_writable_file(args.out)
     assets, state, world_to_cam = scene_from_dataset(args.scene_dir, args.image)
     views = views_through_sensors(
@@ -83,8 +85,11 @@ def run_check(args: argparse.Namespace) -> int:
 
     from binsim.io.atomic import check_writable_folder, write_bytes_atomic
     from binsim.generation.sensors import PRESETS, get_sensor
+    from binsim.generation.limits import SENSOR_CHECK_FRAMES, SENSOR_SCALE, check_option
     from binsim.inspection.sensor_check import check_png, check_sensor, markdown_report, summarise
 
+    check_option("--frames", args.frames, SENSOR_CHECK_FRAMES)
+    check_option("--scale", args.scale, SENSOR_SCALE)
     out = check_writable_folder(args.out)
     rng = np.random.default_rng(args.seed)
     rows, summaries = [], {}

@@ -40,6 +40,23 @@ MAX_IMAGES_PER_SCENE = 1000
 MAX_SCENES = 100_000
 #: Points a sweep expands into (the product of its axes' lengths in grid mode).
 MAX_SWEEP_POINTS = 1000
+#: Fraction of a sensor's native resolution the sensor commands render at (``--scale``).
+SENSOR_SCALE = (0.05, 1.0)
+#: Frames per condition of ``binsim sensors check`` (``--frames``).
+SENSOR_CHECK_FRAMES = (1, 1000)
+
+
+def check_option(option: str, value: float, bounds: tuple[float, float]) -> None:
+    """Refuse a command-line ``option`` whose ``value`` lies outside ``bounds`` = (low, high).
+
+    Raises
+    ------
+    ConfigError
+        Naming the option, the bounds and the value.
+    """
+    low, high = bounds
+    if not low <= value <= high:
+        raise ConfigError(f"{option} must be between {low:g} and {high:g}; got {value!r}")
 
 #: Bytes that do not grow with the image: interpreter, assets, physics model, GL context.
 FIXED_BYTES = 300 * 2**20

@@ -21,6 +21,7 @@ import numpy as np
 from binsim.bop.layout import MANIFEST, pose_from_bop
 from binsim.bop.reader import BopFormatError, load_json
 from binsim.generation.camera import Camera, invert_rigid
+from binsim.generation.limits import SENSOR_SCALE, check_option
 from binsim.generation.scenario import scenario_from_dict
 from binsim.generation.pipeline import container_of, dataset_assets
 from binsim.generation.render import open_renderer
@@ -113,13 +114,12 @@ def views_through_sensors(
     world_to_cam : (4, 4) float
         Camera pose shared by every sensor.
     sensors : sequence of preset names
-    scale : float in [0.05, 1]
+    scale : float in :data:`binsim.generation.limits.SENSOR_SCALE` ([0.05, 1])
         Fraction of each sensor's native resolution to render at (K scales with it).
     seed : int
         Seed of every sensor's noise.
     """
-    if not 0.05 <= scale <= 1.0:
-        raise ValueError(f"scale must be in [0.05, 1]; got {scale}")
+    check_option("scale", scale, SENSOR_SCALE)
     materials = [assets[inst.obj_id].visual.material for inst in state.instances]
     views = []
     for name in sensors:

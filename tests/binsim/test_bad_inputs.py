@@ -147,6 +147,27 @@ def test_a_sweep_may_give_onnx_providers_as_a_yaml_list(tmp_path):
     assert load_sweep(path).methods[1].options["providers"] == ["CPUExecutionProvider"]
 
 
+@pytest.mark.parametrize("argv, expected", [
+    (["assets", "preview", "--resolution", "100000", "100", "--out", "{tmp}/p.png"],
+     "--resolution W must be between 16 and 8192; got 100000"),
+    (["sensors", "check", "--frames", "100000000", "--out", "{tmp}/check"], "--frames must be between 1 and 1000"),
+    (["sensors", "check", "--scale", "50", "--out", "{tmp}/check"], "--scale must be between 0.05 and 1; got 50.0"),
+    (["sensors", "compare", "{tmp}", "--scale", "1000", "--out", "{tmp}/c.png"], "--scale must be between 0.05 and 1"),
+    (["score", "--dataset", "{tmp}", "--results", "{tmp}/r.csv", "--out", "{tmp}/s", "--workers", "100000"],
+     "--workers must be between 1 and"),
+    (["eval", "{tmp}", "--method", "oracle", "--out", "{tmp}/run", "--workers", "100000"], "--workers must be between 1 and"),
+    (["eval", "{tmp}", "--method", "oracle", "--out", "{tmp}/run", "--scheduler", "local:100000"],
+     "--scheduler local:K must be between 1 and"),
+    (["stress", str(REPO / "scenarios" / "sweep_tiny.yaml"), "--out", "{tmp}/run", "--scheduler", "tcp://host"],
+     "--scheduler tcp://host: expected tcp://HOST:PORT"),
+], ids=["preview-resolution", "check-frames", "check-scale", "compare-scale", "score-workers", "eval-workers",
+        "eval-local-k", "stress-address"])
+def test_an_out_of_range_option_fails_with_one_line_before_any_work(tmp_path, capsys, argv, expected):
+    status = binsim_main([a.format(tmp=tmp_path) for a in argv])
+    _assert_one_clean_line(status, capsys.readouterr().err, expected, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
 @pytest.fixture(scope="module")
 def dataset(generated_dataset, tiny_scenario):
     return generated_dataset("bad-inputs-ds", tiny_scenario(instances=[3, 3]), 1)
