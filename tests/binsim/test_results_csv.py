@@ -62,24 +62,15 @@ def test_unreadable_file_is_named(tmp_path):
         (HEADER + "0,0,1,1.0,-1 0 0 0 1 0 0 0 1,0 0 500,0.1\n", r"line 2: field R is not a rotation .*det -1"),
         (HEADER + ROW + "0,0,2,1.0,1 0 0 0 1 0 0 0 1,0 0 500,0.2\n",
          r"line 3: field time 0.2 differs from line 2's 0.1 for scene 0 image 0"),
+        (bytes(range(256)) * 8, r"bad.csv line 2: not UTF-8 text \(byte 128\); expected a BOP19 results CSV"),
+        (HEADER + ROW.replace("0 0 500", "0 0 500" + " 1" * 70_000),
+         r"bad.csv line 2: not a BOP19 results row \(field larger than field limit \(131072\)\)"),
+        (HEADER.encode() + ROW.encode() + b"0,0,1,1.0,\xff\n", r"bad.csv line 3: not UTF-8 text \(byte \d+\)"),
     ],
 )
 def test_bad_results_csv_names_file_line_and_field(tmp_path, text, message):
     path = tmp_path / "bad.csv"
-    path.write_text(text)
-    with pytest.raises(BopFormatError, match=message):
-        read_results_csv(path)
-
-
-@pytest.mark.parametrize("data, message", [
-    (bytes(range(256)) * 8, r"bad.csv line 2: not UTF-8 text \(byte 128\); expected a BOP19 results CSV"),
-    ((HEADER + ROW.replace("0 0 500", "0 0 500" + " 1" * 70_000)).encode(),
-     r"bad.csv line 2: not a BOP19 results row \(field larger than field limit \(131072\)\)"),
-    (HEADER.encode() + ROW.encode() + b"0,0,1,1.0,\xff\n", r"bad.csv line 3: not UTF-8 text \(byte \d+\)"),
-], ids=["binary-garbage", "field-over-128-KiB", "bad-byte-on-line-3"])
-def test_a_results_file_that_is_not_csv_text_names_the_line(tmp_path, data, message):
-    path = tmp_path / "bad.csv"
-    path.write_bytes(data)
+    path.write_bytes(text if isinstance(text, bytes) else text.encode())
     with pytest.raises(BopFormatError, match=message):
         read_results_csv(path)
 
