@@ -167,7 +167,7 @@ class PairRecord:
         if not isinstance(data, Mapping):
             raise BopFormatError(f"{where}: expected a JSON object; got {shorten(data)}")
         field_of = _Fields(data, where)
-        e = _Fields(field_of.mapping("errors"), f"{where}, field 'errors'")
+        e = _Fields(field_of.mapping("errors"), where, "errors.")
         vsd = e.numbers("vsd", nulls=True)
         errors = PoseErrors(
             **{k: _inf_if_none(e.number(k, optional=True)) for k in _ERROR_FIELDS},
@@ -177,6 +177,7 @@ class PairRecord:
         pose = field_of.numbers("pose_abs", length=16)
         failed = field_of.string("failed", optional=True)
         timings = field_of.mapping("timings_s")
+        timing = _Fields(timings, where, "timings_s.")
         stages = field_of.mapping("correspondences", optional=True)
         return cls(
             method=field_of.string("method"), scene_id=field_of.integer("scene_id"), im_id=field_of.integer("im_id"),
@@ -187,9 +188,8 @@ class PairRecord:
             visib_fract=field_of.number("visib_fract"), errors=errors, pose_abs=pose,
             confidence=field_of.number("confidence", optional=True), failed=failed,
             time_s=field_of.number("time_s"),
-            timings_s={str(k): _Fields(timings, f"{where}, field 'timings_s'").number(k) for k in timings},
-            correspondences={str(stage): _stage_precision(p, f"{where}, field 'correspondences.{stage}'")
-                             for stage, p in stages.items()},
+            timings_s={str(k): timing.number(k) for k in timings},
+            correspondences={str(stage): _stage_precision(stages, stage, where) for stage in stages},
             covisibility=field_of.number("covisibility", optional=True),
             relative_rotation_deg=field_of.number("relative_rotation_deg", optional=True),
         )
@@ -201,20 +201,23 @@ def _is_number(value: Any) -> bool:
 
 @dataclass(frozen=True)
 class _Fields:
-    """Typed reads of the fields of one JSON object; a wrong one raises naming ``where`` and the field."""
+    """Typed reads of the fields of one JSON object; a wrong one raises naming ``where`` and the
+    field (after ``prefix``, the path of a nested object: ``"errors."``)."""
 
     data: Mapping[str, Any]
     where: str
+    prefix: str = ""
 
     def _get(self, key: str, optional: bool) -> Any:
         if key not in self.data:
             if optional:
                 return None
-            raise BopFormatError(f"{self.where}: missing field {key!r}")
+            raise BopFormatError(f"{self.where}: missing field '{self.prefix}{key}'")
         return self.data[key]
 
     def _refuse(self, key: str, expected: str) -> BopFormatError:
-        return BopFormatError(f"{self.where}, field {key!r}: expected {expected}; got {shorten(self.data[key])}")
+        return BopFormatError(f"{self.where}, field '{self.prefix}{key}': expected {expected}; "
+                              f"got {shorten(self.data[key])}")
 
     def integer(self, key: str) -> int:
         value = self._get(key, optional=False)
@@ -264,10 +267,9 @@ class _Fields:
         return value
 
 
-def _stage_precision(data: Any, where: str) -> StagePrecision:
-    if not isinstance(data, Mapping):
-        raise BopFormatError(f"{where}: expected a JSON object; got {shorten(data)}")
-    fields = _Fields(data, where)
+def _stage_precision(stages: Mapping[str, Any], stage: str, where: str) -> StagePrecision:
+    """The ``correspondences`` entry of one stage of a record (``where``)."""
+    fields = _Fields(_Fields(stages, where, "correspondences.").mapping(stage), where, f"correspondences.{stage}.")
     return StagePrecision(fields.integer("matches"), _nan_if_none(fields.number("precision", optional=True)),
                           _nan_if_none(fields.number("chance", optional=True)))
 
@@ -401,11 +403,6 @@ def _checked_batch(path: Path, number: int, end: dict, pending: list) -> tuple[t
 def read_records(path: Path) -> list[PairRecord]:
     """The records of the complete batches of ``path``, in file order (:func:`scan_records`)."""
     return [record for batch in scan_records(path).batches.values() for record in batch]
-
-
-def complete_batches(path: Path) -> set[tuple[int, str]]:
-    """(scene, method) batches of ``path`` that were written completely (:func:`scan_records`)."""
-    return set(scan_records(path).batches)
 
 
 def repair_records(path: Path) -> RecordsScan:

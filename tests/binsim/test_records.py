@@ -11,7 +11,7 @@ import pytest
 
 from binsim.bop.reader import BopFormatError
 from binsim.eval.target_errors import PoseErrors
-from binsim.runner.records import PairRecord, append_batch, complete_batches, read_records, repair_records
+from binsim.runner.records import PairRecord, append_batch, read_records, repair_records, scan_records
 
 
 def _record(scene_id=0, method="m", estimated=True):
@@ -64,7 +64,7 @@ def test_a_batch_ends_with_its_id_count_and_checksum(tmp_path):
     body = "".join(line + "\n" for line in _lines(path)[:2]).encode()
     assert end == {"done": True, "batch": "0:m", "scene_id": 0, "method": "m", "records": 2,
                    "sha256": hashlib.sha256(body).hexdigest()}
-    assert complete_batches(path) == {(0, "m")} and len(read_records(path)) == 2
+    assert set(scan_records(path).batches) == {(0, "m")} and len(read_records(path)) == 2
 
 
 def test_a_torn_tail_and_a_batch_cut_short_are_dropped_and_not_counted_after_a_resume(tmp_path):
@@ -101,7 +101,7 @@ def test_a_repeated_batch_is_dropped_naming_both(tmp_path):
     (lambda lines: [lines[0].replace('"im_id": 3', '"im_id": 3.5'), *lines[1:]],
      r"line 1, field 'im_id': expected an integer; got 3.5"),
     (lambda lines: [lines[0].replace('"mssd_m": 0.01', '"mssd_m": "x"'), *lines[1:]],
-     r"line 1, field 'errors', field 'mssd_m': expected a number or null; got 'x'"),
+     r"line 1, field 'errors.mssd_m': expected a number or null; got 'x'"),
     (lambda lines: [lines[0].replace('"im_id": 3', '"im_id": 4'), *lines[1:]],
      r"lines 1-3: batch 0:m does not match its field 'sha256' \(edited after it was written\); pass --force"),
     (lambda lines: [lines[0], lines[2]],

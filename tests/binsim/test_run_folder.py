@@ -13,7 +13,7 @@ import pytest
 
 from binsim.bop.reader import BopFormatError
 from binsim.cli import main as binsim_main
-from binsim.runner.records import RECORDS_FILE, complete_batches, read_records
+from binsim.runner.records import RECORDS_FILE, read_records, scan_records
 from binsim.runner.evaluate import EvalOptions, evaluate_dataset
 from binsim.runner.run_folder import FINGERPRINT_FILE, RunMismatchError
 
@@ -41,7 +41,7 @@ def dataset(generated_dataset, tiny_scenario):
 def _batches_so_far(path):
     """Complete batches of a records file another process is writing (a line may be half-written)."""
     try:
-        return complete_batches(path)
+        return set(scan_records(path).batches)
     except BopFormatError:
         return set()
 
@@ -95,7 +95,7 @@ def test_a_killed_eval_resumes_with_every_record_once(dataset, tmp_path):
         process.send_signal(signal.SIGKILL)
     finally:
         process.wait()
-    done_at_kill = complete_batches(run / RECORDS_FILE)
+    done_at_kill = set(scan_records(run / RECORDS_FILE).batches)
     assert 1 <= len(done_at_kill) < 4, process.stderr.read().decode()[-2000:]
     resumed = evaluate_dataset(dataset, ["oracle"], run, options=EvalOptions(vsd=False))
     reference = evaluate_dataset(dataset, ["oracle"], tmp_path / "reference", options=EvalOptions(vsd=False))
