@@ -159,7 +159,11 @@ def check_workers_see(executor: Executor, folder: Path, *, write: bool, probe: s
         (folder / name).write_bytes(os.urandom(16))
     try:
         digest = hashlib.sha256((folder / name).read_bytes()).hexdigest()
-        answers = executor.client.run(_worker_probe, str(folder), name, digest, write)
+        answers = executor.client.run(_worker_probe, str(folder), name, digest, write,
+                                      callback_timeout=CONNECT_TIMEOUT_S)
+    except TimeoutError:
+        raise ClusterError(f"{folder}: the Dask workers did not answer the storage probe within "
+                           f"{CONNECT_TIMEOUT_S} s (a worker stuck or unreachable)") from None
     finally:
         if own:
             (folder / name).unlink()

@@ -220,10 +220,25 @@ def test_workers_must_see_the_clients_folder(dask_executor, tmp_path, monkeypatc
     assert cluster._worker_probe(str(tmp_path), "probe", "0" * 64, False).startswith("sees another")
     assert cluster._worker_probe(str(tmp_path / "gone"), "probe", "0" * 64, False).startswith("cannot read")
     answers = {"tcp://10.0.0.7:4000": f"cannot read {tmp_path}/probe: No such file or directory", "tcp://b": None}
-    monkeypatch.setattr(dask_executor.client, "run", lambda *args: answers)
+    monkeypatch.setattr(dask_executor.client, "run", lambda *args, **kwargs: answers)
     with pytest.raises(ClusterError, match=rf"{tmp_path} must be on storage every Dask worker mounts at the same "
                                            r"path: worker tcp://10.0.0.7:4000 cannot read"):
         check_workers_see(dask_executor, tmp_path, write=False, probe="probe")
+
+
+def test_workers_that_do_not_answer_the_storage_probe_end_in_time(dask_executor, tmp_path, monkeypatch):
+    start = time.monotonic()
+    with pytest.raises(TimeoutError):  # what the probe relies on: Dask's own deadline on a call
+        dask_executor.client.run(time.sleep, 2, callback_timeout=0.5)
+    assert time.monotonic() - start < 1.5
+    real_run = dask_executor.client.run
+    monkeypatch.setattr(cluster, "CONNECT_TIMEOUT_S", 0.5)
+    monkeypatch.setattr(dask_executor.client, "run", lambda fn, *args, **kwargs: real_run(time.sleep, 2, **kwargs))
+    with pytest.raises(ClusterError, match=rf"^{tmp_path}: the Dask workers did not answer the storage probe within "
+                                           r"0.5 s"):
+        check_workers_see(dask_executor, tmp_path, write=True)
+    assert not list(tmp_path.iterdir())  # the probe file is gone
+    time.sleep(2)  # the workers finish sleeping before the next test uses them
 
 
 def test_a_scheduler_without_workers_is_named(monkeypatch):
