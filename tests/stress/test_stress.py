@@ -147,3 +147,25 @@ def test_error_bars_of_a_zero_width_interval_that_misses_its_mean_by_rounding_ar
     assert err.shape == (2, 1) and (err >= 0).all() and value[0] == pytest.approx(8.958333333333)
     results = {"ar_kind": "AR", "pooled": {"by_inst_count": {"prose": {"5": interval}}}}
     assert plots.ar_vs_instances(results, tmp_path / "ar.png").stat().st_size > 0
+
+
+def test_force_clears_an_evaluation_folder_that_points_share_once(tmp_path, monkeypatch):
+    """Points of one scenario (a ``scenes`` axis) share their evaluation folders: ``force`` discards
+    their records for the first point only, so the second does not discard the first's."""
+    import yaml
+
+    import binsim.study.run as study_run
+    from binsim.study.spec import sweep_from_dict
+
+    data = yaml.safe_load(TINY_SWEEP.read_text())
+    data.update(axes=[{"key": "scenes", "values": [1, 2]}], methods=[{"name": "oracle"}, {"name": "identity"}],
+                gain={"before": "identity", "after": "oracle"})
+    sweep = sweep_from_dict(data, source="sweep.yaml", folder=TINY_SWEEP.parent)
+    calls = []
+    monkeypatch.setattr(study_run, "generate_dataset", lambda *args, **kwargs: None)
+    monkeypatch.setattr(study_run, "evaluate_dataset",
+                        lambda dataset, methods, folder, **kwargs: calls.append((folder, kwargs["force"])) or [])
+    study_run.run_points(sweep, tmp_path, force=True)
+    folders = [folder for folder, _ in calls]
+    assert folders[:2] == folders[2:] and len(set(folders)) == 2  # the two points, the same two folders
+    assert [force for _, force in calls] == [True, True, False, False]
