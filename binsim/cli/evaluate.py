@@ -25,7 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--no-vsd", action="store_true", help="skip VSD (faster; AR is then (MSSD+MSPD)/2)")
     scale_out.add_arguments(parser)
     parser.add_argument("--force", action="store_true",
-                        help="discard OUT's records when they come from another dataset, options or code version")
+                        help="discard OUT's records and evaluate again (needed when they come from another "
+                             "dataset, options or code version)")
     parser.set_defaults(run=run_eval)
 
 
@@ -43,6 +44,7 @@ def run_eval(args: argparse.Namespace) -> int:
     from binsim.runner.evaluate import EvalOptions, evaluate_dataset
     from binsim.runner.summaries import method_summaries
 
+    scale_out.check_arguments(args)
     out = check_writable_folder(args.out)
     options = EvalOptions(split=args.split, sensor=args.sensor, vsd=not args.no_vsd)
     scenes = len(args.scenes) if args.scenes else len(scene_ids(args.dataset, args.split))

@@ -17,10 +17,6 @@ from binsim.eval.params import PRENCH_DIFFICULTIES, PRENCH_OVERLAP_DEFAULT, PREN
 from binsim.io.config_reader import one_of, setting, span
 
 
-#: Most instances of one target object a scene may hold.
-MAX_INSTANCES_PER_TARGET = 200
-
-
 @dataclass(frozen=True)
 class InstanceCounts:
     """How many copies of one target object a scene holds.

@@ -16,7 +16,9 @@ import yaml
 import binsim.scaleout.cluster as cluster
 import binsim.study.run as study_run
 from binsim.cli import main as binsim_main
-from binsim.scaleout.cluster import ClusterError, check_workers_see, local_workers
+from binsim.scaleout import scheduler_address
+from binsim.scaleout.cluster import ClusterError, check_workers_see
+from binsim.scaleout.scheduler_address import local_workers
 from binsim.scaleout.executors import make_executor
 from binsim.generation.dataset import generate_dataset
 from binsim.methods import registry
@@ -30,8 +32,9 @@ pytest.importorskip("distributed")
 ROOT = Path(__file__).resolve().parents[2]
 #: prose-coarse at the tiny sweep's small settings (scenarios/sweep_tiny.yaml).
 SMALL_PROSE = {"n_samples": 64, "crop_size": 112, "ransac_iterations": 4000}
-#: Fields of a scene's manifest entry and of a pair record that are wall-clock timings.
-TIMINGS = ("timings_s", "time_s")
+#: Fields of a scene's manifest entry and of a records line that are wall-clock timings, or depend
+#: on them (a batch's sha256 covers its records' timings).
+TIMINGS = ("timings_s", "time_s", "sha256")
 
 
 def data_files(root: Path) -> dict[str, object]:
@@ -88,7 +91,8 @@ def dask_executor(user_cache):
     executor.shutdown()
 
 
-def test_local_scheduler_names_its_worker_count():
+def test_local_scheduler_names_its_worker_count(monkeypatch):
+    monkeypatch.setattr(scheduler_address, "max_local_processes", lambda: 3)
     assert local_workers("local:3") == 3
     assert local_workers("tcp://10.0.0.5:8786") is None
     for bad in ("local:0", "local:two", "local:"):
@@ -216,10 +220,25 @@ def test_workers_must_see_the_clients_folder(dask_executor, tmp_path, monkeypatc
     assert cluster._worker_probe(str(tmp_path), "probe", "0" * 64, False).startswith("sees another")
     assert cluster._worker_probe(str(tmp_path / "gone"), "probe", "0" * 64, False).startswith("cannot read")
     answers = {"tcp://10.0.0.7:4000": f"cannot read {tmp_path}/probe: No such file or directory", "tcp://b": None}
-    monkeypatch.setattr(dask_executor.client, "run", lambda *args: answers)
+    monkeypatch.setattr(dask_executor.client, "run", lambda *args, **kwargs: answers)
     with pytest.raises(ClusterError, match=rf"{tmp_path} must be on storage every Dask worker mounts at the same "
                                            r"path: worker tcp://10.0.0.7:4000 cannot read"):
         check_workers_see(dask_executor, tmp_path, write=False, probe="probe")
+
+
+def test_workers_that_do_not_answer_the_storage_probe_end_in_time(dask_executor, tmp_path, monkeypatch):
+    start = time.monotonic()
+    with pytest.raises(TimeoutError):  # what the probe relies on: Dask's own deadline on a call
+        dask_executor.client.run(time.sleep, 2, callback_timeout=0.5)
+    assert time.monotonic() - start < 1.5
+    real_run = dask_executor.client.run
+    monkeypatch.setattr(cluster, "CONNECT_TIMEOUT_S", 0.5)
+    monkeypatch.setattr(dask_executor.client, "run", lambda fn, *args, **kwargs: real_run(time.sleep, 2, **kwargs))
+    with pytest.raises(ClusterError, match=rf"^{tmp_path}: the Dask workers did not answer the storage probe within "
+                                           r"0.5 s"):
+        check_workers_see(dask_executor, tmp_path, write=True)
+    assert not list(tmp_path.iterdir())  # the probe file is gone
+    time.sleep(2)  # the workers finish sleeping before the next test uses them
 
 
 def test_a_scheduler_without_workers_is_named(monkeypatch):
