@@ -5,13 +5,15 @@ is AR(``gain.after``) - AR(``gain.before``) of the sweep file on the same pairs,
 bootstrap interval (:mod:`binsim.study.stats`). The achieved visible fraction of a point is the
 distribution of the target instances' ``visib_fract`` over its pairs; instance counts are
 those of each image's object, whatever the axes. The correspondence precision per stage
-(methods that declare their matches) is pooled per instance count.
+(methods that declare their matches) is pooled per instance count. Points' datasets reuse scene
+and image ids, so pooled figures know a pair by its point too (and resample a point's image as
+its own cluster).
 """
 
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -28,24 +30,41 @@ VISIB_EDGES = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 _NOT_A_STAGE = "total"
 
 
-def _scores(records: Sequence[PairRecord]) -> dict:
-    """pair key -> AR score of each record (one method)."""
-    return dict(zip([r.key for r in records], pair_scores([r.target() for r in records])))
+#: id(record) -> index of the point whose dataset it comes from (points' datasets share
+#: scene and image ids, so a pair is known by its point and its :attr:`PairRecord.key`).
+PointOf = Mapping[int, int]
 
 
-def _ar_interval(records, sweep: Sweep, rng) -> dict:
-    scores = _scores(records)
-    return bootstrap_mean(list(scores.values()), groups=[image_of(k) for k in scores], samples=sweep.bootstrap_samples,
+def _pair_key(record: PairRecord, point_of: PointOf) -> tuple:
+    """(point index, scene, image, object, anchor, gt)."""
+    return (point_of[id(record)], *record.key)
+
+
+def _cluster(pair_key: tuple) -> tuple:
+    """The bootstrap's cluster of a :func:`_pair_key`: (point index, scene, image)."""
+    return (pair_key[0], *image_of(pair_key[1:]))
+
+
+def _scores(records: Sequence[PairRecord], point_of: PointOf) -> dict:
+    """:func:`_pair_key` -> AR score of each record (one method)."""
+    return dict(zip([_pair_key(r, point_of) for r in records], pair_scores([r.target() for r in records])))
+
+
+def _ar_interval(records, sweep: Sweep, point_of: PointOf, rng) -> dict:
+    scores = _scores(records, point_of)
+    return bootstrap_mean(list(scores.values()), groups=[_cluster(k) for k in scores], samples=sweep.bootstrap_samples,
                           confidence=sweep.confidence, rng=rng).to_dict()
 
 
-def _gain(records_by_method: dict, sweep: Sweep, rng) -> tuple[dict | None, list, np.ndarray]:
-    """Paired gain interval, the pair keys and the per-pair differences (None without both methods)."""
+def _gain(records_by_method: dict, sweep: Sweep, point_of: PointOf, rng) -> tuple[dict | None, list, np.ndarray]:
+    """Paired gain interval, the pair keys (:func:`_pair_key`) and the per-pair differences (None
+    without both methods)."""
     gain = sweep.gain
     if gain is None or gain.after not in records_by_method or gain.before not in records_by_method:
         return None, [], np.zeros(0)
-    keys, diff = paired_differences(_scores(records_by_method[gain.after]), _scores(records_by_method[gain.before]))
-    interval = bootstrap_mean(diff, groups=[image_of(k) for k in keys], samples=sweep.bootstrap_samples,
+    keys, diff = paired_differences(_scores(records_by_method[gain.after], point_of),
+                                    _scores(records_by_method[gain.before], point_of))
+    interval = bootstrap_mean(diff, groups=[_cluster(k) for k in keys], samples=sweep.bootstrap_samples,
                               confidence=sweep.confidence, rng=rng)
     return interval.to_dict(), keys, diff
 
@@ -73,14 +92,14 @@ def _by_method(records: Sequence[PairRecord]) -> dict[str, list]:
     return out
 
 
-def _grouped(records_by_method: dict, key: Callable[[PairRecord], Any], sweep: Sweep, rng) -> dict:
+def _grouped(records_by_method: dict, key: Callable[[PairRecord], Any], sweep: Sweep, point_of: PointOf, rng) -> dict:
     """method -> group label -> AR interval."""
     out = {}
     for method, records in records_by_method.items():
         groups: dict[Any, list] = defaultdict(list)
         for r in records:
             groups[key(r)].append(r)
-        out[method] = {str(g): _ar_interval(groups[g], sweep, rng) for g in sorted(groups)}
+        out[method] = {str(g): _ar_interval(groups[g], sweep, point_of, rng) for g in sorted(groups)}
     return out
 
 
@@ -89,10 +108,10 @@ def _visib_bin(fraction: float) -> str:
     return f"{VISIB_EDGES[index]:.1f}-{VISIB_EDGES[index + 1]:.1f}"
 
 
-def _point_result(run: PointRun, sweep: Sweep, rng) -> dict:
+def _point_result(run: PointRun, sweep: Sweep, point_of: PointOf, rng) -> dict:
     by_method = _by_method(run.records)
     summaries = method_summaries(run.records)
-    gain, _, _ = _gain(by_method, sweep, rng)
+    gain, _, _ = _gain(by_method, sweep, point_of, rng)
     targets = {(r.scene_id, r.im_id, r.gt_id): r.visib_fract for r in run.records}
     problems = {(r.scene_id, r.im_id, r.obj_id): r.inst_count for r in run.records}
     return {
@@ -108,9 +127,10 @@ def _point_result(run: PointRun, sweep: Sweep, rng) -> dict:
         "inst_count": _distribution(list(problems.values())),
         "methods": {
             spec.name: {
-                "ar": _ar_interval(by_method[spec.name], sweep, rng),
+                "ar": _ar_interval(by_method[spec.name], sweep, point_of, rng),
                 "overall": summaries[spec.name]["overall"] if spec.name in summaries else None,
-                "by_difficulty": _grouped({spec.name: by_method[spec.name]}, lambda r: r.difficulty, sweep, rng)[spec.name],
+                "by_difficulty": _grouped({spec.name: by_method[spec.name]}, lambda r: r.difficulty, sweep, point_of,
+                                          rng)[spec.name],
                 "timings_s": _stage_means(by_method[spec.name]),
             }
             for spec in sweep.methods
@@ -119,14 +139,14 @@ def _point_result(run: PointRun, sweep: Sweep, rng) -> dict:
     }
 
 
-def _pooled(runs: Sequence[PointRun], sweep: Sweep, rng) -> dict:
+def _pooled(runs: Sequence[PointRun], sweep: Sweep, point_of: PointOf, rng) -> dict:
     """Figures over all points: per instance count, difficulty, visible fraction, axis value."""
     records = [r for run in runs for r in run.records]
     by_method = _by_method(records)
     out: dict[str, Any] = {
-        "by_inst_count": _grouped(by_method, lambda r: r.inst_count, sweep, rng),
-        "by_difficulty": _grouped(by_method, lambda r: r.difficulty, sweep, rng),
-        "by_visib_bin": _grouped(by_method, lambda r: _visib_bin(r.visib_fract), sweep, rng),
+        "by_inst_count": _grouped(by_method, lambda r: r.inst_count, sweep, point_of, rng),
+        "by_difficulty": _grouped(by_method, lambda r: r.difficulty, sweep, point_of, rng),
+        "by_visib_bin": _grouped(by_method, lambda r: _visib_bin(r.visib_fract), sweep, point_of, rng),
         "timings_by_inst_count": {
             method: {str(c): _stage_means([r for r in rs if r.inst_count == c])
                      for c in sorted({r.inst_count for r in rs})}
@@ -140,12 +160,12 @@ def _pooled(runs: Sequence[PointRun], sweep: Sweep, rng) -> dict:
         },
     }
     # the instance count of each pair's image (not the axis value): works for every sweep
-    _, keys, diff = _gain(by_method, sweep, rng)
+    _, keys, diff = _gain(by_method, sweep, point_of, rng)
     if keys:
-        counts = {r.key: r.inst_count for r in by_method[sweep.gain.after]}
+        counts = {_pair_key(r, point_of): r.inst_count for r in by_method[sweep.gain.after]}
         x = np.array([counts[k] for k in keys], dtype=np.float64)
         groups = {}
-        images = [image_of(k) for k in keys]
+        images = [_cluster(k) for k in keys]
         for c in sorted(set(x.tolist())):
             chosen = np.flatnonzero(x == c)
             groups[str(int(c))] = bootstrap_mean(diff[chosen], groups=[images[i] for i in chosen],
@@ -163,7 +183,7 @@ def _pooled(runs: Sequence[PointRun], sweep: Sweep, rng) -> dict:
         for value, label in zip(axis.values, labels):
             subset = [r for run in runs if dict(run.point.settings)[axis.key] == value for r in run.records]
             per_value[label] = {
-                "methods": {m: _ar_interval(rs, sweep, rng) for m, rs in _by_method(subset).items()},
+                "methods": {m: _ar_interval(rs, sweep, point_of, rng) for m, rs in _by_method(subset).items()},
                 "points": [run.point.point_id for run in runs if dict(run.point.settings)[axis.key] == value],
             }
         numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in axis.values)
@@ -179,6 +199,7 @@ def aggregate(runs: Sequence[PointRun], sweep: Sweep) -> dict:
     so the same records give the same intervals.
     """
     rng = np.random.default_rng(sweep.seed)
+    point_of = {id(r): k for k, run in enumerate(runs) for r in run.records}
     return {
         "sweep": {
             "name": sweep.name, "description": sweep.description, "source": sweep.source, "mode": sweep.mode,
@@ -189,6 +210,6 @@ def aggregate(runs: Sequence[PointRun], sweep: Sweep) -> dict:
         },
         "ar_kind": "AR" if sweep.vsd else "AR w/o VSD",
         "gain_methods": None if sweep.gain is None else [sweep.gain.after, sweep.gain.before],
-        "points": [_point_result(run, sweep, rng) for run in runs],
-        "pooled": _pooled(runs, sweep, rng),
+        "points": [_point_result(run, sweep, point_of, rng) for run in runs],
+        "pooled": _pooled(runs, sweep, point_of, rng),
     }
