@@ -1,13 +1,24 @@
-"""Figure output shared by every drawing module: headless pyplot, PNG bytes, atomic PNG files."""
+"""Figure output shared by every drawing module: headless pyplot, PNG bytes, atomic PNG files, captioned figures."""
 
 from __future__ import annotations
 
 import io
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from binsim.io.atomic import write_bytes_atomic
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A drawn figure: ``key`` names it for the report's layout, ``caption`` says what to read
+    from it, ``path`` is the PNG file."""
+
+    key: str
+    caption: str
+    path: Path
 
 
 def pyplot():

@@ -2,7 +2,8 @@
 
 Every function takes the results of :func:`binsim.study.aggregate.aggregate` and an output path, and
 draws AR in percent with the bootstrap intervals as error bars. ``write_plots`` draws every
-figure the results support and returns their paths with captions.
+figure the results support and returns them as :class:`binsim.report.figures.Figure` with
+captions that say what to read from each.
 """
 
 from __future__ import annotations
@@ -13,8 +14,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from binsim.eval.params import PRENCH_DIFFICULTIES, ROTATION_BINS, ROTATION_EDGES_DEG
-from binsim.report.figures import pyplot, save_figure
+from binsim.eval.params import PRENCH_DIFFICULTIES
+from binsim.report.figures import Figure, pyplot, save_figure
 
 
 def _yerr(intervals: Sequence[Mapping]) -> tuple[np.ndarray, np.ndarray]:
@@ -53,13 +54,19 @@ def _bars(ax, labels: Sequence[str], by_method: Mapping[str, Mapping[str, Mappin
     ax.grid(alpha=0.3, axis="y")
 
 
+def _ar_axis(ax, results: Mapping) -> None:
+    """The y axis of an AR plot: its kind, in %, over the whole 0-100 range (no magnified gaps)."""
+    ax.set_ylabel(f"{results['ar_kind']} (%)")
+    ax.set_ylim(-2, 102)
+
+
 def ar_vs_instances(results: Mapping, path: Path) -> Path:
     """AR per instance count of the image, every method (before / after sync: prose-coarse / prose)."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4))
     _lines(ax, results["pooled"]["by_inst_count"])
     ax.set_xlabel("instances of the object in the image")
-    ax.set_ylabel(f"{results['ar_kind']} (%)")
+    _ar_axis(ax, results)
     ax.set_title("AR vs instance count")
     return save_figure(fig, path)
 
@@ -93,7 +100,7 @@ def ar_by_difficulty(results: Mapping, path: Path) -> Path:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4))
     _bars(ax, list(PRENCH_DIFFICULTIES), results["pooled"]["by_difficulty"])
-    ax.set_ylabel(f"{results['ar_kind']} (%)")
+    _ar_axis(ax, results)
     ax.set_title("AR per difficulty (easy > 0.6 > medium > 0.3 > hard overlap)")
     return save_figure(fig, path)
 
@@ -104,7 +111,7 @@ def ar_vs_visibility(results: Mapping, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(6.5, 4))
     _lines(ax, results["pooled"]["by_visib_bin"], x_of=lambda label: np.mean([float(v) for v in label.split("-")]))
     ax.set_xlabel("achieved visible fraction of the target instance (bin centre)")
-    ax.set_ylabel(f"{results['ar_kind']} (%)")
+    _ar_axis(ax, results)
     ax.set_xlim(0, 1)
     ax.set_title("AR vs achieved visible fraction")
     return save_figure(fig, path)
@@ -125,78 +132,104 @@ def ar_vs_axis(results: Mapping, key: str, path: Path) -> Path:
     else:
         _bars(ax, axis["labels"], by_method)
     ax.set_xlabel(key)
-    ax.set_ylabel(f"{results['ar_kind']} (%)")
+    _ar_axis(ax, results)
     ax.set_title(f"AR vs {key}")
     return save_figure(fig, path)
 
 
-def _method_panel(ax, method: str, ylabel: str, xlabel: str = "instances") -> None:
-    """Title, axis labels, legend and grid of one per-method panel."""
-    ax.set_title(method, fontsize=9)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+#: Stages drawn by name in the runtime plot; the others of a method are summed as "other".
+RUNTIME_STAGES_SHOWN = 3
+
+
+def _stage_bars(ax, groups: Sequence[str], stages: Sequence[str], value, *, marker=None) -> None:
+    """Grouped bars: one group per stage (x), one bar per group label (colour, legend).
+
+    ``value(group, stage)`` gives a bar's height (NaN = no bar); ``marker(group, stage)``, when
+    given, a level drawn as a black tick on the bar (e.g. chance).
+    """
+    width = 0.8 / max(len(groups), 1)
+    for k, group in enumerate(groups):
+        x = np.arange(len(stages)) + (k - (len(groups) - 1) / 2) * width
+        ax.bar(x, [value(group, s) for s in stages], width, color=f"C{k}", label=group)
+        if marker is not None:
+            ax.scatter(x, [marker(group, s) for s in stages], marker="_", s=120, color="k", linewidths=1.5, zorder=3)
+    ax.set_xticks(range(len(stages)))
+    ax.set_xticklabels([s.replace("_", " ") for s in stages], rotation=30, ha="right", fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
 
 
 def runtime_vs_instances(results: Mapping, path: Path) -> Path:
-    """Mean seconds per stage per method call vs instance count, one panel per method (log y)."""
+    """Mean seconds per image per method and instance count, stacked by stage: the
+    :data:`RUNTIME_STAGES_SHOWN` slowest stages over all methods by name, the rest as "other"."""
     plt = pyplot()
     timings = results["pooled"]["timings_by_inst_count"]
-    fig, axes = plt.subplots(1, len(timings), figsize=(4.5 * len(timings), 3.8), squeeze=False)
-    for ax, (method, by_count) in zip(axes[0], timings.items()):
-        counts = sorted(by_count, key=float)
-        stages = sorted({s for c in counts for s in by_count[c]})
-        for stage in stages:
-            seconds = np.array([by_count[c].get(stage, 0.0) for c in counts])
-            if np.any(seconds > 1e-4):
-                ax.plot([float(c) for c in counts], np.maximum(seconds, 1e-4), marker="o", label=stage)
-        ax.set_yscale("log")
-        _method_panel(ax, method, "seconds per image")
+    totals: dict[str, float] = {}
+    for by_count in timings.values():
+        for stages in by_count.values():
+            for stage, seconds in stages.items():
+                totals[stage] = totals.get(stage, 0.0) + seconds
+    shown = sorted(totals, key=totals.get, reverse=True)[:RUNTIME_STAGES_SHOWN]
+    counts = sorted({c for by_count in timings.values() for c in by_count}, key=float)
+    methods = list(timings)
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    width = 0.8 / max(len(methods), 1)
+    for m, method in enumerate(methods):
+        x = np.arange(len(counts)) + (m - (len(methods) - 1) / 2) * width
+        cells = [timings[method].get(c, {}) for c in counts]
+        bottom = np.zeros(len(counts))
+        for k, stage in enumerate([*shown, "other"]):
+            seconds = np.array([sum(v for s, v in cell.items() if s not in shown) if stage == "other"
+                                else cell.get(stage, 0.0) for cell in cells])
+            ax.bar(x, seconds, width, bottom=bottom, color=f"C{k}" if stage != "other" else "0.75",
+                   edgecolor="white", label=stage.replace("_", " ") if m == 0 else None)
+            bottom += seconds
+        for xi, top in zip(x, bottom):
+            ax.text(xi, top, method, rotation=90, ha="center", va="bottom", fontsize=7)
+    ax.set_xticks(range(len(counts)))
+    ax.set_xticklabels(counts)
+    ax.set_xlabel("instances of the object in the image")
+    ax.set_ylabel("seconds per image (mean)")
+    ax.margins(y=0.25)
+    ax.set_title("runtime per stage (bars labelled by method)", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
     return save_figure(fig, path)
 
 
 def precision_vs_instances(results: Mapping, path: Path) -> Path:
-    """Correspondence precision per stage vs instance count (chance dashed, co-visibility ceiling
-    dotted), one panel per method that declares its matches."""
-    by_method = {method: {float(c): summary for c, summary in by_count.items()}
+    """Correspondence precision per stage, one bar per instance count, one panel per method that
+    declares its matches (chance as black ticks)."""
+    by_method = {method: dict(sorted(by_count.items(), key=lambda item: float(item[0])))
                  for method, by_count in results["pooled"]["precision_by_inst_count"].items()}
-    return _precision_panels(by_method, "instances", None, path)
+    return _precision_panels(by_method, "instances", path)
 
 
 def precision_vs_rotation(results: Mapping, path: Path) -> Path:
-    """Correspondence precision per stage vs the pair's relative rotation (bins of
-    :data:`binsim.eval.params.ROTATION_EDGES_DEG`, at their centres), as :func:`precision_vs_instances`."""
-    centres = {label: (lo + hi) / 2 for label, lo, hi in zip(ROTATION_BINS, ROTATION_EDGES_DEG[:-1], ROTATION_EDGES_DEG[1:])}
-    by_method = {}
-    for method, summary in results["pooled"]["summaries"].items():
-        bins = summary.get("correspondences_by_rotation", {})
-        if bins:
-            by_method[method] = {centres[label]: bins[label] for label in bins}
-    ticks = sorted({x for bins in by_method.values() for x in bins})
-    return _precision_panels(by_method, "relative rotation (deg, bin centres)", ticks, path)
+    """Correspondence precision per stage, one bar per relative-rotation bin of the pair
+    (:data:`binsim.eval.params.ROTATION_BINS`), as :func:`precision_vs_instances`."""
+    by_method = {method: summary["correspondences_by_rotation"]
+                 for method, summary in results["pooled"]["summaries"].items()
+                 if summary.get("correspondences_by_rotation")}
+    return _precision_panels(by_method, "rotation", path)
 
 
-def _precision_panels(by_method: Mapping[str, Mapping[float, Mapping]], xlabel: str, ticks, path: Path) -> Path:
-    """One panel per method: precision per stage (solid), its chance (dashed) and the co-visibility
-    ceiling (dotted) over x, from :func:`binsim.runner.summaries.correspondence_summary` mappings."""
+def _precision_panels(by_method: Mapping[str, Mapping[str, Mapping]], group_name: str, path: Path) -> Path:
+    """One panel per method: precision (%) per stage in pipeline order, one bar per group
+    (``group_name`` in the legend title), chance as black ticks; the groups' co-visibility
+    ceilings in the panel title. Summaries are :func:`binsim.runner.summaries.correspondence_summary`
+    mappings by group label."""
     plt = pyplot()
-    fig, axes = plt.subplots(1, len(by_method), figsize=(4.5 * len(by_method), 3.8), squeeze=False)
-    for ax, (method, by_x) in zip(axes[0], by_method.items()):
-        x = sorted(by_x)
-        by_stage = {v: {f["stage"]: f for f in by_x[v]["stages"]} for v in x}
-        stages = list(dict.fromkeys(s for v in x for s in by_stage[v]))
-        for k, stage in enumerate(stages):
-            colour = f"C{k}"
-            cells = [by_stage[v].get(stage, {}) for v in x]
-            value = lambda key: [100 * v if (v := cell.get(key)) is not None else np.nan for cell in cells]  # noqa: E731
-            ax.plot(x, value("precision"), marker="o", color=colour, label=stage)
-            ax.plot(x, value("chance"), "--", marker="x", color=colour, linewidth=0.8)
-        ceiling = [100 * by_x[v]["covisibility"] if by_x[v]["covisibility"] is not None else np.nan for v in x]
-        ax.plot(x, ceiling, ":", marker="s", color="0.3", label="co-visibility ceiling")
-        _method_panel(ax, method, "right matches (%); chance dashed", xlabel)
-        if ticks is not None:
-            ax.set_xticks(ticks)
+    fig, axes = plt.subplots(1, len(by_method), figsize=(4.5 * len(by_method), 3.8), squeeze=False, sharey=True)
+    for ax, (method, by_group) in zip(axes[0], by_method.items()):
+        groups = list(by_group)
+        cells = {g: {f["stage"]: f for f in by_group[g]["stages"]} for g in groups}
+        stages = list(dict.fromkeys(s for g in groups for s in cells[g]))
+        percent = lambda key: lambda g, s: 100 * v if (v := cells[g].get(s, {}).get(key)) is not None else np.nan  # noqa: E731
+        _stage_bars(ax, groups, stages, percent("precision"), marker=percent("chance"))
+        ceilings = ", ".join(f"{g}: {100 * c:.0f}%" for g in groups if (c := by_group[g]["covisibility"]) is not None)
+        ax.set_title(f"{method} (ceiling {ceilings})", fontsize=8)
+        ax.legend(title=group_name, fontsize=7, title_fontsize=7)
+    axes[0][0].set_ylabel("right matches (%); chance = black tick")
     return save_figure(fig, path)
 
 
@@ -204,23 +237,52 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_")
 
 
-def write_plots(results: Mapping, folder: Path) -> list[tuple[str, Path]]:
-    """Every figure the results support, as (caption, path); the gain plot needs the sweep's gain pair."""
+def write_plots(results: Mapping, folder: Path) -> list[Figure]:
+    """Every figure the results support, each with a caption that says what to read from it.
+
+    Keys: ``ar_vs_instances``, ``gain_vs_instances`` (needs the sweep's gain pair),
+    ``ar_by_difficulty``, ``ar_vs_visible_fraction``, ``axis:KEY`` per sweep axis but
+    ``instances`` (drawn from the images' own counts by ``ar_vs_instances``), ``runtime``, and for
+    methods that declare their matches ``precision_vs_instances`` and ``precision_vs_rotation``.
+    """
     folder = Path(folder)
-    out = [
-        ("AR vs instance count (prose-coarse = before sync, prose = after)", ar_vs_instances(results, folder / "ar_vs_instances.png")),
-    ]
+    ci = f"bars: {100 * results['sweep']['confidence']:.0f}% bootstrap intervals over images"
+    gain = results["gain_methods"]
+    compare = (f"whether {gain[0]} (with synchronisation) stays above {gain[1]} (without) as piles grow" if gain
+               else "where the methods separate as piles grow")
+    out = [Figure("ar_vs_instances", f"AR per method against the number of instances of the object in the image; {ci}. "
+                                     f"Read: {compare}.", ar_vs_instances(results, folder / "ar_vs_instances.png"))]
     if "gain_by_inst_count" in results["pooled"]:
-        out.append(("Sync gain vs instance count", gain_vs_instances(results, folder / "gain_vs_instances.png")))
-    out.append(("AR per difficulty bin", ar_by_difficulty(results, folder / "ar_by_difficulty.png")))
-    out.append(("AR vs achieved visible fraction", ar_vs_visibility(results, folder / "ar_vs_visible_fraction.png")))
+        out.append(Figure("gain_vs_instances",
+                          f"Sync gain AR({gain[0]}) - AR({gain[1]}) per instance count ({ci}, paired) and its trend over "
+                          "pairs (dashed). Read: above zero, synchronisation helps; a rising trend, it helps more in bigger "
+                          "piles (Spearman rho in the title).", gain_vs_instances(results, folder / "gain_vs_instances.png")))
+    out.append(Figure("ar_by_difficulty",
+                      "AR per PRENCH difficulty of the pair (overlap of what the anchor and the target show: easy > 0.6 > "
+                      f"medium > 0.3 > hard), pooled over the points; {ci}. Read: how far each method falls from easy to "
+                      "hard pairs.", ar_by_difficulty(results, folder / "ar_by_difficulty.png")))
+    out.append(Figure("ar_vs_visible_fraction",
+                      f"AR against the visible fraction of the target instance (bins of 0.2); {ci}. Read: how much of an "
+                      "instance each method needs to see.", ar_vs_visibility(results, folder / "ar_vs_visible_fraction.png")))
     for key in results["pooled"]["by_axis"]:
-        out.append((f"AR vs {key}", ar_vs_axis(results, key, folder / f"ar_vs_{_slug(key)}.png")))
-    out.append(("Runtime per stage vs instance count", runtime_vs_instances(results, folder / "runtime_vs_instances.png")))
+        if key != "instances":
+            out.append(Figure(f"axis:{key}", f"AR per value of the sweep axis {key}, pooled over the other axes; {ci}. "
+                                             f"Read: the effect of {key} alone.",
+                              ar_vs_axis(results, key, folder / f"ar_vs_{_slug(key)}.png")))
+    out.append(Figure("runtime", f"Mean seconds per image, stacked by stage (the {RUNTIME_STAGES_SHOWN} slowest stages by "
+                                 "name, the rest grey), per method and instance count. Read: which stage dominates and how "
+                                 "it grows with the pile.", runtime_vs_instances(results, folder / "runtime_vs_instances.png")))
+    precision = ("Share of a stage's matches whose target lies within 0.05 x diameter of the true counterpart, per stage in "
+                 "pipeline order, {bars}; black ticks: chance (random targets); panel titles: the co-visibility ceiling. "
+                 "Read: {read}")
     if results["pooled"]["precision_by_inst_count"]:
-        out.append(("Correspondence precision per stage vs instance count",
-                    precision_vs_instances(results, folder / "precision_vs_instances.png")))
+        out.append(Figure("precision_vs_instances", precision.format(
+            bars="one bar per instance count", read="which stage lifts precision above chance, and whether it holds in "
+                                                    "bigger piles."),
+            precision_vs_instances(results, folder / "precision_vs_instances.png")))
     if any(s.get("correspondences_by_rotation") for s in results["pooled"]["summaries"].values()):
-        out.append(("Correspondence precision per stage vs relative rotation of the pair",
-                    precision_vs_rotation(results, folder / "precision_vs_rotation.png")))
+        out.append(Figure("precision_vs_rotation", precision.format(
+            bars="one bar per bin of the pair's relative rotation (GT turn from anchor to target, degrees)",
+            read="whether matching survives large turns between the anchor and the target."),
+            precision_vs_rotation(results, folder / "precision_vs_rotation.png")))
     return out

@@ -102,12 +102,14 @@ def to_markdown(table: Table) -> str:
     return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in table.text_rows()])
 
 
-def to_html(table: Table) -> str:
-    """An HTML ``<table>`` with escaped cells."""
+def to_html(table: Table, *, element_id: str | None = None) -> str:
+    """An HTML ``<table>`` with escaped cells, text cells of class ``text`` (``element_id``: its ``id``)."""
     head = "".join(f"<th>{html.escape(c.label)}</th>" for c in table.columns)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(cell)}</td>" for cell in row) + "</tr>"
+    cell_tags = ["<td class='text'>" if c.kind == "text" else "<td>" for c in table.columns]
+    body = "".join("<tr>" + "".join(f"{tag}{html.escape(cell)}</td>" for tag, cell in zip(cell_tags, row)) + "</tr>"
                    for row in table.text_rows())
-    return f"<table><tr>{head}</tr>{body}</table>"
+    ident = f" id='{html.escape(element_id)}'" if element_id else ""
+    return f"<table{ident}><tr>{head}</tr>{body}</table>"
 
 
 def _csv_cells(column: Column, cell: Any) -> list[Any]:

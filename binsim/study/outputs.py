@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import io
-from html import escape as html_escape
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -12,13 +11,10 @@ import numpy as np
 from assets_procedural.export import json_bytes
 from binsim.io.atomic import write_bytes_atomic
 from binsim.report import plots, qualitative
-from binsim.report.gain_table import correlation_line, gain_table
-from binsim.report.html import write_report
-from binsim.report.study_tables import (
-    difficulty_table, method_table, precision_table, prench_points_table, results_markdown, results_table,
-)
-from binsim.report.summary_table import breakdown_table, rotation_precision_table, summary_table
-from binsim.report.table import to_csv, to_html
+from binsim.report.figures import Figure
+from binsim.report.study_report import write_study_report
+from binsim.report.study_tables import results_markdown, results_table
+from binsim.report.table import to_csv
 from binsim.runner.dataset_stats import dataset_stats
 from binsim.study.aggregate import aggregate
 from binsim.study.qualitative_data import correspondence_data, pose_contour_masks, select_pairs
@@ -50,7 +46,9 @@ def _triplet_data(runs: Sequence[PointRun], sweep: Sweep, run_dir: Path, log) ->
     return data
 
 
-def _qualitative_figures(runs: Sequence[PointRun], sweep: Sweep, run_dir: Path, log) -> list[tuple[str, Path]]:
+def _qualitative_figures(runs: Sequence[PointRun], sweep: Sweep, run_dir: Path, log) -> list[Figure]:
+    """Pose contours of the selected pairs (keys ``qualitative:pose_K``) and the triplet's
+    correspondences (``qualitative:correspondences``), with captions that say what to read."""
     figures = []
     pool = [r for run in runs for r in run.records if r.method == sweep.qualitative_method]
     run_of = {id(r): run for run in runs for r in run.records}
@@ -58,15 +56,17 @@ def _qualitative_figures(runs: Sequence[PointRun], sweep: Sweep, run_dir: Path, 
         run = run_of[id(record)]
         png = qualitative.pose_contour_figure(**pose_contour_masks(run.dataset, record),
                                               out_png=run_dir / "qualitative" / f"pose_{k}.png")
-        figures.append((f"{run.point.label}: scene {record.scene_id} image {record.im_id} "
-                        f"pair {record.anchor} -> {record.gt_id} ({record.difficulty}); "
-                        "GT green, estimate red, anchor blue", png))
+        figures.append(Figure(f"qualitative:pose_{k}", f"{sweep.qualitative_method}, {run.point.label}: scene "
+                              f"{record.scene_id} image {record.im_id} pair {record.anchor} -> {record.gt_id} "
+                              f"({record.difficulty}); GT green, estimate red, anchor blue. Read: where red leaves green, "
+                              "the estimate is off.", png))
     data = _triplet_data(runs, sweep, run_dir, log)
     if data is not None:
         png = qualitative.correspondence_figure(data, run_dir / "qualitative" / "correspondences.png",
                                                 rng=np.random.default_rng(sweep.seed))
-        figures.append((f"{sweep.qualitative_method}: correspondences anchor -> two instances, one panel per "
-                        "stage (green = right under GT)", png))
+        figures.append(Figure("qualitative:correspondences", f"{sweep.qualitative_method}: correspondences anchor -> "
+                              "two instances, one panel per stage in pipeline order (green = right under GT, red = wrong). "
+                              "Read: how the share of green grows from stage to stage.", png))
     return figures
 
 
@@ -83,25 +83,5 @@ def write_outputs(
     write_bytes_atomic(run_dir / "results.csv", to_csv(results_table(results)).encode())
     write_bytes_atomic(run_dir / "results.md", results_markdown(results).encode())
     figures = plots.write_plots(results, run_dir / "plots") + _qualitative_figures(runs, sweep, run_dir, log)
-    s = results["sweep"]
-    pooled = results["pooled"]["summaries"]
-    sections = [
-        ("Per point and method", f"<p>{html_escape(results['ar_kind'])} and figures in %; "
-                                 f"{100 * s['confidence']:.0f}% bootstrap intervals over images (pairs of one image "
-                                 "resampled together).</p>" + to_html(method_table(results))),
-        ("Per point: instances, achieved visible fraction, gain",
-         to_html(gain_table(results)) + f"<p>{html_escape(correlation_line(results))}</p>"),
-        ("AR per difficulty (pooled)", to_html(difficulty_table(results))),
-        ("Correspondence precision per stage vs instance count (pooled)",
-         "<p>Right = within the tolerance of the true counterpart (symmetry-aware); chance = random targets; "
-         "ceiling = anchor samples with any right target.</p>" + to_html(precision_table(results))),
-        ("Correspondence precision per stage vs relative rotation (pooled)",
-         "<p>The GT turn between the anchor and the target, the least over the object's symmetries.</p>"
-         + to_html(rotation_precision_table(pooled))),
-        ("Pooled over all points", to_html(summary_table(pooled)) + "<p>AR per PRENCH difficulty (overlap with the "
-                                   "anchor):</p>" + to_html(breakdown_table(pooled, count_bins=False))),
-        ("PRENCH statistics", "<p>Of each point's dataset (the scenes it evaluated); <code>binsim stats</code> "
-                              "gives the binned distributions.</p>" + to_html(prench_points_table(results))),
-    ]
-    write_report(run_dir / "report.html", title=f"binsim stress: {sweep.name}", sections=sections, images=figures)
+    write_study_report(run_dir / "report.html", results, figures, title=f"binsim stress: {sweep.name}")
     return results

@@ -27,7 +27,7 @@ def test_markdown_formats_by_kind(table):
 
 
 def test_html_escapes_and_csv_keeps_raw_values(table):
-    assert "<td>a&lt;b</td>" in to_html(table) and "<th>AR [CI]</th>" in to_html(table)
+    assert "<td class='text'>a&lt;b</td><td>50.0 [40.0, 61.0]</td>" in to_html(table) and "<th>AR [CI]</th>" in to_html(table)
     rows = list(csv.DictReader(io.StringIO(to_csv(table))))
     assert list(rows[0]) == ["method", "ar", "ar_low", "ar_high", "te", "gain", "gain_low", "gain_high", "adds"]
     assert float(rows[0]["ar_high"]) == 0.61 and float(rows[0]["te"]) == pytest.approx(12.3)

@@ -71,7 +71,29 @@ def test_correspondence_precision_is_pooled_per_relative_rotation(tiny_run):
                     for count, summary in results["pooled"]["precision_by_inst_count"]["prose"].items()}
     assert sum(pairs) == sum(coarse_pairs.values())  # every pair with matches lands in one bin
     assert "per relative rotation" in (tiny_run / "results.md").read_text()
-    assert "vs relative rotation" in (tiny_run / "report.html").read_text()
+    assert "per relative rotation" in (tiny_run / "report.html").read_text()
+
+
+def test_pooled_figures_count_the_pairs_of_every_point(tiny_run):
+    # the points' datasets reuse scene and image ids: a pair is known by its point too
+    results = json.loads((tiny_run / "results.json").read_text())
+    pairs = sum(point["methods"]["prose"]["ar"]["n"] for point in results["points"])
+    pooled = results["pooled"]
+    assert pooled["by_inst_count"]["prose"]["3"]["n"] == pairs == pooled["gain_rank_correlation"]["n"]
+    mean = sum(p["methods"]["prose"]["ar"]["value"] * p["methods"]["prose"]["ar"]["n"] for p in results["points"]) / pairs
+    assert pooled["by_inst_count"]["prose"]["3"]["value"] == pytest.approx(mean)
+
+
+def test_report_leads_with_the_answer_and_folds_the_details(tiny_run):
+    page = (tiny_run / "report.html").read_text()
+    order = ["<table id='headline-table'>", "Gain vs instance count over", "<figure id='main-plot'>",
+             "Difficulty and visible fraction", "Runtime and correspondence precision",
+             "<details><summary>Precision per stage", "<td class='text'>registration_input</td>", "Qualitative"]
+    assert [page.index(marker) for marker in order] == sorted(page.index(marker) for marker in order)
+    headline = page[page.index("<table id='headline-table'>"):page.index("</table>")]
+    assert headline.count("<tr>") == 3 and "prose AR [CI]" in headline and "gain prose - prose-coarse [CI]" in headline
+    captions = page.split("<figcaption>")[1:]
+    assert len(captions) == page.count("<img") and all("Read: " in c.split("</figcaption>")[0] for c in captions)
 
 
 def test_plots_are_non_empty_images(tiny_run):
