@@ -25,6 +25,7 @@ import json
 import os
 import sys
 import tempfile
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,7 @@ from .results import Estimate
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="prose", description="PROSE: relative 6D poses of many instances of one object.")
+    parser.add_argument("--version", action="version", version=f"prose {metadata.version('binsim-prose')}")
     commands = parser.add_subparsers(dest="command", required=True)
     est = commands.add_parser("estimate", help="estimate anchor -> instance poses for one image")
     source = est.add_mutually_exclusive_group(required=True)

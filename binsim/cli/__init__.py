@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from importlib import metadata
 from typing import Sequence
 
 from assets_procedural import ParamError, UnknownFamilyError
@@ -12,6 +13,7 @@ from binsim.cli import evaluate as evaluate_cmd
 from binsim.cli import generate as generate_cmd
 from binsim.cli import sensors as sensors_cmd
 from binsim.cli import stats as stats_cmd
+from binsim.cli import scenarios as scenarios_cmd
 from binsim.cli import score as score_cmd
 from binsim.cli import stress as stress_cmd
 from binsim.scaleout.cluster import ClusterError
@@ -30,7 +32,7 @@ USER_ERRORS = (
     PermissionError, FileNotFoundError, NotADirectoryError, IsADirectoryError,
 )
 
-_COMMANDS = (assets_cmd, generate_cmd, evaluate_cmd, score_cmd, stats_cmd, sensors_cmd, stress_cmd)
+_COMMANDS = (assets_cmd, scenarios_cmd, generate_cmd, evaluate_cmd, score_cmd, stats_cmd, sensors_cmd, stress_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -38,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="binsim",
         description="Multi-instance bin scenes: procedural objects, MuJoCo physics, rendering, BOP datasets, evaluation.",
     )
+    parser.add_argument("--version", action="version", version=f"binsim {metadata.version('binsim-prose')}")
     sub = parser.add_subparsers(dest="command", required=True)
     for module in _COMMANDS:
         module.register(sub)

@@ -6,12 +6,13 @@ import argparse
 from pathlib import Path
 
 from binsim.cli import scale_out
+from binsim.scenarios import resolve
 from binsim.generation.render import BACKENDS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     gen = sub.add_parser("generate", help="generate (or resume) a BOP dataset from a scenario YAML")
-    gen.add_argument("scenario", type=Path, help="scenario YAML file (see scenarios/)")
+    gen.add_argument("scenario", type=Path, help="scenario YAML file, or the name of a shipped one (binsim scenarios list)")
     gen.add_argument("--out", type=Path, required=True, help="dataset folder (created; resumed when it exists)")
     gen.add_argument("--scenes", type=int, default=4, help="number of scenes (default 4)")
     gen.add_argument("--images-per-scene", type=int, default=None, help="override the scenario's images_per_scene")
@@ -49,7 +50,7 @@ def run_generate(args: argparse.Namespace) -> int:
     for flag, value in (("--scenes", args.scenes), ("--workers", args.workers)):
         if value < 1:
             raise ConfigError(f"{flag} must be >= 1; got {value}")
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(resolve(args.scenario))
     changes = {}
     if args.seed is not None:
         changes["seed"] = args.seed

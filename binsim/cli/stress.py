@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from binsim.cli import scale_out
+from binsim.scenarios import resolve
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -15,7 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "stress", help="run a sweep (scenarios/sweep_*.yaml): generate, evaluate, tables, plots, report.html",
         description="Exit status: 0 done, 1 a sweep point regressed against --compare, 2 bad input.",
     )
-    stress.add_argument("sweep", type=Path, help="sweep YAML file")
+    stress.add_argument("sweep", type=Path, help="sweep YAML file, or the name of a shipped one (binsim scenarios list)")
     stress.add_argument("--out", type=Path, required=True, help="run folder (results.*, plots/, qualitative/, report.html)")
     stress.add_argument("--data", type=Path, default=None,
                         help="folder of the per-point datasets, shared between runs (default: OUT/datasets)")
@@ -40,7 +41,7 @@ def run_stress(args: argparse.Namespace) -> int:
     from binsim.study.run import run_points, task_count
     from binsim.study.spec import load_sweep
 
-    sweep = load_sweep(args.sweep)
+    sweep = load_sweep(resolve(args.sweep))
     if args.tolerance < 0:
         raise SweepError(f"--tolerance must be >= 0; got {args.tolerance}")
     baseline = None
