@@ -8,7 +8,9 @@ A third-party package registers a method in its own ``pyproject.toml``::
 where ``make_method(**options)`` returns an object with ``name`` and
 ``estimate(MethodInput)`` (see ``binsim.methods.base``). The factory's signature declares its
 options (keyword parameters, or ``__signature__`` for a factory that forwards ``**options``);
-:func:`option_names` reads it so that sweeps can name a misspelt option before any work.
+:func:`option_names` reads it so that sweeps can name a misspelt option before any work. A name
+registered by two distributions is refused at use, naming both. A complete example package:
+``examples/binsim-method-example``.
 """
 
 from __future__ import annotations
@@ -16,17 +18,24 @@ from __future__ import annotations
 import inspect
 import json
 import threading
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 from typing import Any, Mapping
 
 GROUP = "binsim.methods"
 
 
 class UnknownMethodError(KeyError):
-    """A method name with no entry point; the message lists the registered ones."""
+    """A method name with no entry point, or with two; the message lists the registered ones or
+    names both origins."""
 
     def __str__(self) -> str:
         return str(self.args[0])
+
+
+def _origin(ep: EntryPoint) -> str:
+    """Where an entry point comes from: ``'module:attr' of distribution NAME VERSION``."""
+    dist = f" of distribution {ep.dist.name} {ep.dist.version}" if ep.dist is not None else ""
+    return f"{ep.value!r}{dist}"
 
 
 def available_methods() -> list[str]:
@@ -35,9 +44,13 @@ def available_methods() -> list[str]:
 
 
 def _factory(name: str):
-    matches = [ep for ep in entry_points(group=GROUP) if ep.name == name]
+    """The factory registered as ``name``; refused when two distributions register the name."""
+    matches = list({(ep.value, ep.dist and ep.dist.name): ep for ep in entry_points(group=GROUP) if ep.name == name}.values())
     if not matches:
         raise UnknownMethodError(f"unknown method {name!r}; registered methods: {', '.join(available_methods())}")
+    if len(matches) > 1:
+        raise UnknownMethodError(f"method {name!r} is registered more than once: "
+                                 f"{' and '.join(_origin(ep) for ep in matches)}; uninstall or rename one")
     return matches[0].load()
 
 
