@@ -169,3 +169,23 @@ def test_error_bars_of_a_zero_width_interval_that_misses_its_mean_by_rounding_ar
     assert err.shape == (2, 1) and (err >= 0).all() and value[0] == pytest.approx(8.958333333333)
     results = {"ar_kind": "AR", "pooled": {"by_inst_count": {"prose": {"5": interval}}}}
     assert plots.ar_vs_instances(results, tmp_path / "ar.png").stat().st_size > 0
+
+
+def test_runtime_and_precision_plots_draw_few_series(tiny_run, monkeypatch, tmp_path):
+    from binsim.report import plots
+
+    drawn = []
+    monkeypatch.setattr(plots, "save_figure", lambda fig, path: drawn.append(fig) or path)
+    results = json.loads((tiny_run / "results.json").read_text())
+    plots.runtime_vs_instances(results, tmp_path / "runtime.png")
+    (ax,) = drawn.pop().axes
+    totals = {}
+    for by_count in results["pooled"]["timings_by_inst_count"].values():
+        for stage, seconds in by_count["3"].items():
+            totals[stage] = totals.get(stage, 0.0) + seconds
+    slowest = sorted(totals, key=totals.get, reverse=True)[:3]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == [*slowest, "other"] and len(totals) == 8
+    plots.precision_vs_instances(results, tmp_path / "precision.png")
+    panels = drawn.pop().axes
+    assert sorted(ax.get_title().split(" (")[0] for ax in panels) == ["prose", "prose-coarse"]
+    assert all([t.get_text() for t in ax.get_legend().get_texts()] == ["3"] for ax in panels)  # one series per count
