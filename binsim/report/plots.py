@@ -71,6 +71,11 @@ def ar_vs_instances(results: Mapping, path: Path) -> Path:
     return save_figure(fig, path)
 
 
+#: The gain axis spans at least +-this many AR points, so that a fraction of a point does not
+#: fill the plot as if it were large.
+GAIN_AXIS_MIN_POINTS = 5.0
+
+
 def gain_vs_instances(results: Mapping, path: Path) -> Path:
     """Sync gain per instance count with its intervals, the pair-level trend line and Spearman rho."""
     plt = pyplot()
@@ -85,6 +90,8 @@ def gain_vs_instances(results: Mapping, path: Path) -> Path:
         span = np.linspace(x.min(), x.max(), 50)
         ax.plot(span, 100 * (corr["slope_per_instance"] * span + corr["intercept"]), "--", label="trend (pairs)")
     ax.axhline(0.0, color="0.5", linewidth=0.8)
+    low, high = ax.get_ylim()
+    ax.set_ylim(min(low, -GAIN_AXIS_MIN_POINTS), max(high, GAIN_AXIS_MIN_POINTS))
     after, before = results["gain_methods"]
     ax.set_xlabel("instances of the object in the image")
     ax.set_ylabel(f"{results['ar_kind']} {after} - {before} (points)")
@@ -139,6 +146,8 @@ def ar_vs_axis(results: Mapping, key: str, path: Path) -> Path:
 
 #: Stages drawn by name in the runtime plot; the others of a method are summed as "other".
 RUNTIME_STAGES_SHOWN = 3
+#: Colours of those stages: not the first cycle colours, which stand for methods in the AR plots.
+_STAGE_COLOURS = ("tab:purple", "tab:brown", "tab:olive")
 
 
 def _stage_bars(ax, groups: Sequence[str], stages: Sequence[str], value, *, marker=None) -> None:
@@ -180,7 +189,7 @@ def runtime_vs_instances(results: Mapping, path: Path) -> Path:
         for k, stage in enumerate([*shown, "other"]):
             seconds = np.array([sum(v for s, v in cell.items() if s not in shown) if stage == "other"
                                 else cell.get(stage, 0.0) for cell in cells])
-            ax.bar(x, seconds, width, bottom=bottom, color=f"C{k}" if stage != "other" else "0.75",
+            ax.bar(x, seconds, width, bottom=bottom, color=_STAGE_COLOURS[k] if stage != "other" else "0.75",
                    edgecolor="white", label=stage.replace("_", " ") if m == 0 else None)
             bottom += seconds
         for xi, top in zip(x, bottom):
