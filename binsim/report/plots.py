@@ -14,7 +14,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from binsim.eval.params import PRENCH_DIFFICULTIES
+from binsim.eval.params import CORRESPONDENCE_TOL_DIAMETER_FRACTION, PRENCH_DIFFICULTIES
 from binsim.report.figures import Figure, pyplot, save_figure
 
 
@@ -246,6 +246,34 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_")
 
 
+_PRECISION = ("Share of a stage's matches whose target lies within {tol} x diameter of the true counterpart, per "
+              "stage in pipeline order, {bars}; black ticks: chance (random targets); panel titles: the co-visibility "
+              "ceiling. Read: {read}")
+#: Caption of each figure of :func:`write_plots` by key (``axis:KEY`` under ``axis``): what it
+#: shows, then what to read from it.
+CAPTIONS = {
+    "ar_vs_instances": "AR per method against the number of instances of the object in the image; {ci}. "
+                       "Read: {compare}.",
+    "gain_vs_instances": "Sync gain AR({after}) - AR({before}) per instance count ({ci}, paired) and its trend over "
+                         "pairs (dashed). Read: above zero, synchronisation helps; a rising trend, it helps more in "
+                         "bigger piles (Spearman rho in the title).",
+    "ar_by_difficulty": "AR per PRENCH difficulty of the pair (overlap of what the anchor and the target show: "
+                        "easy > 0.6 > medium > 0.3 > hard), pooled over the points; {ci}. Read: how far each method "
+                        "falls from easy to hard pairs.",
+    "ar_vs_visible_fraction": "AR against the visible fraction of the target instance (bins of 0.2); {ci}. Read: how "
+                              "much of an instance each method needs to see.",
+    "axis": "AR per value of the sweep axis {axis}, pooled over the other axes; {ci}. Read: the effect of {axis} alone.",
+    "runtime": "Mean seconds per image, stacked by stage (the {shown} slowest stages by name, the rest grey), per "
+               "method and instance count. Read: which stage dominates and how it grows with the pile.",
+    "precision_vs_instances": _PRECISION.format(
+        tol="{tol}", bars="one bar per instance count",
+        read="which stage lifts precision above chance, and whether it holds in bigger piles."),
+    "precision_vs_rotation": _PRECISION.format(
+        tol="{tol}", bars="one bar per bin of the pair's relative rotation (GT turn from anchor to target, degrees)",
+        read="whether matching survives large turns between the anchor and the target."),
+}
+
+
 def write_plots(results: Mapping, folder: Path) -> list[Figure]:
     """Every figure the results support, each with a caption that says what to read from it.
 
@@ -255,43 +283,27 @@ def write_plots(results: Mapping, folder: Path) -> list[Figure]:
     methods that declare their matches ``precision_vs_instances`` and ``precision_vs_rotation``.
     """
     folder = Path(folder)
-    ci = f"bars: {100 * results['sweep']['confidence']:.0f}% bootstrap intervals over images"
-    gain = results["gain_methods"]
-    compare = (f"whether {gain[0]} (with synchronisation) stays above {gain[1]} (without) as piles grow" if gain
-               else "where the methods separate as piles grow")
-    out = [Figure("ar_vs_instances", f"AR per method against the number of instances of the object in the image; {ci}. "
-                                     f"Read: {compare}.", ar_vs_instances(results, folder / "ar_vs_instances.png"))]
+    gain = results["gain_methods"] or ("", "")
+    words = {"ci": f"bars: {100 * results['sweep']['confidence']:.0f}% bootstrap intervals over images",
+             "after": gain[0], "before": gain[1], "tol": CORRESPONDENCE_TOL_DIAMETER_FRACTION,
+             "compare": (f"whether {gain[0]} (with synchronisation) stays above {gain[1]} (without) as piles grow"
+                         if results["gain_methods"] else "where the methods separate as piles grow")}
+
+    def figure(name: str, png: Path, **more: str) -> Figure:
+        return Figure(name, CAPTIONS[name.split(":")[0]].format(**words, **more), png)
+
+    out = [figure("ar_vs_instances", ar_vs_instances(results, folder / "ar_vs_instances.png"))]
     if "gain_by_inst_count" in results["pooled"]:
-        out.append(Figure("gain_vs_instances",
-                          f"Sync gain AR({gain[0]}) - AR({gain[1]}) per instance count ({ci}, paired) and its trend over "
-                          "pairs (dashed). Read: above zero, synchronisation helps; a rising trend, it helps more in bigger "
-                          "piles (Spearman rho in the title).", gain_vs_instances(results, folder / "gain_vs_instances.png")))
-    out.append(Figure("ar_by_difficulty",
-                      "AR per PRENCH difficulty of the pair (overlap of what the anchor and the target show: easy > 0.6 > "
-                      f"medium > 0.3 > hard), pooled over the points; {ci}. Read: how far each method falls from easy to "
-                      "hard pairs.", ar_by_difficulty(results, folder / "ar_by_difficulty.png")))
-    out.append(Figure("ar_vs_visible_fraction",
-                      f"AR against the visible fraction of the target instance (bins of 0.2); {ci}. Read: how much of an "
-                      "instance each method needs to see.", ar_vs_visibility(results, folder / "ar_vs_visible_fraction.png")))
+        out.append(figure("gain_vs_instances", gain_vs_instances(results, folder / "gain_vs_instances.png")))
+    out.append(figure("ar_by_difficulty", ar_by_difficulty(results, folder / "ar_by_difficulty.png")))
+    out.append(figure("ar_vs_visible_fraction", ar_vs_visibility(results, folder / "ar_vs_visible_fraction.png")))
     for key in results["pooled"]["by_axis"]:
         if key != "instances":
-            out.append(Figure(f"axis:{key}", f"AR per value of the sweep axis {key}, pooled over the other axes; {ci}. "
-                                             f"Read: the effect of {key} alone.",
-                              ar_vs_axis(results, key, folder / f"ar_vs_{_slug(key)}.png")))
-    out.append(Figure("runtime", f"Mean seconds per image, stacked by stage (the {RUNTIME_STAGES_SHOWN} slowest stages by "
-                                 "name, the rest grey), per method and instance count. Read: which stage dominates and how "
-                                 "it grows with the pile.", runtime_vs_instances(results, folder / "runtime_vs_instances.png")))
-    precision = ("Share of a stage's matches whose target lies within 0.05 x diameter of the true counterpart, per stage in "
-                 "pipeline order, {bars}; black ticks: chance (random targets); panel titles: the co-visibility ceiling. "
-                 "Read: {read}")
+            out.append(figure(f"axis:{key}", ar_vs_axis(results, key, folder / f"ar_vs_{_slug(key)}.png"), axis=key))
+    out.append(figure("runtime", runtime_vs_instances(results, folder / "runtime_vs_instances.png"),
+                      shown=str(RUNTIME_STAGES_SHOWN)))
     if results["pooled"]["precision_by_inst_count"]:
-        out.append(Figure("precision_vs_instances", precision.format(
-            bars="one bar per instance count", read="which stage lifts precision above chance, and whether it holds in "
-                                                    "bigger piles."),
-            precision_vs_instances(results, folder / "precision_vs_instances.png")))
+        out.append(figure("precision_vs_instances", precision_vs_instances(results, folder / "precision_vs_instances.png")))
     if any(s.get("correspondences_by_rotation") for s in results["pooled"]["summaries"].values()):
-        out.append(Figure("precision_vs_rotation", precision.format(
-            bars="one bar per bin of the pair's relative rotation (GT turn from anchor to target, degrees)",
-            read="whether matching survives large turns between the anchor and the target."),
-            precision_vs_rotation(results, folder / "precision_vs_rotation.png")))
+        out.append(figure("precision_vs_rotation", precision_vs_rotation(results, folder / "precision_vs_rotation.png")))
     return out

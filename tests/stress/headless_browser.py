@@ -137,8 +137,8 @@ def inspect_page(html: Path, script: str, *, width: int, height: int, chromium: 
                 os.dup2(source, target)
 
     process = subprocess.Popen(
-        [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--remote-debugging-pipe",
-         f"--window-size={width},{height}", f"--user-data-dir={profile}", "about:blank"],
+        [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--no-first-run",
+         "--remote-debugging-pipe", f"--window-size={width},{height}", f"--user-data-dir={profile}", "about:blank"],
         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
         preexec_fn=_fds_3_and_4, close_fds=False)
     os.close(to_browser_r)
