@@ -1,10 +1,11 @@
 """The layout of a study's ``report.html``: the answer first, the details folded.
 
 The first screen holds the headline: AR per point and method with intervals, the sync gain
-with its trend (element ``headline-table``) and the main plots, AR and gain vs instance count
-(the first is element ``main-plot``). Then difficulty and visible fraction, the sweep axes,
-runtime and correspondence precision (their tables folded), the qualitative figures, and the
-full per-point tables folded.
+with its trend (element ``headline-table``), the main plot (element ``main-plot``: AR vs the
+sweep's first axis, or vs instance count when that is the axis or there is none) and the gain
+vs instance count. Then difficulty and visible fraction, the other axes, runtime and
+correspondence precision (their tables folded), the qualitative figures, and the full
+per-point tables folded.
 """
 
 from __future__ import annotations
@@ -20,8 +21,6 @@ from binsim.report.study_tables import difficulty_table, method_table, precision
 from binsim.report.summary_table import breakdown_table, rotation_precision_table, summary_table
 from binsim.report.table import to_html
 
-#: Figure keys of :func:`binsim.report.plots.write_plots` shown on the first screen, in order.
-HEADLINE_FIGURES = ("ar_vs_instances", "gain_vs_instances")
 #: Element ids the browser test looks for in the first viewport.
 HEADLINE_TABLE_ID, MAIN_PLOT_ID = "headline-table", "main-plot"
 
@@ -55,19 +54,22 @@ def write_study_report(path: Path, results: Mapping[str, Any], figures: Sequence
         starting with ``qualitative``).
     """
     pooled = results["pooled"]["summaries"]
-    axes = [f for f in figures if f.key.startswith("axis:")]
+    keys = [a["key"] for a in results["sweep"]["axes"]]
+    main_key = f"axis:{keys[0]}" if keys and keys[0] != "instances" else "ar_vs_instances"
+    (main,) = _pick(figures, main_key)
+    others = [f for f in figures if (f.key.startswith("axis:") or f.key == "ar_vs_instances") and f.key != main_key]
     qualitative = [f for f in figures if f.key.startswith("qualitative")]
     precision_tables = to_html(precision_table(results))
     sections = [
         ("Headline: AR per point and method, sync gain",
          to_html(headline_table(results), element_id=HEADLINE_TABLE_ID) + f"<p>{escape(correlation_line(results))}</p>"
-         + figure_row(_pick(figures, *HEADLINE_FIGURES), first_id=MAIN_PLOT_ID)),
+         + figure_row([main, *_pick(figures, "gain_vs_instances")], first_id=MAIN_PLOT_ID)),
         ("Difficulty and visible fraction",
          figure_row(_pick(figures, "ar_by_difficulty", "ar_vs_visible_fraction"))
          + to_html(difficulty_table(results)) + to_html(gain_table(results))),
     ]
-    if axes:
-        sections.append(("Sweep axes", figure_row(axes)))
+    if others:
+        sections.append(("Other axes and instance count", figure_row(others)))
     sections.append(("Runtime and correspondence precision",
                      figure_row(_pick(figures, "runtime")) + figure_row(_pick(figures, "precision_vs_instances"))
                      + figure_row(_pick(figures, "precision_vs_rotation"))
