@@ -71,7 +71,29 @@ def test_correspondence_precision_is_pooled_per_relative_rotation(tiny_run):
                     for count, summary in results["pooled"]["precision_by_inst_count"]["prose"].items()}
     assert sum(pairs) == sum(coarse_pairs.values())  # every pair with matches lands in one bin
     assert "per relative rotation" in (tiny_run / "results.md").read_text()
-    assert "vs relative rotation" in (tiny_run / "report.html").read_text()
+    assert "per relative rotation" in (tiny_run / "report.html").read_text()
+
+
+def test_pooled_figures_count_the_pairs_of_every_point(tiny_run):
+    # the points' datasets reuse scene and image ids: a pair is known by its point too
+    results = json.loads((tiny_run / "results.json").read_text())
+    pairs = sum(point["methods"]["prose"]["ar"]["n"] for point in results["points"])
+    pooled = results["pooled"]
+    assert pooled["by_inst_count"]["prose"]["3"]["n"] == pairs == pooled["gain_rank_correlation"]["n"]
+    mean = sum(p["methods"]["prose"]["ar"]["value"] * p["methods"]["prose"]["ar"]["n"] for p in results["points"]) / pairs
+    assert pooled["by_inst_count"]["prose"]["3"]["value"] == pytest.approx(mean)
+
+
+def test_report_leads_with_the_answer_and_folds_the_details(tiny_run):
+    page = (tiny_run / "report.html").read_text()
+    order = ["<table id='headline-table'>", "Gain vs instance count over", "<figure id='main-plot'>",
+             "Difficulty and visible fraction", "Runtime and correspondence precision",
+             "<details><summary>Precision per stage", "<td class='text'>registration_input</td>", "Qualitative"]
+    assert [page.index(marker) for marker in order] == sorted(page.index(marker) for marker in order)
+    headline = page[page.index("<table id='headline-table'>"):page.index("</table>")]
+    assert headline.count("<tr>") == 3 and "prose AR [CI]" in headline and "gain prose - prose-coarse [CI]" in headline
+    captions = page.split("<figcaption>")[1:]
+    assert len(captions) == page.count("<img") and all("Read: " in c.split("</figcaption>")[0] for c in captions)
 
 
 def test_plots_are_non_empty_images(tiny_run):
@@ -169,3 +191,23 @@ def test_force_clears_an_evaluation_folder_that_points_share_once(tmp_path, monk
     folders = [folder for folder, _ in calls]
     assert folders[:2] == folders[2:] and len(set(folders)) == 2  # the two points, the same two folders
     assert [force for _, force in calls] == [True, True, False, False]
+
+
+def test_runtime_and_precision_plots_draw_few_series(tiny_run, monkeypatch, tmp_path):
+    from binsim.report import plots
+
+    drawn = []
+    monkeypatch.setattr(plots, "save_figure", lambda fig, path: drawn.append(fig) or path)
+    results = json.loads((tiny_run / "results.json").read_text())
+    plots.runtime_vs_instances(results, tmp_path / "runtime.png")
+    (ax,) = drawn.pop().axes
+    totals = {}
+    for by_count in results["pooled"]["timings_by_inst_count"].values():
+        for stage, seconds in by_count["3"].items():
+            totals[stage] = totals.get(stage, 0.0) + seconds
+    slowest = sorted(totals, key=totals.get, reverse=True)[:3]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == [*slowest, "other"] and len(totals) == 8
+    plots.precision_vs_instances(results, tmp_path / "precision.png")
+    panels = drawn.pop().axes
+    assert sorted(ax.get_title().split(" (")[0] for ax in panels) == ["prose", "prose-coarse"]
+    assert all([t.get_text() for t in ax.get_legend().get_texts()] == ["3"] for ax in panels)  # one series per count
