@@ -1,7 +1,9 @@
 """The back end of PROSE (paper Sec. 3.2-3.4): matching -> synchronisation -> registration -> verification.
 
 :func:`relative_poses` takes sampled, described instances and returns the anchor -> instance
-poses; each step is a small function of what it needs. Random numbers: the synchroniser's
+poses; each step is a small function of what it needs. It is :func:`presync_matches` (the matches
+of the features alone, which variants with and without sync share) then
+:func:`poses_from_matches` (the rest, per configuration). Random numbers: the synchroniser's
 initial factor comes from ``default_rng([seed, 0])``, the registration of instance j from
 ``default_rng([seed, 1, j])`` (every RANSAC run of that pair in turn).
 """
@@ -20,7 +22,7 @@ from .features.geometry import object_size
 from .icp import icp, icp_batch
 from .matching import Correspondences, block_offsets, nearest_neighbours, row_argmax, sparse_similarity, union
 from .registration import RansacResult, ransac
-from .results import Diagnostics, Estimate, Failure, RelativePose
+from .results import Diagnostics, Estimate, Failure, PresyncMatches, RelativePose
 from .sync import SyncResult, synchronise
 from .verification import FrameView, pair_score, principal_flips, verified_ransac
 
@@ -36,6 +38,8 @@ def relative_poses(
     view: FrameView | None = None,
 ) -> Estimate:
     """Correspondences, synchronisation, registration and verification for sampled, described instances.
+
+    :func:`presync_matches`, then :func:`poses_from_matches`.
 
     Parameters
     ----------
@@ -62,16 +66,73 @@ def relative_poses(
     Estimate
         ``timings`` holds matching, sync, registration.
     """
-    _check_inputs(samples, features, anchor, config, clouds)
+    matches = presync_matches(samples, features, anchor, modality_features=modality_features)
+    return poses_from_matches(samples, features, matches, config, clouds=clouds, view=view)
+
+
+def presync_matches(
+    samples: Mapping[int, np.ndarray],
+    features: Mapping[int, np.ndarray],
+    anchor: int,
+    *,
+    modality_features: Mapping[str, Mapping[int, np.ndarray]] | None = None,
+) -> PresyncMatches:
+    """Sec. 3.2: the nearest neighbours in feature space from the anchor to every other instance, Pi^0,
+    and in each single modality; they depend on the features alone, so PROSE's variants with and
+    without sync share them.
+
+    Parameters
+    ----------
+    samples, features, anchor, modality_features
+        As :func:`relative_poses` (``samples`` only checked against ``features``).
+
+    Returns
+    -------
+    PresyncMatches
+    """
+    _check_inputs(samples, features, anchor)
+    t0 = time.perf_counter()
+    others = [j for j in sorted(samples) if j != anchor]
+    coarse = {j: nearest_neighbours(features[anchor], features[j]) for j in others}
+    modality = {j: _modality_matches(modality_features or {}, anchor, j) for j in others}
+    return PresyncMatches(anchor=anchor, coarse=coarse, modality=modality, seconds=time.perf_counter() - t0)
+
+
+def poses_from_matches(
+    samples: Mapping[int, np.ndarray],
+    features: Mapping[int, np.ndarray],
+    matches: PresyncMatches,
+    config: ProseConfig = ProseConfig(),
+    *,
+    clouds: Mapping[int, np.ndarray] | None = None,
+    view: FrameView | None = None,
+) -> Estimate:
+    """Synchronisation, registration and verification from the matches of :func:`presync_matches`.
+
+    Parameters
+    ----------
+    samples, features, config, clouds, view
+        As :func:`relative_poses`.
+    matches : PresyncMatches
+        :func:`presync_matches` of ``samples`` and ``features``.
+
+    Returns
+    -------
+    Estimate
+        ``timings``: matching (``matches.seconds``, plus the similarity matrix S of the sync),
+        sync, registration.
+    """
+    if config.icp and (clouds is None or not set(samples) <= set(clouds)):
+        raise ValueError("clouds must hold the full cloud of every instance when config.icp is True")
     view = _scoring_view(view, config)
     instances = tuple(sorted(samples))
+    anchor, coarse, modality_matches = matches.anchor, matches.coarse, matches.modality
     others = [j for j in instances if j != anchor]
     timings: dict[str, float] = {}
 
-    with _timed(timings, "matching"):  # Sec. 3.2: nearest neighbours in feature space, Pi^0
-        coarse = {j: nearest_neighbours(features[anchor], features[j]) for j in others}
-        modality_matches = {j: _modality_matches(modality_features or {}, anchor, j) for j in others}
+    with _timed(timings, "matching"):  # Sec. 3.2 as well: the similarities of all instance pairs for the sync
         S = sparse_similarity([features[i] for i in instances]) if config.sync else None
+    timings["matching"] += matches.seconds
 
     with _timed(timings, "sync"):  # Sec. 3.3: the cycle-consistent C*, read out by the row argmax, Pi
         sync_result = _synchronise(S, [len(samples[i]) for i in instances], config) if config.sync else None
@@ -221,8 +282,8 @@ def _register(
     )
 
 
-def _check_inputs(samples, features, anchor, config: ProseConfig, clouds) -> None:
-    """Validate the arguments of :func:`relative_poses` (messages name the field)."""
+def _check_inputs(samples, features, anchor) -> None:
+    """Validate the instances given to :func:`presync_matches` (messages name the field)."""
     if set(samples) != set(features):
         raise ValueError(f"samples and features must have the same instance keys; got {sorted(samples)} and {sorted(features)}")
     if len(samples) < 2:
@@ -235,8 +296,6 @@ def _check_inputs(samples, features, anchor, config: ProseConfig, clouds) -> Non
             raise ValueError(f"samples[{i}] must have shape (W_i >= 3, 3); got {pts.shape}")
         if feats.ndim != 2 or feats.shape[0] != pts.shape[0]:
             raise ValueError(f"features[{i}] must have shape ({pts.shape[0]}, F); got {feats.shape}")
-    if config.icp and (clouds is None or not set(samples) <= set(clouds)):
-        raise ValueError("clouds must hold the full cloud of every instance when config.icp is True")
 
 
 def _scoring_view(view: FrameView | None, config: ProseConfig) -> FrameView | None:

@@ -1,6 +1,8 @@
 """End-to-end PROSE: the front end (:mod:`prose.frontend`: lift -> sample -> features) and the
 back end (:mod:`prose.backend`: matching -> sync -> registration -> verification), with the
-models loaded once (:class:`ProseEstimator`).
+models loaded once (:class:`ProseEstimator`). The features and the matches before sync
+(:func:`frame_matches`) can be handed to :meth:`ProseEstimator.estimate_from_features` of
+another variant with the same feature settings.
 
 The result types are in :mod:`prose.results`.
 """
@@ -10,14 +12,14 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from .backend import relative_poses
+from .backend import poses_from_matches, presync_matches
 from .config import ProseConfig
 from .features.appearance import ViTExtractor
 from .features.geometry import OnnxPointDescriptor
 from .features.vit_model import default_vit
 from .frontend import frame_features
 from .observation import Observation
-from .results import Estimate, FrameFeatures
+from .results import Estimate, FrameFeatures, PresyncMatches
 
 
 class ProseEstimator:
@@ -96,7 +98,9 @@ class ProseEstimator:
         points = self.point_model() if c.features != "appearance" and c.geometry_descriptor == "onnx" else None
         return frame_features(obs, c, vit=vit, point_model=points)
 
-    def estimate_from_features(self, frame: FrameFeatures, config: ProseConfig | None = None) -> Estimate:
+    def estimate_from_features(
+        self, frame: FrameFeatures, config: ProseConfig | None = None, *, matches: PresyncMatches | None = None
+    ) -> Estimate:
         """Matching, synchronisation and registration on the features of :meth:`frame_features`.
 
         Parameters
@@ -105,6 +109,9 @@ class ProseEstimator:
         config : ProseConfig, optional
             Settings of the stages after the features (default: this estimator's); lets a
             study compare matching and registration options on the same features.
+        matches : PresyncMatches, optional
+            :func:`frame_matches` of ``frame``, when already made (by a variant with the same
+            features); made here otherwise.
 
         Returns
         -------
@@ -123,10 +130,9 @@ class ProseEstimator:
             raise ValueError(
                 f"config must share the feature settings the frame was computed with; differs in {differing}"
             )
-        result = relative_poses(
-            frame.samples, frame.features, frame.anchor, config, clouds=frame.clouds,
-            modality_features=frame.modality_features, view=frame.view,
-        )
+        matches = frame_matches(frame) if matches is None else matches
+        result = poses_from_matches(frame.samples, frame.features, matches, config, clouds=frame.clouds,
+                                    view=frame.view)
         timings = {**frame.timings, **result.timings}
         timings["total"] = timings.pop("features_total") + sum(result.timings.values())
         diagnostics = dataclasses.replace(
@@ -138,6 +144,11 @@ class ProseEstimator:
             timings=timings,
             diagnostics=diagnostics,
         )
+
+
+def frame_matches(frame: FrameFeatures) -> PresyncMatches:
+    """The matches of a frame's features before synchronisation (:func:`prose.backend.presync_matches`)."""
+    return presync_matches(frame.samples, frame.features, frame.anchor, modality_features=frame.modality_features)
 
 
 def estimate(obs: Observation, config: ProseConfig = ProseConfig()) -> Estimate:

@@ -103,6 +103,30 @@ class Diagnostics:
 
 
 @dataclass(frozen=True)
+class PresyncMatches:
+    """The matches PROSE makes before synchronisation (Sec. 3.2), from the features alone: what
+    every variant with the same features shares, with sync or without
+    (:func:`prose.backend.presync_matches`).
+
+    Attributes
+    ----------
+    anchor : int
+        Key of the anchor instance.
+    coarse : dict of int -> Correspondences
+        Pi^0: nearest neighbours from the anchor's samples to instance j's, per other instance j.
+    modality : dict of int -> dict of str -> Correspondences
+        The same in each single modality (fused mode; empty mappings otherwise).
+    seconds : float
+        Time these matches took.
+    """
+
+    anchor: int
+    coarse: dict
+    modality: dict
+    seconds: float
+
+
+@dataclass(frozen=True)
 class FrameFeatures:
     """Everything PROSE computes before matching, for one frame.
 
