@@ -17,12 +17,18 @@ figures and studies (the typed diagnostics part of the protocol):
 
 :func:`as_output` checks both (shapes, index ranges) and names the method, the instance and the
 stage of anything malformed.
+
+A method may also share work with others on the same problem (:class:`SharesWork`): variants of
+one method whose first stages agree declare equal ``shared_work_key()`` values, and binsim runs
+them as a group (:mod:`binsim.methods.groups`): the shared work once, then each variant's own
+stages on it. Every variant's ``estimate(problem)`` must equal
+``estimate_with(problem, shared_work(problem))``, so a group's results are the separate runs'.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Protocol
+from typing import Any, Hashable, Mapping, Protocol
 
 import numpy as np
 
@@ -90,6 +96,23 @@ class Method(Protocol):
     name: str
 
     def estimate(self, problem: MethodInput) -> MethodOutput | Mapping[str, Any]:
+        ...
+
+
+class SharesWork(Method, Protocol):
+    """A method that can run in a group with the methods of equal :meth:`shared_work_key` (module docstring)."""
+
+    def shared_work_key(self) -> Hashable:
+        """Equal for methods whose :meth:`shared_work` of a problem is the same; None shares nothing."""
+        ...
+
+    def shared_work(self, problem: MethodInput) -> Any:
+        """The work of ``problem`` that every method of the group uses, done once (e.g. features)."""
+        ...
+
+    def estimate_with(self, problem: MethodInput, shared: Any) -> MethodOutput | Mapping[str, Any]:
+        """This method's result from ``shared`` (:meth:`shared_work` of this problem by a group member);
+        its ``timings_s`` hold the stages it used, the shared ones included."""
         ...
 
 

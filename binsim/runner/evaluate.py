@@ -3,14 +3,14 @@
 For every image and every object with at least two (target) instances, the method gets the
 image, depth, K, the visible masks and the PRENCH anchor; its relative estimate T_aj is scored
 as the absolute pose T_aj @ T_a_gt against T_j_gt with the BOP errors (VSD with the exact
-ray-cast renderer against the test depth, MSSD, MSPD, ADD(S), RE, TE). Records go to a JSONL
-file one scene at a time (:mod:`binsim.runner.records`), so an interrupted run resumes where it
-stopped.
+ray-cast renderer against the test depth, MSSD, MSPD, ADD(S), RE, TE). Methods that share work
+(:mod:`binsim.methods.groups`) run together on each image, with the records of separate runs.
+Records go to a JSONL file one scene at a time (:mod:`binsim.runner.records`), so an interrupted
+run resumes where it stopped.
 """
 
 from __future__ import annotations
 
-import time
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,9 +20,10 @@ from binsim.bop.models import DatasetModels
 from binsim.bop.reader import BopScene, scene_ids
 from binsim.eval.pose_error import re_sym
 from binsim.scaleout.executors import make_executor, ordered_results, submission_window
-from binsim.methods.base import MethodInput, MethodOutput, as_output
+from binsim.methods.base import MethodInput
+from binsim.methods.groups import run_group, work_groups
 from binsim.methods.registry import process_method
-from binsim.runner.records import RECORDS_FILE, PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
+from binsim.runner.records import RECORDS_FILE, PairRecord, append_batches, complete_batches, drop_torn_tail, read_records
 from binsim.runner.pair_errors import pair_correspondences, pair_errors
 from binsim.runner.problems import image_problems
 from binsim.runner.run_folder import eval_fingerprint, open_run_folder
@@ -52,22 +53,13 @@ class EvalOptions:
     method_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
 
-def run_method(method, problem: MethodInput, *, name: str, n_instances: int, anchor: int) -> MethodOutput:
-    """A method's validated output; when the method refuses the whole problem (raises
-    ``ValueError``, e.g. too few instances with depth), every pair is recorded as failed with
-    the method's message, so the run goes on and the failure is counted, not hidden."""
-    try:
-        result = method.estimate(problem)
-    except ValueError as err:
-        reason = f"{type(err).__name__}: {err}"
-        return MethodOutput(poses={}, failed={j: reason for j in range(n_instances) if j != anchor})
-    return as_output(result, method=name, n_instances=n_instances, anchor=anchor)
-
-
 def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], options: EvalOptions) -> list[PairRecord]:
-    """Run the methods on every image of one scene; return one record per pair.
+    """Run the methods, one group of :func:`binsim.methods.groups.work_groups`, on every image of one
+    scene; return one record per (method, pair).
 
-    The methods are built once per process (:func:`binsim.methods.registry.process_method`).
+    The methods are built once per process (:func:`binsim.methods.registry.process_method`). A
+    record's ``time_s`` is its method's seconds on the problem, shared work included
+    (:mod:`binsim.methods.groups`).
     """
     models = DatasetModels(Path(dataset))
     scene = BopScene(Path(dataset), options.split, scene_id, sensor=options.sensor)
@@ -86,10 +78,7 @@ def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], opt
             model = models[entry["obj_id"]]
             turns_deg = {pair["gt_id"]: re_sym(obs.poses[entry["anchor"]], obs.poses[pair["gt_id"]],
                                                model.eval_model.symmetries) for pair in entry["pairs"]}
-            for name, method in methods.items():
-                start = time.perf_counter()
-                output = run_method(method, problem, name=name, n_instances=len(gt_ids), anchor=anchor_index)
-                elapsed = time.perf_counter() - start
+            for name, (output, elapsed) in run_group(methods, problem).items():
                 for pair in entry["pairs"]:
                     j = gt_ids.index(pair["gt_id"])
                     pose = output.poses.get(j)
@@ -122,39 +111,75 @@ def evaluate_dataset(
     progress: Callable[[int], Any] | None = None,
     force: bool = False,
 ) -> list[PairRecord]:
+    """Evaluate methods into one run folder (``binsim eval``): :func:`evaluate_into` with ``out_dir``
+    for every method."""
+    return evaluate_into(dataset, {name: Path(out_dir) for name in method_names}, options=options, scenes=scenes,
+                         workers=workers, executor=executor, progress=progress, force=force)
+
+
+def evaluate_into(
+    dataset: Path,
+    folders: Mapping[str, Path],
+    *,
+    options: EvalOptions = EvalOptions(),
+    scenes: Iterable[int] | None = None,
+    workers: int = 1,
+    executor: Executor | None = None,
+    progress: Callable[[int], Any] | None = None,
+    force: bool = False,
+) -> list[PairRecord]:
     """Evaluate methods on (a subset of) the scenes of a dataset; resumable. Returns all records.
 
-    ``out_dir`` resumes only records of the same dataset, options and code
-    (:mod:`binsim.runner.run_folder`); ``force`` discards those of another run instead of refusing.
-    One task per (scene, method), run on ``executor`` (default: a pool of ``workers``
-    processes); records are appended as each task is scored (with one worker too, so a kill
-    loses at most the task in flight) and in (scene, method) order whatever order the tasks
-    finish in, so the records file does not depend on the executor. ``progress`` is called
-    with 1 per task, done now or before.
+    ``folders`` maps each method name to its run folder (methods may share one: ``binsim eval``;
+    or have one each: ``binsim stress``). A folder resumes only records of the same dataset,
+    options and code (:mod:`binsim.runner.run_folder`); ``force`` discards those of another run
+    instead of refusing. One task per (scene, group of methods that share work,
+    :func:`binsim.methods.groups.work_groups`) with the methods of the scene still to do, run on
+    ``executor`` (default: a pool of ``workers`` processes); each task's records are appended to
+    each folder in one write, a (scene, method) batch per method (with one worker too, so a kill
+    loses at most the task in flight), in task order whatever order the tasks finish in, so the
+    records files do not depend on the executor. ``progress`` is called with the number of
+    (scene, method) batches of each task, done now or before. Returns the records of each
+    folder in file order, folders in the order of their first method.
     """
-    for name in method_names:
-        process_method(name, options.method_options.get(name, {}))  # fail before any work on a bad name or option
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    records_path = out_dir / RECORDS_FILE
-    fingerprint = eval_fingerprint(dataset, {m: options.method_options.get(m, {}) for m in method_names},
-                                   split=options.split, sensor=options.sensor, vsd=options.vsd)
-    open_run_folder(out_dir, fingerprint, RECORDS_FILE, force=force)
-    drop_torn_tail(records_path)
-    done = complete_batches(records_path)
+    methods = {name: process_method(name, options.method_options.get(name, {})) for name in folders}  # fail early
+    by_folder: dict[Path, list[str]] = {}
+    for name, folder in folders.items():
+        by_folder.setdefault(Path(folder), []).append(name)
+    done: set[tuple[int, str]] = set()
+    for folder, names in by_folder.items():
+        done |= {batch for batch in _open_folder(dataset, folder, names, options, force=force) if batch[1] in names}
     wanted = sorted(scenes) if scenes is not None else scene_ids(Path(dataset), options.split)
+    tasks = [(scene_id, todo) for scene_id in wanted for group in work_groups(methods)
+             if (todo := tuple(m for m in group if (scene_id, m) not in done))]
+    skipped = len(wanted) * len(methods) - sum(len(todo) for _, todo in tasks)
+    if progress and skipped:
+        progress(skipped)
     own = executor is None
     pool = executor or make_executor(workers)
-    tasks = [(scene_id, m) for scene_id in wanted for m in method_names if (scene_id, m) not in done]
-    if progress and len(tasks) < len(wanted) * len(method_names):
-        progress(len(wanted) * len(method_names) - len(tasks))
     try:
         dataset_path = str(Path(dataset).resolve())
-        calls = [((s, m), evaluate_scene, (dataset_path, s, [m], options)) for s, m in tasks]
+        calls = [((s, todo), evaluate_scene, (dataset_path, s, list(todo), options)) for s, todo in tasks]
         window = submission_window(pool, workers)
-        for (scene_id, method), records in ordered_results(pool, calls, window=window, progress=progress):
-            append_batch(records_path, records, scene_id=scene_id, methods=[method])
+        results = ordered_results(pool, calls, window=window, progress=progress, weight=lambda key: len(key[1]))
+        for (scene_id, todo), records in results:
+            for folder, names in by_folder.items():
+                batches = {m: [r for r in records if r.method == m] for m in todo if m in names}
+                if batches:
+                    append_batches(folder / RECORDS_FILE, batches, scene_id=scene_id)
     finally:
         if own:
             pool.shutdown(cancel_futures=True)
-    return [r for r in read_records(records_path) if r.method in method_names and r.scene_id in wanted]
+    return [r for folder, names in by_folder.items() for r in read_records(folder / RECORDS_FILE)
+            if r.method in names and r.scene_id in wanted]
+
+
+def _open_folder(dataset: Path, folder: Path, method_names: Sequence[str], options: EvalOptions, *,
+                 force: bool) -> set[tuple[int, str]]:
+    """Create or check the run folder of ``method_names`` (its fingerprint); its complete (scene, method) batches."""
+    folder.mkdir(parents=True, exist_ok=True)
+    fingerprint = eval_fingerprint(dataset, {m: options.method_options.get(m, {}) for m in method_names},
+                                   split=options.split, sensor=options.sensor, vsd=options.vsd)
+    open_run_folder(folder, fingerprint, RECORDS_FILE, force=force)
+    drop_torn_tail(folder / RECORDS_FILE)
+    return complete_batches(folder / RECORDS_FILE)

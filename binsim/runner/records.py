@@ -257,12 +257,14 @@ def drop_torn_tail(path: Path) -> None:
         path.write_bytes(data[: data.rfind(b"\n") + 1])
 
 
-def append_batch(path: Path, records: Iterable[PairRecord], *, scene_id: int, methods: Iterable[str]) -> None:
-    """Append the records of one scene and their ``done`` lines (one per method) in one write."""
-    ends = [{"done": True, "scene_id": scene_id, "method": m} for m in methods]
-    lines = "".join(json.dumps(item) + "\n" for item in [*(r.to_json() for r in records), *ends])
+def append_batches(path: Path, batches: Mapping[str, Iterable[PairRecord]], *, scene_id: int) -> None:
+    """Append the (scene, method) batches of one scene (method -> its records), each followed by its
+    ``done`` line, in one write."""
+    lines = []
+    for method, records in batches.items():
+        lines += [r.to_json() for r in records] + [{"done": True, "scene_id": scene_id, "method": method}]
     with open(path, "a") as handle:
-        handle.write(lines)
+        handle.write("".join(json.dumps(item) + "\n" for item in lines))
 
 
 def bop_estimates(records: Iterable[PairRecord], method: str) -> list[Estimate]:

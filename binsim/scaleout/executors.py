@@ -56,6 +56,7 @@ def ordered_results(
     *,
     window: int,
     progress: Callable[[int], Any] | None = None,
+    weight: Callable[[Any], int] | None = None,
 ) -> Iterator[tuple[Any, Any]]:
     """Run ``(key, fn, args)`` calls on ``pool``; yield ``(key, result)`` in call order.
 
@@ -63,24 +64,27 @@ def ordered_results(
     result as it comes loses at most ``window`` calls to a kill (with :class:`InlineExecutor`
     and ``window=1``, each call runs and is yielded before the next is submitted). The order
     of the results does not depend on the order the calls finish in; ``progress`` is called
-    with 1 as each call finishes, in whatever order. The first failed call, in call order,
-    raises its exception; calls still queued are then cancelled.
+    with ``weight(key)`` (default 1) as each call finishes, in whatever order. The first failed
+    call, in call order, raises its exception; calls still queued are then cancelled.
     """
     queue: deque[tuple[Any, Future]] = deque()
     ticked: set[Future] = set()
+    keys: dict[Future, Any] = {}
     remaining = iter(calls)
 
     def tick(futures) -> None:
         for future in futures:
             if future not in ticked:
                 ticked.add(future)
+                key = keys.pop(future)
                 if progress:
-                    progress(1)
+                    progress(1 if weight is None else weight(key))
 
     try:
         while True:
             for key, fn, args in islice(remaining, window - len(queue)):
                 queue.append((key, pool.submit(fn, *args)))
+                keys[queue[-1][1]] = key
             if not queue:
                 return
             key, head = queue[0]

@@ -21,8 +21,7 @@ from typing import Any, Callable
 from binsim.scaleout.executors import InlineExecutor
 from binsim.generation.dataset import generate_dataset
 from binsim.generation.limits import check_scene_memory
-from binsim.runner.evaluate import EvalOptions, evaluate_dataset
-from binsim.study.method_specs import MethodSpec
+from binsim.runner.evaluate import EvalOptions, evaluate_into
 from binsim.study.spec import Sweep, SweepPoint
 
 
@@ -55,11 +54,12 @@ def run_points(
 ) -> list[PointRun]:
     """Generate (or reuse) and evaluate every point of the sweep.
 
-    With a parallel ``executor`` every dataset's points are driven at once, and a point's
-    methods too, each by its own client thread submitting to the shared executor: the cluster
-    sees the scene and (scene, method) tasks of all points together, so a slow point does not
-    hold the others. Points that share a dataset run one after the other (they share its
-    folders).
+    With a parallel ``executor`` every dataset's points are driven at once, each by its own
+    client thread submitting to the shared executor: the cluster sees the scene and evaluation
+    tasks of all points together, so a slow point does not hold the others. Points that share a
+    dataset run one after the other (they share its folders). A point's methods are evaluated
+    together, so that those which share work run as a group on each image
+    (:func:`binsim.runner.evaluate.evaluate_into`), each into its own folder.
 
     Parameters
     ----------
@@ -75,7 +75,7 @@ def run_points(
     log : callable, optional
         Called with one line of progress per step.
     progress : callable, optional
-        Called with 1 per task (:func:`task_count` in all), done now or before.
+        Called with the progress units of each task (:func:`task_count` in all), done now or before.
     force : bool
         Discard evaluation records of another code version instead of refusing them.
     """
@@ -88,7 +88,7 @@ def run_points(
     parallel = executor is not None and not isinstance(executor, InlineExecutor)
 
     def run_group(points: list[SweepPoint]) -> list[PointRun]:
-        return [run_point(sweep, point, run_dir, data_dir, workers=workers, executor=executor, parallel=parallel,
+        return [run_point(sweep, point, run_dir, data_dir, workers=workers, executor=executor,
                           log=log, progress=progress, force=force) for point in points]
 
     done = map_in_threads(run_group, list(groups.values()), parallel=parallel)
@@ -112,13 +112,13 @@ def map_in_threads(fn: Callable[[Any], Any], items: list, *, parallel: bool) -> 
 
 
 def task_count(sweep: Sweep) -> int:
-    """Tasks of a sweep run: one per scene per point, plus one per (scene, method)."""
+    """Progress units of a sweep run: one per scene per point, plus one per (scene, method)."""
     return sum(point.scenes * (1 + len(sweep.methods)) for point in sweep.points)
 
 
 def run_point(
     sweep: Sweep, point: SweepPoint, run_dir: Path, data_dir: Path, *, workers: int, executor: Executor | None,
-    parallel: bool, log: Callable[[str], Any] | None, progress: Callable[[int], Any] | None, force: bool,
+    log: Callable[[str], Any] | None, progress: Callable[[int], Any] | None, force: bool,
 ) -> PointRun:
     """Generate (or reuse) one point's dataset and evaluate its methods (:func:`run_points`)."""
     dataset = data_dir / point.scenario.fingerprint()
@@ -127,16 +127,10 @@ def run_point(
     generate_dataset(point.scenario, dataset, scenes=point.scenes, workers=workers, executor=executor,
                      progress=progress)
 
-    def evaluate(spec: MethodSpec) -> list:
-        options = EvalOptions(vsd=sweep.vsd, method_options={spec.name: spec.options})
-        records = evaluate_dataset(
-            dataset, [spec.name], eval_folder(run_dir, point, spec.tag, sweep.vsd), options=options,
-            scenes=range(point.scenes), workers=workers, executor=executor, progress=progress, force=force,
-        )
-        if log:
-            log(f"[{point.point_id}] evaluated {spec.name}")
-        return records
-
-    distinct_folders = len({spec.tag for spec in sweep.methods}) == len(sweep.methods)
-    per_method = map_in_threads(evaluate, list(sweep.methods), parallel=parallel and distinct_folders)
-    return PointRun(point, dataset, [record for records in per_method for record in records])
+    folders = {spec.name: eval_folder(run_dir, point, spec.tag, sweep.vsd) for spec in sweep.methods}
+    options = EvalOptions(vsd=sweep.vsd, method_options={spec.name: spec.options for spec in sweep.methods})
+    records = evaluate_into(dataset, folders, options=options, scenes=range(point.scenes), workers=workers,
+                            executor=executor, progress=progress, force=force)
+    if log:
+        log(f"[{point.point_id}] evaluated {', '.join(folders)}")
+    return PointRun(point, dataset, records)

@@ -194,19 +194,22 @@ def test_stress_on_a_process_pool_and_on_dask_gives_the_files_of_one_process(das
         assert sorted(other) == sorted(one) and [f for f in one if one[f] != other[f]] == [], name
 
 
-def test_stress_drives_every_point_and_method_at_once_on_a_parallel_executor(tmp_path, monkeypatch):
-    # broken unless the two points generate together, and their two methods evaluate together
-    generating, evaluating = threading.Barrier(2, timeout=30), threading.Barrier(4, timeout=30)
+def test_stress_drives_every_point_at_once_on_a_parallel_executor_with_its_methods_together(tmp_path, monkeypatch):
+    # broken unless the two points generate together, and evaluate together, each with both its methods
+    generating, evaluating = threading.Barrier(2, timeout=30), threading.Barrier(2, timeout=30)
     monkeypatch.setattr(study_run, "generate_dataset", lambda *args, **kwargs: generating.wait())
+    evaluated = []
 
-    def evaluate(*args, **kwargs):
+    def evaluate(dataset, folders, **kwargs):
+        evaluated.append(list(folders))
         evaluating.wait()
         return []
 
-    monkeypatch.setattr(study_run, "evaluate_dataset", evaluate)
+    monkeypatch.setattr(study_run, "evaluate_into", evaluate)
     with ThreadPoolExecutor(2) as executor:
         runs = run_points(sanity_sweep(), tmp_path, executor=executor)
     assert [run.point.point_id for run in runs] == ["p00", "p01"]
+    assert evaluated == [[spec.name for spec in sanity_sweep().methods]] * 2
 
 
 def test_workers_must_see_the_clients_folder(dask_executor, tmp_path, monkeypatch):

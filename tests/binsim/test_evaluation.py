@@ -195,8 +195,8 @@ def test_a_scene_without_masks_names_the_missing_file(dataset, tmp_path):
 
 
 def test_a_method_that_refuses_an_image_fails_its_pairs_not_the_run():
-    from binsim.runner.evaluate import run_method
     from binsim.methods.base import MethodInput
+    from binsim.methods.groups import run_group
 
     class Refuses:
         name = "refuses"
@@ -206,7 +206,7 @@ def test_a_method_that_refuses_an_image_fails_its_pairs_not_the_run():
 
     problem = MethodInput(image=np.zeros((4, 4, 3), np.uint8), depth_m=np.zeros((4, 4), np.float32),
                           K=np.eye(3), masks=np.zeros((3, 4, 4), bool), anchor=1)
-    output = run_method(Refuses(), problem, name="refuses", n_instances=3, anchor=1)
+    [(output, _)] = run_group({"refuses": Refuses()}, problem).values()
     assert output.poses == {} and set(output.failed) == {0, 2}
     assert "enough depth points" in output.failed[0]
 

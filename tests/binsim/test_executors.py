@@ -56,6 +56,16 @@ def test_results_come_in_call_order_and_progress_in_completion_order():
     assert list(results) == [(0, "a"), (1, "b"), (2, "c")] and ticks == [1, 1, 1]
 
 
+def test_progress_counts_the_weight_of_each_call():
+    futures = [Future() for _ in range(3)]
+    for k, future in enumerate(futures):
+        future.set_result(k)
+    ticks = []
+    calls = [((k, 2 * k + 1), None, ()) for k in range(3)]  # e.g. (scene, methods of the task)
+    results = ordered_results(_HandOut(futures), calls, window=3, progress=ticks.append, weight=lambda key: key[1])
+    assert [r for _, r in results] == [0, 1, 2] and sorted(ticks) == [1, 3, 5]
+
+
 def test_the_first_failure_in_call_order_raises_and_cancels_the_queue():
     failed = [Future(), Future(), Future()]
     failed[0].set_exception(RuntimeError("first"))

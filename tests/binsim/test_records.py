@@ -9,7 +9,7 @@ import pytest
 
 from binsim.bop.reader import BopFormatError
 from binsim.eval.target_errors import PoseErrors
-from binsim.runner.records import PairRecord, append_batch, complete_batches, drop_torn_tail, read_records
+from binsim.runner.records import PairRecord, append_batches, complete_batches, drop_torn_tail, read_records
 
 
 def _record(scene_id=0, method="m", estimated=True):
@@ -53,7 +53,7 @@ def test_a_bad_field_is_named():
 
 def test_batches_torn_tail_and_incomplete_batch(tmp_path):
     path = tmp_path / "records.jsonl"
-    append_batch(path, [_record(0), _record(0)], scene_id=0, methods=["m"])
+    append_batches(path, {"m": [_record(0), _record(0)]}, scene_id=0)
     # a kill while scene 1 was written: its records without the done line, then a torn line
     with open(path, "a") as handle:
         handle.write(json.dumps(_record(1).to_json()) + "\n" + '{"meth')
