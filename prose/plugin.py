@@ -4,6 +4,11 @@ binsim registers these under its ``binsim.methods`` group (see pyproject.toml). 
 is duck-typed: ``estimate(problem)`` reads ``problem.image``, ``.depth_m``, ``.K``, ``.masks``
 ((N, H, W) bool) and ``.anchor``, and returns a plain mapping (``poses``, ``confidence``,
 ``failed``, ``timings_s``, ``samples``, ``matches``) so that prose never imports the harness.
+Variants with the same feature settings share work (``shared_work_key``, ``shared_work``,
+``estimate_with``): a harness that runs them together computes a problem's features and its
+matches before sync once. Nothing after that is shared: with sync, registration runs on the
+synchronised matches (and, by default, on Pi^0 as a further source drawn after them on the same
+random stream), so prose's registration is not prose-coarse's.
 ``samples`` are the farthest-point samples per instance (metres, camera frame); ``matches``
 gives, per instance, the anchor -> instance correspondences of each stage in pipeline order
 (:func:`stage_matches`) as (M, 2) rows (anchor sample, instance sample).
@@ -30,7 +35,8 @@ import numpy as np
 
 from prose.config import PAPER_SETTINGS, ProseConfig
 from prose.observation import Observation
-from prose.pipeline import ProseEstimator
+from prose.pipeline import ProseEstimator, frame_matches
+from prose.results import FrameFeatures, PresyncMatches
 
 #: Points per instance of the classic FPFH + RANSAC baseline.
 FPFH_BASELINE_SAMPLES = 1500
@@ -50,11 +56,24 @@ class ProseMethod:
         if config.point_model is not None and config.geometry_descriptor == "onnx" and config.features != "appearance":
             self._estimator.point_model()
 
-    def estimate(self, problem: Any) -> dict[str, Any]:
+    def shared_work_key(self) -> tuple:
+        """Equal for the variants with the same feature settings (:data:`prose.config.FEATURE_FIELDS`):
+        they share a problem's features and its matches before sync (:meth:`shared_work`)."""
+        return ("prose", tuple(self.config.feature_settings().items()))
+
+    def shared_work(self, problem: Any) -> tuple[FrameFeatures, PresyncMatches]:
+        """Lift, samples and features of the problem's frame, and their matches before sync."""
         obs = Observation(
             image=problem.image, depth=problem.depth_m, K=problem.K, masks=list(problem.masks), anchor=problem.anchor
         )
-        est = self._estimator.estimate(obs)
+        frame = self._estimator.frame_features(obs)
+        return frame, frame_matches(frame)
+
+    def estimate_with(self, problem: Any, shared: tuple[FrameFeatures, PresyncMatches]) -> dict[str, Any]:
+        """This variant's result from :meth:`shared_work` of ``problem`` (by any variant of equal
+        :meth:`shared_work_key`); its timings hold the shared stages' seconds as measured there."""
+        frame, matches = shared
+        est = self._estimator.estimate_from_features(frame, matches=matches)
         return {
             "poses": {p.instance: p.T for p in est.poses},
             "confidence": {p.instance: p.confidence for p in est.poses},
@@ -63,6 +82,10 @@ class ProseMethod:
             "samples": dict(est.diagnostics.samples),
             "matches": stage_matches(est.diagnostics),
         }
+
+    def estimate(self, problem: Any) -> dict[str, Any]:
+        """:meth:`estimate_with` on this variant's own :meth:`shared_work`."""
+        return self.estimate_with(problem, self.shared_work(problem))
 
 
 def stage_matches(diagnostics: Any) -> dict[int, dict[str, np.ndarray]]:
