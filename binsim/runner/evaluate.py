@@ -102,24 +102,7 @@ def evaluate_scene(dataset: str, scene_id: int, method_names: Sequence[str], opt
 def evaluate_dataset(
     dataset: Path,
     method_names: Sequence[str],
-    out_dir: Path,
-    *,
-    options: EvalOptions = EvalOptions(),
-    scenes: Iterable[int] | None = None,
-    workers: int = 1,
-    executor: Executor | None = None,
-    progress: Callable[[int], Any] | None = None,
-    force: bool = False,
-) -> list[PairRecord]:
-    """Evaluate methods into one run folder (``binsim eval``): :func:`evaluate_into` with ``out_dir``
-    for every method."""
-    return evaluate_into(dataset, {name: Path(out_dir) for name in method_names}, options=options, scenes=scenes,
-                         workers=workers, executor=executor, progress=progress, force=force)
-
-
-def evaluate_into(
-    dataset: Path,
-    folders: Mapping[str, Path],
+    out_dir: Path | Mapping[str, Path],
     *,
     options: EvalOptions = EvalOptions(),
     scenes: Iterable[int] | None = None,
@@ -130,10 +113,10 @@ def evaluate_into(
 ) -> list[PairRecord]:
     """Evaluate methods on (a subset of) the scenes of a dataset; resumable. Returns all records.
 
-    ``folders`` maps each method name to its run folder (methods may share one: ``binsim eval``;
-    or have one each: ``binsim stress``). A folder resumes only records of the same dataset,
-    options and code (:mod:`binsim.runner.run_folder`); ``force`` discards those of another run
-    instead of refusing. One task per (scene, group of methods that share work,
+    ``out_dir`` is the run folder of every method (``binsim eval``) or maps each method name to
+    its own (``binsim stress``; methods may share one). A folder resumes only records of the
+    same dataset, options and code (:mod:`binsim.runner.run_folder`); ``force`` discards those
+    of another run instead of refusing. One task per (scene, group of methods that share work,
     :func:`binsim.methods.groups.work_groups`) with the methods of the scene still to do, run on
     ``executor`` (default: a pool of ``workers`` processes); each task's records are appended to
     each folder in one write, a (scene, method) batch per method (with one worker too, so a kill
@@ -142,10 +125,11 @@ def evaluate_into(
     (scene, method) batches of each task, done now or before. Returns the records of each
     folder in file order, folders in the order of their first method.
     """
+    folders = {name: Path(out_dir[name] if isinstance(out_dir, Mapping) else out_dir) for name in method_names}
     methods = {name: process_method(name, options.method_options.get(name, {})) for name in folders}  # fail early
     by_folder: dict[Path, list[str]] = {}
     for name, folder in folders.items():
-        by_folder.setdefault(Path(folder), []).append(name)
+        by_folder.setdefault(folder, []).append(name)
     done: set[tuple[int, str]] = set()
     for folder, names in by_folder.items():
         done |= {batch for batch in _open_folder(dataset, folder, names, options, force=force) if batch[1] in names}

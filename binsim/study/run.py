@@ -21,7 +21,7 @@ from typing import Any, Callable
 from binsim.scaleout.executors import InlineExecutor
 from binsim.generation.dataset import generate_dataset
 from binsim.generation.limits import check_scene_memory
-from binsim.runner.evaluate import EvalOptions, evaluate_into
+from binsim.runner.evaluate import EvalOptions, evaluate_dataset
 from binsim.study.spec import Sweep, SweepPoint
 
 
@@ -59,7 +59,7 @@ def run_points(
     tasks of all points together, so a slow point does not hold the others. Points that share a
     dataset run one after the other (they share its folders). A point's methods are evaluated
     together, so that those which share work run as a group on each image
-    (:func:`binsim.runner.evaluate.evaluate_into`), each into its own folder.
+    (:func:`binsim.runner.evaluate.evaluate_dataset`), each into its own folder.
 
     Parameters
     ----------
@@ -129,8 +129,8 @@ def run_point(
 
     folders = {spec.name: eval_folder(run_dir, point, spec.tag, sweep.vsd) for spec in sweep.methods}
     options = EvalOptions(vsd=sweep.vsd, method_options={spec.name: spec.options for spec in sweep.methods})
-    records = evaluate_into(dataset, folders, options=options, scenes=range(point.scenes), workers=workers,
-                            executor=executor, progress=progress, force=force)
+    records = evaluate_dataset(dataset, list(folders), folders, options=options, scenes=range(point.scenes),
+                               workers=workers, executor=executor, progress=progress, force=force)
     if log:
         log(f"[{point.point_id}] evaluated {', '.join(folders)}")
     return PointRun(point, dataset, records)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import assets_procedural as ap
+from binsim.generation.dataset import generate_dataset
 from binsim.generation.scenario import scenario_from_dict
 
 
@@ -29,6 +30,20 @@ def tiny_scenario(**overrides):
 def tiny_scenario_fixture():
     """The :func:`tiny_scenario` factory."""
     return tiny_scenario
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory):
+    """``tiny_dataset(scenes, **overrides) -> Path``: a new dataset of :func:`tiny_scenario` with
+    ``overrides``, the user cache (convex pieces, the cut ViT) in the session's temporary folder."""
+
+    def make(scenes: int, **overrides):
+        os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
+        root = tmp_path_factory.mktemp("tiny-ds")
+        generate_dataset(tiny_scenario(**overrides), root, scenes=scenes)
+        return root
+
+    return make
 
 
 @pytest.fixture

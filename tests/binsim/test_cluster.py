@@ -200,12 +200,12 @@ def test_stress_drives_every_point_at_once_on_a_parallel_executor_with_its_metho
     monkeypatch.setattr(study_run, "generate_dataset", lambda *args, **kwargs: generating.wait())
     evaluated = []
 
-    def evaluate(dataset, folders, **kwargs):
-        evaluated.append(list(folders))
+    def evaluate(dataset, method_names, folders, **kwargs):
+        evaluated.append(list(method_names))
         evaluating.wait()
         return []
 
-    monkeypatch.setattr(study_run, "evaluate_into", evaluate)
+    monkeypatch.setattr(study_run, "evaluate_dataset", evaluate)
     with ThreadPoolExecutor(2) as executor:
         runs = run_points(sanity_sweep(), tmp_path, executor=executor)
     assert [run.point.point_id for run in runs] == ["p00", "p01"]

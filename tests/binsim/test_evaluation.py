@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 
 import numpy as np
 import pytest
@@ -11,7 +10,6 @@ import pytest
 from binsim.bop.reader import BopFormatError
 from binsim.bop.results_csv import format_results_csv, read_results_csv
 from binsim.cli import main as binsim_main
-from binsim.generation.dataset import generate_dataset
 from binsim.methods.registry import UnknownMethodError, available_methods, get_method
 from binsim.runner.records import RECORDS_FILE, bop_estimates, read_records
 from binsim.runner.evaluate import evaluate_dataset
@@ -24,11 +22,8 @@ def _bop_csv(records, method):
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory, tiny_scenario):
-    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
-    root = tmp_path_factory.mktemp("eval-ds")
-    generate_dataset(tiny_scenario(instances=[4, 5]), root, scenes=2)
-    return root
+def dataset(tiny_dataset):
+    return tiny_dataset(2, instances=[4, 5])
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import time
 from collections import Counter
 
@@ -12,10 +11,9 @@ import pytest
 
 import prose.plugin
 from binsim.bop.results_csv import format_results_csv
-from binsim.generation.dataset import generate_dataset
 from binsim.methods.base import MethodInput
 from binsim.methods.groups import run_group, work_groups
-from binsim.runner.evaluate import EvalOptions, evaluate_dataset, evaluate_into
+from binsim.runner.evaluate import EvalOptions, evaluate_dataset
 from binsim.runner.records import RECORDS_FILE, bop_estimates
 
 #: Fields of a pair record that are wall-clock timings.
@@ -92,11 +90,8 @@ def test_refused_shared_work_fails_every_member_with_its_message():
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory, tiny_scenario):
-    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
-    root = tmp_path_factory.mktemp("shared-ds")
-    generate_dataset(tiny_scenario(instances=[3, 4]), root, scenes=2)
-    return root
+def dataset(tiny_dataset):
+    return tiny_dataset(2, instances=[3, 4])
 
 
 def _untimed(line: str) -> dict:
@@ -122,7 +117,7 @@ def test_grouped_evaluation_writes_the_records_and_results_of_separate_runs(data
                         lambda self, problem: calls.append(self.name) or shared_work(self, problem))
     one_folder = evaluate_dataset(dataset, list(METHODS), tmp_path / "eval", options=options)  # binsim eval
     folders = {m: tmp_path / "stress" / m for m in METHODS}
-    evaluate_into(dataset, folders, options=options)  # binsim stress: a folder per method
+    evaluate_dataset(dataset, list(METHODS), folders, options=options)  # binsim stress: a folder per method
     problems = len({r.call for r in one_folder})
     # prose-coarse and prose (equal feature settings) share, prose-paper runs alone: two front ends per problem and run
     assert Counter(calls) == {"prose-coarse": 2 * problems, "prose-paper": 2 * problems}
