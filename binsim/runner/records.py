@@ -2,8 +2,8 @@
 
 A :class:`PairRecord` is written by the runner (:mod:`binsim.runner`), read back by the study
 aggregation, the tables and the figures. On disk the records of a run are one JSON object per
-line (``records.jsonl``), appended one (scene, method) batch at a time; each batch ends with a
-``{"done": true, "scene_id": S, "method": M}`` line. A batch cut short by a kill (and a torn
+line (``records.jsonl``), appended in (scene, method) batches, those of one evaluation task in one
+write; each batch ends with a ``{"done": true, "scene_id": S, "method": M}`` line. A batch cut short by a kill (and a torn
 last line) is ignored on reading and evaluated again.
 """
 
@@ -62,9 +62,10 @@ class PairRecord:
     failed : str or None
         The method's reason for giving no estimate.
     time_s : float
-        Seconds of the method call (one call per image and object).
+        Seconds of the method on the problem (one per image and object): what it would take alone,
+        work it shared with other methods of the run included (:mod:`binsim.methods.groups`).
     timings_s : mapping stage -> seconds
-        The method's own per-stage timings of that call.
+        The method's own per-stage timings of that problem, the shared stages included.
     correspondences : mapping stage -> StagePrecision
         Precision of the method's declared matches of this pair per stage, in pipeline order,
         against the GT (:mod:`binsim.eval.correspondences`); empty when it declares none.
