@@ -13,6 +13,7 @@ import prose.plugin
 from binsim.bop.results_csv import format_results_csv
 from binsim.methods.base import MethodInput
 from binsim.methods.groups import run_group, work_groups
+from binsim.methods.registry import get_method
 from binsim.runner.evaluate import EvalOptions, evaluate_dataset
 from binsim.runner.records import RECORDS_FILE, bop_estimates
 
@@ -87,6 +88,13 @@ def test_refused_shared_work_fails_every_member_with_its_message():
     group = {"a": Summing("k", 0, [], refuse=True), "b": Summing("k", 1, [], refuse=True)}
     for output, _ in run_group(group, _problem()).values():
         assert output.poses == {} and output.failed == {1: "ValueError: no depth to share"}
+
+
+def test_prose_variants_share_when_their_feature_settings_agree():
+    names = ("prose", "prose-paper", "prose-coarse", "prose-paper-coarse", "prose-appearance", "fpfh-ransac")
+    groups = work_groups({name: get_method(name) for name in names})
+    assert groups == [("prose", "prose-coarse"), ("prose-paper", "prose-paper-coarse"), ("prose-appearance",),
+                      ("fpfh-ransac",)]
 
 
 @pytest.fixture(scope="module")
