@@ -2,9 +2,9 @@
 
 A :class:`PairRecord` is written by the runner (:mod:`binsim.runner`), read back by the study
 aggregation, the tables and the figures. On disk the records of a run are one JSON object per
-line (``records.jsonl``), appended one (scene, method) batch at a time; each batch ends with a
-line carrying its id, its record count and the sha256 of its record lines
-(:func:`scan_records`). A batch cut short by a kill (and a torn last line) is dropped with a
+line (``records.jsonl``), appended in (scene, method) batches, those of one evaluation task in one
+write; each batch ends with a line carrying its id, its record count and the sha256 of its
+record lines (:func:`scan_records`). A batch cut short by a kill (and a torn last line) is dropped with a
 message and evaluated again; a repeated batch is dropped with a message naming both; an edited
 or mistyped line is refused naming the file, the line and the field.
 """
@@ -67,9 +67,10 @@ class PairRecord:
     failed : str or None
         The method's reason for giving no estimate.
     time_s : float
-        Seconds of the method call (one call per image and object).
+        Seconds of the method on the problem (one per image and object): what it would take alone,
+        work it shared with other methods of the run included (:mod:`binsim.methods.groups`).
     timings_s : mapping stage -> seconds
-        The method's own per-stage timings of that call.
+        The method's own per-stage timings of that problem, the shared stages included.
     correspondences : mapping stage -> StagePrecision
         Precision of the method's declared matches of this pair per stage, in pipeline order,
         against the GT (:mod:`binsim.eval.correspondences`); empty when it declares none.
@@ -414,14 +415,17 @@ def repair_records(path: Path) -> RecordsScan:
     return scan
 
 
-def append_batch(path: Path, records: Iterable[PairRecord], *, scene_id: int, method: str) -> None:
-    """Append the records of one (scene, method) batch and its end line in one write."""
-    lines = [json.dumps(r.to_json()) + "\n" for r in records]
-    body = "".join(lines).encode()
-    end = {"done": True, "batch": batch_id(scene_id, method), "scene_id": scene_id, "method": method,
-           "records": len(lines), "sha256": hashlib.sha256(body).hexdigest()}
+def append_batches(path: Path, batches: Mapping[str, Iterable[PairRecord]], *, scene_id: int) -> None:
+    """Append the (scene, method) batches of one scene (method -> its records), each followed by its
+    end line (batch id, record count, sha256 of its record lines), in one write."""
+    chunks = []
+    for method, records in batches.items():
+        body = "".join(json.dumps(r.to_json()) + "\n" for r in records).encode()
+        end = {"done": True, "batch": batch_id(scene_id, method), "scene_id": scene_id, "method": method,
+               "records": body.count(b"\n"), "sha256": hashlib.sha256(body).hexdigest()}
+        chunks.append(body + (json.dumps(end) + "\n").encode())
     with open(path, "ab") as handle:
-        handle.write(body + (json.dumps(end) + "\n").encode())
+        handle.write(b"".join(chunks))
 
 
 def bop_estimates(records: Iterable[PairRecord], method: str) -> list[Estimate]:

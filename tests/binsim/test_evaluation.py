@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 
 import numpy as np
 import pytest
@@ -11,7 +10,6 @@ import pytest
 from binsim.bop.reader import BopFormatError
 from binsim.bop.results_csv import format_results_csv, read_results_csv
 from binsim.cli import main as binsim_main
-from binsim.generation.dataset import generate_dataset
 from binsim.methods.registry import UnknownMethodError, available_methods, get_method
 from binsim.io.messages import BinsimWarning
 from binsim.runner.records import RECORDS_FILE, bop_estimates, read_records
@@ -25,11 +23,8 @@ def _bop_csv(records, method):
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory, tiny_scenario):
-    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
-    root = tmp_path_factory.mktemp("eval-ds")
-    generate_dataset(tiny_scenario(instances=[4, 5]), root, scenes=2)
-    return root
+def dataset(tiny_dataset):
+    return tiny_dataset(2, instances=[4, 5])
 
 
 @pytest.fixture(scope="module")
@@ -200,8 +195,8 @@ def test_a_scene_without_masks_names_the_missing_file(dataset, tmp_path):
 
 
 def test_a_method_that_refuses_an_image_fails_its_pairs_not_the_run():
-    from binsim.runner.evaluate import run_method
     from binsim.methods.base import MethodInput
+    from binsim.methods.groups import run_group
 
     class Refuses:
         name = "refuses"
@@ -211,7 +206,7 @@ def test_a_method_that_refuses_an_image_fails_its_pairs_not_the_run():
 
     problem = MethodInput(image=np.zeros((4, 4, 3), np.uint8), depth_m=np.zeros((4, 4), np.float32),
                           K=np.eye(3), masks=np.zeros((3, 4, 4), bool), anchor=1)
-    output = run_method(Refuses(), problem, name="refuses", n_instances=3, anchor=1)
+    [(output, _)] = run_group({"refuses": Refuses()}, problem).values()
     assert output.poses == {} and set(output.failed) == {0, 2}
     assert "enough depth points" in output.failed[0]
 

@@ -11,7 +11,7 @@ import pytest
 
 from binsim.bop.reader import BopFormatError
 from binsim.eval.target_errors import PoseErrors
-from binsim.runner.records import PairRecord, append_batch, read_records, repair_records, scan_records
+from binsim.runner.records import PairRecord, append_batches, read_records, repair_records, scan_records
 
 
 def _record(scene_id=0, method="m", estimated=True):
@@ -59,7 +59,7 @@ def _lines(path):
 
 def test_a_batch_ends_with_its_id_count_and_checksum(tmp_path):
     path = tmp_path / "records.jsonl"
-    append_batch(path, [_record(0), _record(0)], scene_id=0, method="m")
+    append_batches(path, {"m": [_record(0), _record(0)]}, scene_id=0)
     end = json.loads(_lines(path)[-1])
     body = "".join(line + "\n" for line in _lines(path)[:2]).encode()
     assert end == {"done": True, "batch": "0:m", "scene_id": 0, "method": "m", "records": 2,
@@ -70,7 +70,7 @@ def test_a_batch_ends_with_its_id_count_and_checksum(tmp_path):
 def test_a_torn_tail_and_a_batch_cut_short_are_dropped_and_not_counted_after_a_resume(tmp_path):
     """The issue's case: a kill tore the last batch, the resume appended it whole: 2 pairs, not 3."""
     path = tmp_path / "records.jsonl"
-    append_batch(path, [_record(0)], scene_id=0, method="m")
+    append_batches(path, {"m": [_record(0)]}, scene_id=0)
     with open(path, "a") as handle:  # a kill while scene 1 was written: one record whole, one torn
         handle.write(json.dumps(_record(1).to_json()) + "\n" + '{"meth')
     assert [r.scene_id for r in read_records(path)] == [0]
@@ -80,15 +80,23 @@ def test_a_torn_tail_and_a_batch_cut_short_are_dropped_and_not_counted_after_a_r
         "records without their batch's end line (an interrupted run), dropped; they are evaluated again"]
     assert "line 4" in scan.dropped[0] and "line 3:" in scan.dropped[1]
     assert len(_lines(path)) == 2 and path.read_text().endswith("\n")
-    append_batch(path, [_record(1)], scene_id=1, method="m")
+    append_batches(path, {"m": [_record(1)]}, scene_id=1)
     assert [r.scene_id for r in read_records(path)] == [0, 1]
     assert repair_records(path).dropped == ()
 
 
+def test_the_batches_of_one_task_are_written_together_each_with_its_end_line(tmp_path):
+    path = tmp_path / "records.jsonl"
+    append_batches(path, {"m": [_record(0, "m")], "n": [_record(0, "n"), _record(0, "n")]}, scene_id=0)
+    ends = [json.loads(line) for line in _lines(path) if '"done"' in line]
+    assert [(e["batch"], e["records"]) for e in ends] == [("0:m", 1), ("0:n", 2)]
+    assert set(scan_records(path).batches) == {(0, "m"), (0, "n")} and len(read_records(path)) == 3
+
+
 def test_a_repeated_batch_is_dropped_naming_both(tmp_path):
     path = tmp_path / "records.jsonl"
-    append_batch(path, [_record(0), _record(0)], scene_id=0, method="m")
-    append_batch(path, [_record(1)], scene_id=1, method="m")
+    append_batches(path, {"m": [_record(0), _record(0)]}, scene_id=0)
+    append_batches(path, {"m": [_record(1)]}, scene_id=1)
     path.write_text(path.read_text() + "".join(line + "\n" for line in _lines(path)[:3]))
     scan = repair_records(path)
     assert scan.dropped == (f"{path} lines 6-8: batch 0:m repeats the one ending at line 3, dropped",)
@@ -115,7 +123,7 @@ def test_a_repeated_batch_is_dropped_naming_both(tmp_path):
 ])
 def test_an_edited_line_is_refused_naming_file_line_and_field(tmp_path, edit, message):
     path = tmp_path / "records.jsonl"
-    append_batch(path, [_record(0), _record(0)], scene_id=0, method="m")
+    append_batches(path, {"m": [_record(0), _record(0)]}, scene_id=0)
     path.write_text("".join(line + "\n" for line in edit(_lines(path))))
     with pytest.raises(BopFormatError, match=f"^{re.escape(str(path))} {message}"):
         read_records(path)

@@ -186,11 +186,11 @@ def test_force_clears_an_evaluation_folder_that_points_share_once(tmp_path, monk
     calls = []
     monkeypatch.setattr(study_run, "generate_dataset", lambda *args, **kwargs: None)
     monkeypatch.setattr(study_run, "evaluate_dataset",
-                        lambda dataset, methods, folder, **kwargs: calls.append((folder, kwargs["force"])) or [])
+                        lambda dataset, methods, folders, **kwargs: calls.append((folders, kwargs["force"])) or [])
     study_run.run_points(sweep, tmp_path, force=True)
-    folders = [folder for folder, _ in calls]
-    assert folders[:2] == folders[2:] and len(set(folders)) == 2  # the two points, the same two folders
-    assert [force for _, force in calls] == [True, True, False, False]
+    (first, _), (second, _) = calls  # one evaluation per point, of both methods, each into its folder
+    assert first == second and len(set(first.values())) == 2  # the two points, the same two folders
+    assert [force for _, force in calls] == [True, False]
 
 
 def test_runtime_and_precision_plots_draw_few_series(tiny_run, monkeypatch, tmp_path):
