@@ -5,37 +5,49 @@
 # released in batches from a drop zone over its centre (60 % of its length and width), so
 # they heap up in a few layers. The 15 objects are the 7 metal families at different
 # parameters, each at most ~80 mm across (59 of the bulkiest, the tees, fill the tote to the
-# rim). Instance counts: assumed (the paper gives only avg 26.5 and max 59) mostly 15-32 per
-# image with a few full totes of 59; the distribution's mean is 26.5.
+# rim). Instance counts (the paper gives only avg 26.5 and max 59; assumed): per part, by how
+# many fit a tote - the small parts (nuts, bolts, the 18- and 30-tooth gears) 15-32 with full
+# totes of 59 (15 %), the tees 15-24, the others 15-32; 26.0 expected per image. Objects
+# `balanced`: every 15 scenes take each part once.
 # Calibration towards the paper's XYZ-IBD difficulty mix (39.6 / 44.1 / 15.9 %), symmetric
-# overlap, seeds 1000-1003 (docs/prench.md, "Calibration of xyzibd_like"): drop zone 0.4 -> 0.6
-# and the counts above; the `prench:` block chooses each scene among 4 candidate piles (4x
-# physics and rendering). Verification, seed 2003, 30 images, 870 pairs: instances avg 30.0 /
-# max 59 meet the paper, the mix does not (33.4 / 36.0 / 30.6: the full totes of bulky parts are
-# half hard) - not yet calibrated.
+# overlap, seeds 1000-1005 (docs/prench.md, "Calibration of xyzibd_like"): drop zone 0.4 -> 0.6,
+# the counts per part, the balanced draw; the `prench:` block chooses each scene among 4
+# candidate piles (4x physics and rendering). Verification on seeds not calibrated on, 30
+# images each: seed 2004 (721 pairs) avg 25.0 / max 59, 42.2 / 44.1 / 13.7 % - met; seed 2006
+# (625 pairs) 38.1 / 44.0 / 17.9 % met, but avg 21.8 / max 32 (no full tote drawn, p = 0.16);
+# both pooled (1346 pairs) 23.4 / 59, 40.3 / 44.1 / 15.7 % - met.
 # Sensor variants: set `sensor:` to phoxi_m, ensenso_n20,
 # realsense_d415 or primesense_carmine (the camera then follows that preset's resolution and K)
 # or sweep them with sweep_sensor.yaml.
 name: xyzibd_like
 seed: 0
 objects:
-  - {family: spur_gear, params: {teeth: 18, module: 0.002}}
-  - {family: spur_gear, params: {teeth: 30, module: 0.0015}}
+  - {family: spur_gear, params: {teeth: 18, module: 0.002},
+     instances: &small_part_counts {values: [15, 20, 24, 28, 32, 59], weights: [0.10, 0.18, 0.2, 0.2, 0.17, 0.15]}}
+  - {family: spur_gear, params: {teeth: 30, module: 0.0015},
+     instances: *small_part_counts}
   - {family: spur_gear, params: {teeth: 12, module: 0.003}}
   - {family: l_bracket, params: {leg_length: 0.06, width: 0.03}}
   - {family: l_bracket, params: {leg_length: 0.045, width: 0.03}}
   - {family: spoked_wheel, params: {diameter: 0.08}}
   - {family: spoked_wheel, params: {diameter: 0.07, spokes: 3}}
-  - {family: hex_nut, params: {across_flats: 0.03}}
-  - {family: hex_nut, params: {across_flats: 0.045}}
-  - {family: pipe_tee, params: {pipe_diameter: 0.025, run_length_ratio: 2.2}}
-  - {family: pipe_tee, params: {pipe_diameter: 0.025, flanged: 1, run_length_ratio: 2.4}}
-  - {family: hex_bolt, params: {diameter: 0.01}}
-  - {family: hex_bolt, params: {diameter: 0.012, length_ratio: 3.0}}
+  - {family: hex_nut, params: {across_flats: 0.03},
+     instances: *small_part_counts}
+  - {family: hex_nut, params: {across_flats: 0.045},
+     instances: *small_part_counts}
+  - {family: pipe_tee, params: {pipe_diameter: 0.025, run_length_ratio: 2.2},
+     instances: &bulky_part_counts {values: [15, 18, 20, 24], weights: [1, 1, 1, 1]}}
+  - {family: pipe_tee, params: {pipe_diameter: 0.025, flanged: 1, run_length_ratio: 2.4},
+     instances: *bulky_part_counts}
+  - {family: hex_bolt, params: {diameter: 0.01},
+     instances: *small_part_counts}
+  - {family: hex_bolt, params: {diameter: 0.012, length_ratio: 3.0},
+     instances: *small_part_counts}
   - {family: keyed_shaft, params: {diameter: 0.014, length_ratio: 5.0}}
   - {family: keyed_shaft, params: {diameter: 0.012, length_ratio: 4.0, layout: 1}}
 targets_per_scene: [1, 1]
-instances: {values: [15, 20, 24, 28, 32, 59], weights: [0.12, 0.2, 0.22, 0.22, 0.18, 0.06]}
+object_draw: balanced     # every 15 scenes take each part once, as XYZ-IBD has scenes per part
+instances: {values: [15, 20, 24, 28, 32], weights: [0.12, 0.2, 0.24, 0.24, 0.2]}
 placement:
   mode: bin
   inner_size_m: [0.355, 0.265]
