@@ -7,7 +7,8 @@
 Each argument pairs a paper dataset (``binsim.eval.prench_paper.PAPER_ROWS``) with a binsim
 twin generated for it (``binsim generate scenarios/icbin_like.yaml ...``). Every variant of
 ``study_prose_accuracy.VARIANTS`` is evaluated (or resumed) on every twin with VSD, into
-``OUT/<dataset folder>/<variant>/``, exactly as that study does. The table gives, per twin and
+``OUT/<dataset folder>/<variant>/``, exactly as that study does (prose and prose-coarse share
+an image's features). The table gives, per twin and
 variant:
 
 - ``AR`` = mean(AR_VSD, AR_MSSD, AR_MSPD), the paper's AR (BOP19), and ``AR (MSSD+MSPD)/2``
@@ -41,7 +42,7 @@ from binsim.eval.scoring import correct_mspd, correct_mssd, correct_vsd
 from binsim.runner.records import PairRecord
 from binsim.study.stats import Interval, bootstrap_mean, image_of
 from machine import describe_machine
-from study_prose_accuracy import VARIANTS, run_variant, seconds_per_image
+from study_prose_accuracy import VARIANTS, run_variants, seconds_per_image
 
 #: Bootstrap resamples and the stream they are drawn from (fixed: the same records give the same table).
 BOOTSTRAP_SAMPLES = 2000
@@ -126,17 +127,17 @@ def main(argv=None) -> int:
     print(describe_machine(("numpy", "onnxruntime", "open3d-cpu")))
     results = {}
     for dataset, folder in args.twins:
-        for variant in args.variant:
-            start = time.perf_counter()
-            try:
-                records = run_variant(folder, variant, args.out, scenes=args.scenes, vsd=True, workers=args.workers,
-                                      force=args.force)
-            except USER_ERRORS as error:  # as binsim's commands: one line, exit 2
-                print(f"sim_to_real: {error}", file=sys.stderr)
-                return 2
+        start = time.perf_counter()
+        try:
+            by_variant = run_variants(folder, args.variant, args.out, scenes=args.scenes, vsd=True,
+                                      workers=args.workers, force=args.force)
+        except USER_ERRORS as error:  # as binsim's commands: one line, exit 2
+            print(f"sim_to_real: {error}", file=sys.stderr)
+            return 2
+        for variant, records in by_variant.items():
             results[dataset, folder.name, variant] = records
-            print(f"{folder.name} / {variant}: {len(records)} pairs, {time.perf_counter() - start:.1f} s",
-                  file=sys.stderr, flush=True)
+        print(f"{folder.name}: {', '.join(f'{v} {len(r)} pairs' for v, r in by_variant.items())}, "
+              f"{time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
     text = table(results)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "sim_to_real.md").write_text(text)

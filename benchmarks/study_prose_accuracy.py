@@ -80,13 +80,32 @@ STAGES = {"appearance": "app", "geometry": "geo", "coarse": "coarse", "sync": "s
           "registration_input": "reg in", "ransac_inliers": "inliers"}
 
 
-def run_variant(dataset: Path, variant: str, out: Path, *, scenes: Sequence[int] | None, vsd: bool, workers: int,
-                force: bool) -> list[PairRecord]:
-    """The records of one variant on one dataset, evaluated (or resumed) in ``out/<dataset>/<variant>``."""
-    method, overrides = VARIANTS[variant]
-    options = EvalOptions(vsd=vsd, method_options={method: dict(overrides)})
-    return evaluate_dataset(dataset, [method], out / dataset.name / variant, options=options, scenes=scenes,
-                            workers=workers, force=force)
+def run_variants(dataset: Path, variants: Sequence[str], out: Path, *, scenes: Sequence[int] | None, vsd: bool,
+                 workers: int, force: bool) -> dict[str, list[PairRecord]]:
+    """The records of each variant on one dataset, evaluated (or resumed) in ``out/<dataset>/<variant>``.
+
+    Variants of distinct methods are evaluated in one run, so that methods which share work
+    (``binsim.methods.groups``: prose and prose-coarse share an image's features) do it once;
+    a variant whose method an earlier one already uses goes to a later run. The records are
+    those of separate runs.
+    """
+    runs: list[dict[str, str]] = []  # each: method -> variant
+    for variant in variants:
+        method = VARIANTS[variant][0]
+        run = next((r for r in runs if method not in r), None)
+        if run is None:
+            run = {}
+            runs.append(run)
+        run[method] = variant
+    results = {}
+    for run in runs:
+        options = EvalOptions(vsd=vsd, method_options={m: dict(VARIANTS[v][1]) for m, v in run.items()})
+        folders = {m: out / dataset.name / v for m, v in run.items()}
+        records = evaluate_dataset(dataset, list(run), folders, options=options, scenes=scenes, workers=workers,
+                                   force=force)
+        for method, variant in run.items():
+            results[variant] = [r for r in records if r.method == method]
+    return {variant: results[variant] for variant in variants}
 
 
 def seconds_per_image(records: Sequence[PairRecord]) -> float | None:
@@ -164,16 +183,17 @@ def main(argv=None) -> int:
     print(describe_machine(("numpy", "onnxruntime", "open3d-cpu")))
     results = {}
     for dataset in args.datasets:
-        for variant in args.variant:
-            start = time.perf_counter()
-            try:
-                results[dataset.name, variant] = run_variant(dataset, variant, args.out, scenes=args.scenes,
-                                                             vsd=args.vsd, workers=args.workers, force=args.force)
-            except USER_ERRORS as error:  # as binsim's commands: one line, exit 2 (e.g. --vsd into a run without it)
-                print(f"study_prose_accuracy: {error}", file=sys.stderr)
-                return 2
-            print(f"{dataset.name} / {variant}: {len(results[dataset.name, variant])} pairs, "
-                  f"{time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+        start = time.perf_counter()
+        try:
+            by_variant = run_variants(dataset, args.variant, args.out, scenes=args.scenes, vsd=args.vsd,
+                                      workers=args.workers, force=args.force)
+        except USER_ERRORS as error:  # as binsim's commands: one line, exit 2 (e.g. --vsd into a run without it)
+            print(f"study_prose_accuracy: {error}", file=sys.stderr)
+            return 2
+        for variant, records in by_variant.items():
+            results[dataset.name, variant] = records
+        print(f"{dataset.name}: {', '.join(f'{v} {len(r)} pairs' for v, r in by_variant.items())}, "
+              f"{time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
     text = tables(results, args.vsd)
     (args.out / "tables.md").write_text(text)
     print(text)
