@@ -1,0 +1,142 @@
+"""Predicted masks against the GT visible masks: pairing by IoU and the mask-quality report.
+
+Pairing (:func:`pair_to_gt`), after BOP's matching of detections: predicted instances are
+visited by decreasing score (ties in index order); each takes, among the GT instances not yet
+taken, the one of highest mask IoU, when that IoU is strictly above :data:`PAIR_MIN_IOU` (0.5;
+at that level a prediction can overlap at most one GT instance so much, so the pairing is
+one-to-one). GT instances left over are misses; predictions left over are false positives.
+
+The report (:class:`MaskQuality`) pools images. With ``I(p, g)`` the pixels shared by
+prediction p and GT g, and ``|.|`` pixel counts, over the non-empty GT visible masks:
+
+- ``mean_iou``: mean over GT instances of the best IoU any prediction reaches (0 without one);
+- ``ap50``: average precision at the pairing above (predictions ranked by score; tied scores
+  form one operating point; precision made monotone; area under precision-recall);
+- ``merges``: predictions covering at least half of each of two or more GT instances
+  (``I(p, g) >= |g| / 2``);
+- ``splits``: GT instances of which two or more predictions lie at least half inside
+  (``I(p, g) >= |p| / 2``);
+- ``misses``: GT instances less than half covered by all predictions together;
+- ``false_positives``: predictions less than half on any GT instance (``sum_g I(p, g) < |p| / 2``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from binsim.eval.matching import greedy_match
+
+#: A predicted instance pairs with a GT instance when their mask IoU is strictly above this.
+PAIR_MIN_IOU = 0.5
+
+
+def mask_overlaps(pred: np.ndarray, gt: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Shared pixels and sizes of predicted and GT masks.
+
+    Parameters
+    ----------
+    pred : (P, H, W) bool
+    gt : (G, H, W) bool
+
+    Returns
+    -------
+    shared : (P, G) float64
+        Pixels in both masks.
+    pred_px : (P,) float64
+    gt_px : (G,) float64
+    """
+    pred = np.asarray(pred, dtype=bool)
+    gt = np.asarray(gt, dtype=bool)
+    if pred.shape[1:] != gt.shape[1:]:
+        raise ValueError(f"predicted masks {pred.shape[1:]} and GT masks {gt.shape[1:]} differ in image size")
+    pixels = int(np.prod(gt.shape[1:]))
+    p = pred.reshape(len(pred), pixels).astype(np.float32)
+    g = gt.reshape(len(gt), pixels).astype(np.float32)
+    return (p @ g.T).astype(np.float64), p.sum(axis=1, dtype=np.float64), g.sum(axis=1, dtype=np.float64)
+
+
+def mask_iou(pred: np.ndarray, gt: np.ndarray) -> np.ndarray:
+    """(P, G) float64 IoU of every predicted with every GT mask ((P, H, W), (G, H, W) bool); 0 for two empty masks."""
+    shared, pred_px, gt_px = mask_overlaps(pred, gt)
+    union = pred_px[:, None] + gt_px[None, :] - shared
+    return np.divide(shared, union, out=np.zeros_like(shared), where=union > 0)
+
+
+def pair_to_gt(iou: np.ndarray, scores: np.ndarray) -> np.ndarray:
+    """(G,) int64: the prediction paired with each GT instance, -1 if none (module docstring).
+
+    Parameters
+    ----------
+    iou : (P, G) float64
+        :func:`mask_iou`.
+    scores : (P,) float
+        Prediction confidences.
+    """
+    return greedy_match(1.0 - np.asarray(iou, dtype=np.float64), scores, 1.0 - PAIR_MIN_IOU)
+
+
+@dataclass
+class MaskQuality:
+    """Mask-quality figures pooled over images; :meth:`add` one image at a time."""
+
+    best_iou: list = field(default_factory=list)
+    ranked: list = field(default_factory=list)
+    n_gt: int = 0
+    merges: int = 0
+    splits: int = 0
+    misses: int = 0
+    false_positives: int = 0
+    n_pred: int = 0
+
+    def add(self, pred: np.ndarray, scores: np.ndarray, gt: np.ndarray) -> None:
+        """Count one image: predicted (P, H, W) bool with (P,) scores against GT (G, H, W) bool
+        visible masks (empty GT masks are ignored)."""
+        gt = np.asarray(gt, dtype=bool)
+        gt = gt[gt.any(axis=(1, 2))]
+        shared, pred_px, gt_px = mask_overlaps(pred, gt)
+        iou = mask_iou(pred, gt)
+        paired = pair_to_gt(iou, scores)
+        hit = np.zeros(len(pred), dtype=bool)
+        hit[paired[paired >= 0]] = True
+        self.ranked += list(zip(np.asarray(scores, dtype=np.float64).tolist(), hit.tolist()))
+        self.best_iou += (iou.max(axis=0) if len(pred) else np.zeros(len(gt))).tolist()
+        self.n_gt += len(gt)
+        self.n_pred += len(pred)
+        self.merges += int(np.sum((shared >= gt_px[None, :] / 2).sum(axis=1) >= 2))
+        self.splits += int(np.sum((shared >= pred_px[:, None] / 2).sum(axis=0) >= 2))
+        covered = np.any(np.asarray(pred, dtype=bool), axis=0) if len(pred) else np.zeros(gt.shape[1:], bool)
+        self.misses += int(np.sum((gt & covered).sum(axis=(1, 2)) < gt_px / 2))
+        self.false_positives += int(np.sum(shared.sum(axis=1) < pred_px / 2))
+
+    @property
+    def mean_iou(self) -> float:
+        return float(np.mean(self.best_iou)) if self.best_iou else float("nan")
+
+    @property
+    def ap50(self) -> float:
+        """Average precision at the IoU pairing (module docstring); NaN without GT instances."""
+        if self.n_gt == 0:
+            return float("nan")
+        if not self.ranked:
+            return 0.0
+        scores, hits = (np.array(c) for c in zip(*self.ranked))
+        levels = np.unique(scores)[::-1]
+        tp = np.array([hits[scores >= s].sum() for s in levels], dtype=np.float64)
+        n = np.array([(scores >= s).sum() for s in levels], dtype=np.float64)
+        precision = np.maximum.accumulate((tp / n)[::-1])[::-1]
+        recall = tp / self.n_gt
+        return float(np.sum(np.diff(np.concatenate([[0.0], recall])) * precision))
+
+    def as_dict(self) -> dict[str, float | int]:
+        """Figures for ``mask_quality.json``."""
+        return {"ap50": self.ap50, "mean_iou": self.mean_iou, "gt_instances": self.n_gt,
+                "predicted_instances": self.n_pred, "merges": self.merges, "splits": self.splits,
+                "misses": self.misses, "false_positives": self.false_positives}
+
+    def summary_line(self) -> str:
+        """The last line of ``binsim segment``."""
+        return (f"AP50 {self.ap50:.3f}  mean IoU {self.mean_iou:.3f}  ({self.n_gt} GT, {self.n_pred} predicted: "
+                f"{self.merges} merges, {self.splits} splits, {self.misses} misses, "
+                f"{self.false_positives} false positives)")
