@@ -13,6 +13,7 @@ from binsim.cli import generate as generate_cmd
 from binsim.cli import sensors as sensors_cmd
 from binsim.cli import stats as stats_cmd
 from binsim.cli import score as score_cmd
+from binsim.cli import segment as segment_cmd
 from binsim.cli import stress as stress_cmd
 from binsim.scaleout.cluster import ClusterError
 from binsim.generation.scenario import ConfigError
@@ -30,7 +31,7 @@ USER_ERRORS = (
     PermissionError, FileNotFoundError, NotADirectoryError, IsADirectoryError,
 )
 
-_COMMANDS = (assets_cmd, generate_cmd, evaluate_cmd, score_cmd, stats_cmd, sensors_cmd, stress_cmd)
+_COMMANDS = (assets_cmd, generate_cmd, evaluate_cmd, score_cmd, segment_cmd, stats_cmd, sensors_cmd, stress_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:
