@@ -23,6 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--split", default="test")
     parser.add_argument("--sensor", default=None, help="BOP sensor suffix of file names, e.g. xyz for XYZ-IBD")
     parser.add_argument("--no-vsd", action="store_true", help="skip VSD (faster; AR is then (MSSD+MSPD)/2)")
+    parser.add_argument("--masks", type=Path, default=None, metavar="DIR",
+                        help="mask folder of `binsim segment`: the methods see its predicted masks instead of the "
+                             "GT visible masks (pairing to GT by mask IoU, docs/masks.md)")
     scale_out.add_arguments(parser)
     parser.add_argument("--force", action="store_true",
                         help="discard OUT's records when they come from another dataset, options or code version")
@@ -42,9 +45,13 @@ def run_eval(args: argparse.Namespace) -> int:
     from binsim.runner.score_csv import score_results
     from binsim.runner.evaluate import EvalOptions, evaluate_dataset
     from binsim.runner.summaries import method_summaries
+    from binsim.masks.files import MaskFolder
 
     out = check_writable_folder(args.out)
-    options = EvalOptions(split=args.split, sensor=args.sensor, vsd=not args.no_vsd)
+    if args.masks is not None:
+        MaskFolder(args.masks)  # a missing or unfinished mask folder fails before any work
+    options = EvalOptions(split=args.split, sensor=args.sensor, vsd=not args.no_vsd,
+                          masks=None if args.masks is None else str(args.masks.resolve()))
     scenes = len(args.scenes) if args.scenes else len(scene_ids(args.dataset, args.split))
     with scale_out.opened_executor(args) as executor:
         check_workers_see(executor, args.dataset.resolve(), write=False, probe="models/models_info.json")

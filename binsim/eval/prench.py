@@ -287,7 +287,7 @@ class PrenchAnnotation:
 
 
 def annotate(samples_m, poses, K, visible_masks, depth_m, visib_fract, *, diameter_m, depth_tol_m=None,
-             sample_maps=None):
+             sample_maps=None, anchor=None):
     """Anchor, per-instance overlap with the anchor and difficulty of one image.
 
     Parameters
@@ -313,6 +313,9 @@ def annotate(samples_m, poses, K, visible_masks, depth_m, visib_fract, *, diamet
     sample_maps : (k, n) int, optional
         :func:`symmetry_sample_maps` of the model: the overlap is then the symmetric one
         (:func:`symmetric_overlap_iou`); None gives the plain one (:func:`overlap_iou`).
+    anchor : int, optional
+        The anchor's index, when another rule chose it (an anchor picked from predicted
+        masks); default :func:`select_anchor`.
 
     Returns
     -------
@@ -330,7 +333,11 @@ def annotate(samples_m, poses, K, visible_masks, depth_m, visib_fract, *, diamet
     observed = np.stack(
         [observed_samples(samples, p, K, m, depth, depth_tol_m=tol) for p, m in zip(poses, masks)]
     )
-    anchor = select_anchor(visib, masks.reshape(n, -1).sum(axis=1))
+    if anchor is None:
+        anchor = select_anchor(visib, masks.reshape(n, -1).sum(axis=1))
+    elif isinstance(anchor, bool) or int(anchor) != anchor or not 0 <= anchor < n:
+        raise ValueError(f"`anchor` must be an instance index in [0, {n}); got {anchor!r}")
+    anchor = int(anchor)
     maps = None if sample_maps is None else _checked_maps(sample_maps, len(samples))
     overlaps = np.array([
         np.nan if k == anchor

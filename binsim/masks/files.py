@@ -15,6 +15,7 @@ A dataset's own ``mask_visib/`` is never written: ``DIR`` must not be the datase
 
 from __future__ import annotations
 
+import hashlib
 import math
 from pathlib import Path
 from typing import Any, Mapping
@@ -76,6 +77,14 @@ class MaskFolder:
             raise BopFormatError(f"{self.root / SOURCE_FILE}: field 'source' must be a string; got {shorten(info)}")
         self.info = info
         self._tables: dict[tuple[str, int], dict] = {}
+
+    def identity(self) -> dict[str, Any]:
+        """What an evaluation run records of the folder: ``mask_source.json`` and the sha256 of
+        every scene's ``mask_pred.json`` (in path order)."""
+        digest = hashlib.sha256()
+        for path in sorted(self.root.glob(f"*/*/{TABLE_FILE}")):
+            digest.update(str(path.relative_to(self.root)).encode() + b"\0" + path.read_bytes() + b"\0")
+        return {"source": self.info, "tables_sha256": digest.hexdigest()}
 
     def image(self, split: str, scene_id: int, im_id: int, shape: tuple[int, int]) -> PredictedMasks:
         """The predicted masks of one image of size ``shape`` (H, W); none when the table lists none."""

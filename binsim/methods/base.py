@@ -41,12 +41,12 @@ class MethodInput:
     depth_m : (H, W) float32, metres, 0 = missing
     K : (3, 3) float64
     masks : (N, H, W) bool
-        Visible mask of each instance of the object.
+        Visible mask of each instance of the object (GT, or predicted with ``binsim eval --masks``).
     anchor : int
         Index (into ``masks``) of the reference instance.
     gt_poses : (N, 4, 4) float64 or None
-        Ground-truth model-to-camera poses. Only sanity methods (``oracle``) read them;
-        a real method must not.
+        Ground-truth model-to-camera poses (NaN for a predicted mask paired with no GT
+        instance). Only sanity methods (``oracle``) read them; a real method must not.
     """
 
     image: np.ndarray

@@ -8,7 +8,10 @@ from binsim.methods.base import MethodInput, MethodOutput
 
 
 class Oracle:
-    """Returns T_aj = T_j inv(T_a) from the ground truth: every metric must be perfect."""
+    """Returns T_aj = T_j inv(T_a) from the ground truth: every metric must be perfect.
+
+    An instance whose GT pose is unknown (NaN: a predicted mask paired with no GT instance)
+    gets no estimate."""
 
     name = "oracle"
 
@@ -16,7 +19,8 @@ class Oracle:
         if problem.gt_poses is None:
             raise ValueError("the oracle method needs ground-truth poses (MethodInput.gt_poses)")
         anchor_inv = np.linalg.inv(problem.gt_poses[problem.anchor])
-        poses = {j: problem.gt_poses[j] @ anchor_inv for j in range(len(problem.masks)) if j != problem.anchor}
+        poses = {j: problem.gt_poses[j] @ anchor_inv for j in range(len(problem.masks))
+                 if j != problem.anchor and np.all(np.isfinite(problem.gt_poses[j]))}
         return MethodOutput(poses=poses, confidence={j: 1.0 for j in poses})
 
 

@@ -7,7 +7,9 @@ produced the records. The fingerprint names
   dataset, its scenario fingerprint (so a dataset that grows by more scenes stays the same
   dataset, while a regenerated or different one does not);
 - the split, sensor suffix and whether VSD is scored;
-- the binsim distribution version and the sha256 of the scoring code (``binsim/eval``,
+- the predicted masks the methods saw, if any (``binsim eval --masks``: the mask folder's
+  source, settings and a digest of its instance tables);
+- the binsim distribution version and the sha256 of the scoring code (``binsim/eval``, ``binsim/masks``,
   ``binsim/runner``);
 - per method: its factory options, the distribution that registers it with its version, and the
   sha256 of the source files of the package that defines the factory (an edited method is a
@@ -34,7 +36,7 @@ from binsim.io.messages import shorten
 from binsim.methods.registry import GROUP
 
 FINGERPRINT_FILE = "fingerprint.json"
-_SCORING_CODE = ("binsim.eval", "binsim.runner")
+_SCORING_CODE = ("binsim.eval", "binsim.runner", "binsim.masks")
 
 
 class RunMismatchError(ValueError):
@@ -85,14 +87,17 @@ def method_identity(name: str, options: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def eval_fingerprint(dataset: Path, method_options: Mapping[str, Mapping[str, Any]], *, split: str,
-                     sensor: str | None, vsd: bool) -> dict[str, Any]:
-    """The fingerprint of an evaluation of ``method_options`` (name -> options) on ``dataset``."""
+                     sensor: str | None, vsd: bool, masks: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The fingerprint of an evaluation of ``method_options`` (name -> options) on ``dataset``;
+    ``masks``: the identity of the mask folder the methods see
+    (:meth:`binsim.masks.files.MaskFolder.identity`), None for the GT masks."""
     scoring = hashlib.sha256("".join(source_sha256(p) for p in _SCORING_CODE).encode()).hexdigest()
     return {
         "dataset": dataset_identity(dataset),
         "split": split,
         "sensor": sensor,
         "vsd": bool(vsd),
+        "masks": None if masks is None else json.loads(json.dumps(dict(masks), sort_keys=True)),
         "binsim": {"version": metadata.version("binsim-prose"), "scoring_code_sha256": scoring},
         "methods": {name: method_identity(name, options) for name, options in sorted(method_options.items())},
     }

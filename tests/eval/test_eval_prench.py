@@ -65,6 +65,17 @@ def test_plates_fully_and_partly_masked_get_known_overlaps(plates):
     assert result.n_observed[0] == len(samples)
 
 
+def test_a_given_anchor_is_measured_from(plates):
+    """An anchor chosen by another rule (from predicted masks): overlaps are measured from it."""
+    samples, poses, depth, masks = plates
+    masks[2, :, 241:] = False
+    result = annotate(samples, poses, K, masks, depth, [1.0, 0.95, 0.5, 0.2], diameter_m=0.1414, anchor=2)
+    assert result.anchor == 2 and np.isnan(result.overlaps[2]) and result.difficulty[2] is None
+    np.testing.assert_allclose(result.overlaps[[0, 1]], np.mean(samples[:, 0] < 0.0))
+    with pytest.raises(ValueError, match=r"`anchor` must be an instance index in \[0, 4\); got 4"):
+        annotate(samples, poses, K, masks, depth, [1.0] * 4, diameter_m=0.1414, anchor=4)
+
+
 def test_missing_depth_means_not_observed(plates):
     samples, poses, depth, masks = plates
     depth = depth.copy()
