@@ -130,6 +130,24 @@ def ar_vs_axis(results: Mapping, key: str, path: Path) -> Path:
     return save_figure(fig, path)
 
 
+def ar_vs_mask_iou(results: Mapping, path: Path) -> Path:
+    """AR per point against the mean IoU of the masks its methods saw (the GT masks at 1), one
+    line per method through the points in IoU order."""
+    plt = pyplot()
+    by_method: dict[str, dict] = {}
+    for point in results["points"]:
+        quality = point.get("mask_quality")
+        iou = 1.0 if not quality else float(quality["mean_iou"])
+        for method, figures in point["methods"].items():
+            by_method.setdefault(method, {})[f"{iou!r}|{point['id']}"] = figures["ar"]
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    _lines(ax, by_method, x_of=lambda label: float(label.split("|")[0]))
+    ax.set_xlabel("mean IoU of the masks the method saw (GT masks = 1)")
+    ax.set_ylabel(f"{results['ar_kind']} (%)")
+    ax.set_title("AR vs mask quality")
+    return save_figure(fig, path)
+
+
 def _method_panel(ax, method: str, ylabel: str, xlabel: str = "instances") -> None:
     """Title, axis labels, legend and grid of one per-method panel."""
     ax.set_title(method, fontsize=9)
@@ -216,6 +234,9 @@ def write_plots(results: Mapping, folder: Path) -> list[tuple[str, Path]]:
     out.append(("AR vs achieved visible fraction", ar_vs_visibility(results, folder / "ar_vs_visible_fraction.png")))
     for key in results["pooled"]["by_axis"]:
         out.append((f"AR vs {key}", ar_vs_axis(results, key, folder / f"ar_vs_{_slug(key)}.png")))
+    if any(point.get("mask_quality") for point in results["points"]):
+        out.append(("AR vs mask quality (mean IoU of the predicted masks)",
+                    ar_vs_mask_iou(results, folder / "ar_vs_mask_iou.png")))
     out.append(("Runtime per stage vs instance count", runtime_vs_instances(results, folder / "runtime_vs_instances.png")))
     if results["pooled"]["precision_by_inst_count"]:
         out.append(("Correspondence precision per stage vs instance count",

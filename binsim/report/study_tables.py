@@ -53,6 +53,33 @@ def prench_points_table(results: Mapping[str, Any]) -> Table:
                        compact=True)
 
 
+def has_mask_quality(results: Mapping[str, Any]) -> bool:
+    """Whether any point's methods saw predicted masks."""
+    return any(point.get("mask_quality") for point in results["points"])
+
+
+#: The mask-quality figures of a point (``mask_quality.json``) as columns.
+_MASK_COLUMNS = (Column("mask_iou", "mask mean IoU (%)", "pct"), Column("mask_ap50", "mask AP50 (%)", "pct"),
+                 *[Column(k, k) for k in ("merges", "splits", "misses", "false_positives")])
+
+
+def _mask_cells(point: Mapping[str, Any]) -> list:
+    quality = point.get("mask_quality")
+    if not quality:  # the GT masks
+        return [1.0, 1.0, 0, 0, 0, 0]
+    return [quality["mean_iou"], quality["ap50"], *[quality[k] for k in ("merges", "splits", "misses", "false_positives")]]
+
+
+def mask_quality_table(results: Mapping[str, Any]) -> Table:
+    """AR against mask quality: one row per point and method, the masks' figures beside the AR
+    (the GT masks count as IoU 1)."""
+    columns = [*_POINT, Column("masks", "masks"), *_MASK_COLUMNS, Column("method", "method"),
+               Column("ar", f"{results['ar_kind']} [CI]", "ci")]
+    rows = [[point["id"], point["label"], point.get("masks", "gt"), *_mask_cells(point), method, figures["ar"]]
+            for point in results["points"] for method, figures in point["methods"].items()]
+    return Table.build(columns, rows)
+
+
 def results_table(results: Mapping[str, Any]) -> Table:
     """``results.csv`` (rendered with :func:`binsim.report.table.to_csv`): per point and method, the axis values, the figures, the point's instance
     count and visible fraction, and its gain."""
@@ -60,15 +87,16 @@ def results_table(results: Mapping[str, Any]) -> Table:
     columns = [Column("point", "point"), *[Column(k, k) for k in axis_keys], Column("method", "method"),
                Column("n_pairs", "pairs"), Column("ar", "AR", "ci"), *SUMMARY_COLUMNS,
                *[Column(k, k) for k in ("inst_mean", "visib_mean", "visib_p10", "visib_median", "visib_p90")],
-               Column("gain", "gain", "gain")]
+               Column("gain", "gain", "gain"), *(_MASK_COLUMNS if has_mask_quality(results) else ())]
     rows = []
     for point in results["points"]:
         v = point["visib_fract"]
+        masks = _mask_cells(point) if has_mask_quality(results) else []
         for method, figures in point["methods"].items():
             rows.append([
                 point["id"], *[point["setting_labels"][k] for k in axis_keys], method, figures["ar"]["n"],
                 figures["ar"], *summary_cells(figures["overall"]), point["inst_count"].get("mean"),
-                *[v.get(k) for k in ("mean", "p10", "median", "p90")], point["gain"],
+                *[v.get(k) for k in ("mean", "p10", "median", "p90")], point["gain"], *masks,
             ])
     return Table.build(columns, rows)
 
@@ -84,6 +112,9 @@ def results_markdown(results: Mapping[str, Any]) -> str:
              correlation_line(results), "", "AR per PRENCH difficulty, pooled over the points:", "",
              to_markdown(difficulty_table(results)), "", "PRENCH statistics of each point's dataset:", "",
              to_markdown(prench_points_table(results))]
+    if has_mask_quality(results):
+        parts += ["", "AR against the quality of the masks the methods saw (mean IoU and AP50 against the GT "
+                  "visible masks; docs/masks.md):", "", to_markdown(mask_quality_table(results))]
     precision = precision_table(results)
     if precision.rows:
         parts += ["", "Correspondence precision per stage and instance count, pooled over the points (%):", "",

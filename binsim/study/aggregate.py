@@ -104,6 +104,8 @@ def _point_result(run: PointRun, sweep: Sweep, rng) -> dict:
         "fingerprint": run.point.scenario.fingerprint(),
         "scenes": run.point.scenes,
         "dataset": str(run.dataset),
+        "masks": run.point.masks.tag,
+        "mask_quality": run.mask_quality,
         "visib_fract": _distribution(list(targets.values())),
         "inst_count": _distribution(list(problems.values())),
         "methods": {

@@ -1,7 +1,8 @@
 """Dotted scenario key paths of sweep files: check them, write them into a scenario mapping.
 
 A key path is a dotted scenario key (``instances``, ``camera.elevation_deg``,
-``sensor.overrides.sigma_d_px``) or one of the sweep-level keys ``base`` and ``scenes``. Errors
+``sensor.overrides.sigma_d_px``) or one of the sweep-level keys ``base``, ``scenes`` and
+``masks`` (:mod:`binsim.study.mask_specs`). Errors
 name the sweep file, where the key stands and the allowed keys.
 """
 
@@ -22,7 +23,7 @@ class SweepError(ConfigError):
 
 
 #: Sweep-level axis keys (everything else is a scenario key path).
-SWEEP_KEYS = ("base", "scenes")
+SWEEP_KEYS = ("base", "scenes", "masks")
 #: Scenario keys that hold a mapping, and the keys allowed inside it.
 _NESTED = {
     "placement": tuple(f.name for f in fields(PlacementConfig)),

@@ -15,7 +15,8 @@ from binsim.report import plots, qualitative
 from binsim.report.gain_table import correlation_line, gain_table
 from binsim.report.html import write_report
 from binsim.report.study_tables import (
-    difficulty_table, method_table, precision_table, prench_points_table, results_markdown, results_table,
+    difficulty_table, has_mask_quality, mask_quality_table, method_table, precision_table, prench_points_table,
+    results_markdown, results_table,
 )
 from binsim.report.summary_table import breakdown_table, rotation_precision_table, summary_table
 from binsim.report.table import to_csv, to_html
@@ -92,6 +93,9 @@ def write_outputs(
         ("Per point: instances, achieved visible fraction, gain",
          to_html(gain_table(results)) + f"<p>{html_escape(correlation_line(results))}</p>"),
         ("AR per difficulty (pooled)", to_html(difficulty_table(results))),
+        *([("AR against mask quality", "<p>Mean IoU and AP50 of the masks the methods saw, against the GT visible "
+                                       "masks (GT masks: 100).</p>" + to_html(mask_quality_table(results)))]
+          if has_mask_quality(results) else []),
         ("Correspondence precision per stage vs instance count (pooled)",
          "<p>Right = within the tolerance of the true counterpart (symmetry-aware); chance = random targets; "
          "ceiling = anchor samples with any right target.</p>" + to_html(precision_table(results))),

@@ -5,8 +5,10 @@ Folders of a run (``RUN_DIR``):
 - ``datasets/<scenario fingerprint>/`` (or ``data_dir``): one BOP dataset per distinct point
   scenario; generation resumes, so a re-run (or another run sharing ``data_dir``) generates
   nothing new.
-- ``eval/<scenario fingerprint>/<method>-<options hash>[-novsd]/records.jsonl``: evaluation
-  records per point and method configuration, resumable. Each folder carries a fingerprint
+- ``masks/<scenario fingerprint>/<mask tag>/``: the predicted masks of a point whose methods
+  see the segmenter's or noisy masks (:mod:`binsim.study.mask_specs`), written once.
+- ``eval/<scenario fingerprint>/[masks-<mask tag>/]<method>-<options hash>[-novsd]/records.jsonl``:
+  evaluation records per point and method configuration, resumable. Each folder carries a fingerprint
   (:mod:`binsim.runner.run_folder`): records of another code version are refused, or discarded
   with ``force``; evaluate a changed method into a new ``RUN_DIR`` to keep the old records.
 """
@@ -21,6 +23,10 @@ from typing import Any, Callable
 from binsim.scaleout.executors import InlineExecutor
 from binsim.generation.dataset import generate_dataset
 from binsim.generation.limits import check_scene_memory
+from binsim.bop.layout import scene_dir
+from binsim.bop.reader import load_json
+from binsim.masks import files as mask_files
+from binsim.masks.dataset_run import write_masks
 from binsim.runner.evaluate import EvalOptions, evaluate_dataset
 from binsim.study.method_specs import MethodSpec
 from binsim.study.spec import Sweep, SweepPoint
@@ -36,16 +42,41 @@ class PointRun:
     dataset : Path
     records : list of PairRecord
         Evaluation records of every method.
+    mask_quality : dict or None
+        The predicted masks' quality (``mask_quality.json``), None with the GT masks.
     """
 
     point: SweepPoint
     dataset: Path
     records: list
+    mask_quality: dict | None = None
 
 
 def eval_folder(run_dir: Path, point: SweepPoint, tag: str, vsd: bool) -> Path:
-    """Where the records of one (point, method configuration) live."""
-    return Path(run_dir) / "eval" / point.scenario.fingerprint() / (tag if vsd else f"{tag}-novsd")
+    """Where the records of one (point, method configuration) live (a ``masks-<tag>`` level
+    between the dataset and the method for predicted masks)."""
+    folder = Path(run_dir) / "eval" / point.scenario.fingerprint()
+    if point.masks.kind != "gt":
+        folder = folder / f"masks-{point.masks.tag}"
+    return folder / (tag if vsd else f"{tag}-novsd")
+
+
+def point_masks(point: SweepPoint, dataset: Path, run_dir: Path) -> tuple[Path | None, dict | None]:
+    """The point's mask folder, written (seeded with the point's scenario seed) unless it holds
+    the point's scenes with the same settings, and its quality (``mask_quality.json``, of the
+    scenes last written); (None, None) for the GT masks."""
+    if point.masks.kind == "gt":
+        return None, None
+    folder = point.masks.folder(run_dir, point.scenario.fingerprint())
+    source_file = folder / mask_files.SOURCE_FILE
+    seed = point.scenario.seed
+    complete = source_file.exists() and load_json(source_file).get("settings") == {**point.masks.settings, "seed": seed}
+    complete = complete and all((scene_dir(folder, "test", s) / mask_files.TABLE_FILE).exists()
+                                for s in range(point.scenes))
+    if not complete:
+        write_masks(dataset, folder, point.masks.source(), name=point.masks.kind, settings=point.masks.settings,
+                    seed=seed, scenes=range(point.scenes))
+    return folder, load_json(folder / mask_files.QUALITY_FILE)
 
 
 def run_points(
@@ -126,9 +157,11 @@ def run_point(
         log(f"[{point.point_id}] {point.label}: {point.scenes} scene(s) -> {dataset}")
     generate_dataset(point.scenario, dataset, scenes=point.scenes, workers=workers, executor=executor,
                      progress=progress)
+    masks, quality = point_masks(point, dataset, run_dir)
 
     def evaluate(spec: MethodSpec) -> list:
-        options = EvalOptions(vsd=sweep.vsd, method_options={spec.name: spec.options})
+        options = EvalOptions(vsd=sweep.vsd, method_options={spec.name: spec.options},
+                              masks=None if masks is None else str(masks.resolve()))
         records = evaluate_dataset(
             dataset, [spec.name], eval_folder(run_dir, point, spec.tag, sweep.vsd), options=options,
             scenes=range(point.scenes), workers=workers, executor=executor, progress=progress, force=force,
@@ -139,4 +172,4 @@ def run_point(
 
     distinct_folders = len({spec.tag for spec in sweep.methods}) == len(sweep.methods)
     per_method = map_in_threads(evaluate, list(sweep.methods), parallel=parallel and distinct_folders)
-    return PointRun(point, dataset, [record for records in per_method for record in records])
+    return PointRun(point, dataset, [record for records in per_method for record in records], quality)

@@ -8,6 +8,7 @@ axes; zip: the i-th value of every axis together), validated as a scenario. Exam
     base: icbin_like.yaml          # a scenario file (relative to this file) or an inline mapping
     seed: 0                        # replaces the base scenario's seed (default: keep it)
     scenes: 4                      # scenes per point
+    masks: gt                      # what the methods see: gt, segmenter or noise parameters (an axis too)
     overrides:                     # fixed changes to the base, same key paths as the axes
       camera.resolution: [320, 240]
     axes:
@@ -23,8 +24,9 @@ axes; zip: the i-th value of every axis together), validated as a scenario. Exam
     qualitative: {pairs: 3, method: prose}
 
 Key paths are dotted scenario keys (``camera.elevation_deg``, ``sensor.overrides.sigma_d_px``)
-or one of two sweep-level keys: ``base`` (each value a scenario file or mapping; the
-``overrides`` and other axes apply on top) and ``scenes`` (scenes per point). Overrides are
+or one of three sweep-level keys: ``base`` (each value a scenario file or mapping; the
+``overrides`` and other axes apply on top), ``scenes`` (scenes per point) and ``masks`` (the
+masks the methods see, :mod:`binsim.study.mask_specs`). Overrides are
 written into the base scenario's YAML mapping *before* validation, so defaults that depend on
 other keys (the camera resolution and K follow the sensor preset unless the base sets them)
 resolve per point. Every method is built once at load (``binsim.methods.registry``), so a
@@ -43,11 +45,12 @@ from typing import Any, Mapping
 from binsim.generation.scenario import ConfigError, KeyReader, Scenario, scenario_from_dict
 from binsim.io.messages import shorten
 from binsim.study.key_paths import SWEEP_KEYS, SweepError, check_key_path, set_key_path, value_label
+from binsim.study.mask_specs import MaskSpec, mask_spec
 from binsim.study.method_specs import GainSpec, MethodSpec, gain_spec, method_specs
 from binsim.io.yaml_io import read_yaml
 
-_TOP = ("name", "description", "base", "seed", "scenes", "overrides", "axes", "mode", "methods", "gain", "vsd",
-        "bootstrap", "qualitative")
+_TOP = ("name", "description", "base", "seed", "scenes", "masks", "overrides", "axes", "mode", "methods", "gain",
+        "vsd", "bootstrap", "qualitative")
 MODES = ("grid", "zip")
 
 
@@ -81,12 +84,15 @@ class SweepPoint:
         The validated scenario (its fingerprint keys the point's dataset folder).
     scenes : int
         Scenes evaluated at this point.
+    masks : MaskSpec
+        The masks its methods see.
     """
 
     index: int
     settings: tuple[tuple[str, Any], ...]
     scenario: Scenario
     scenes: int
+    masks: MaskSpec = MaskSpec()
 
     @property
     def label(self) -> str:
@@ -267,7 +273,9 @@ def _sweep_from_dict(data: Mapping[str, Any], source: str, folder: Path) -> Swee
         if isinstance(point_scenes, bool) or not isinstance(point_scenes, int) or point_scenes < 1:
             raise SweepError(f"{source}: axes: scenes values must be integers >= 1; got {shorten(point_scenes)}")
         scenario = scenario_from_dict(scenario_data, source=f"{source} point {index} ({where}) on {scenario_source}")
-        points.append(SweepPoint(index, settings, scenario, point_scenes))
+        masks = mask_spec(values.get("masks", top.raw("masks", "gt")),
+                          f"{source}: {'axes: masks' if 'masks' in values else 'masks'}")
+        points.append(SweepPoint(index, settings, scenario, point_scenes, masks))
     return Sweep(
         name=name,
         description=str(top.raw("description", "") or ""),

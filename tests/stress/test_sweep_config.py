@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 import pytest
 import yaml
@@ -94,3 +95,22 @@ def test_compare_flags_a_baseline_above_the_upper_bound_plus_tolerance():
     assert [(r.point, r.method) for r in regressions] == [("a", "prose")]
     assert unmatched == ["gone / prose"]
     assert compare(new, baseline, tolerance=0.05)[0] == []
+
+
+def test_masks_axis_takes_gt_the_segmenter_or_noise_parameters():
+    sweep = sweep_from_dict(_sweep(axes=[{"key": "masks", "values": ["gt", {"name": "low", "jitter_px": 1},
+                                                                     "segmenter"]}]), source="m.yaml")
+    gt, low, seg = sweep.points
+    assert [p.label for p in sweep.points] == ["masks=gt", "masks=low", "masks=segmenter"]
+    assert (gt.masks.kind, seg.masks.kind, low.masks.kind, low.masks.noise.jitter_px) == ("gt", "segmenter", "noise", 1.0)
+    assert low.masks.tag.startswith("noise-") and gt.scenario.fingerprint() == low.scenario.fingerprint()
+    assert sweep_from_dict(_sweep(masks="segmenter"), source="m.yaml").points[0].masks.kind == "segmenter"
+    with pytest.raises(SweepError, match=r"m.yaml: axes: masks: unknown key\(s\) \['jiter_px'\]"):
+        sweep_from_dict(_sweep(axes=[{"key": "masks", "values": [{"jiter_px": 1}]}]), source="m.yaml")
+    with pytest.raises(SweepError, match=r"m.yaml: masks must be one of \['gt', 'segmenter'\] or a mapping"):
+        sweep_from_dict(_sweep(masks="sam"), source="m.yaml")
+
+
+def test_the_masks_sweep_file_loads():
+    sweep = load_sweep(Path(__file__).resolve().parents[2] / "scenarios" / "sweep_masks.yaml")
+    assert [p.masks.kind for p in sweep.points] == ["gt", "noise", "noise", "segmenter"]
