@@ -24,7 +24,7 @@ From one RGB-D frame (depth in metres, K):
 4. the pixels with depth, off the supports and off the edges, form 4-connected regions; edge
    pixels join a neighbouring region whose surface, carried on linearly, meets their depth
    within the step threshold, one pixel per step for :func:`reach_px` steps (a watershed on
-   depth); each region's holes
+   depth); pixels without depth within that reach join the nearest region; each region's holes
    of unlabelled pixels under ``min_area_px`` are filled; regions under ``min_area_px`` or
    narrower than ``min_width_px`` (no inscribed disk of that diameter: a sliver of wall) are
    dropped, and so are frames, regions that enclose more than they cover (a bin's rim).
@@ -108,6 +108,7 @@ def segment(image: np.ndarray, depth_m: np.ndarray, K: np.ndarray, settings: Seg
     edges = edge_pixels(depth, points, normals, _intensity(image), (K[0, 0], K[1, 1]), settings) | ~foreground
     regions, _ = ndimage.label(~edges)
     regions = _grown(regions, foreground, depth, settings)
+    regions = _into_missing_depth(regions, valid, reach_px(settings))
     masks = [mask for mask in _region_masks(regions, settings.min_area_px)
              if _inscribed_radius(mask) * 2 >= settings.min_width_px]
     if not masks:
@@ -237,6 +238,12 @@ def _grown(regions: np.ndarray, foreground: np.ndarray, depth_m: np.ndarray, set
             regions[take] = label[take]
             open_px &= ~take
     return regions
+
+
+def _into_missing_depth(regions: np.ndarray, valid: np.ndarray, reach: int) -> np.ndarray:
+    """Labels with pixels without depth given the nearest region's label within ``reach`` pixels."""
+    gap, (rows, cols) = ndimage.distance_transform_edt(regions == 0, return_indices=True)
+    return np.where(~valid & (gap <= reach), regions[rows, cols], regions)
 
 
 def reach_px(settings: SegmenterSettings) -> int:

@@ -7,7 +7,7 @@ import pytest
 
 from binsim.io.config_reader import ConfigError
 from binsim.masks.quality import mask_iou
-from binsim.masks.segmenter import SegmenterSettings, segment, settings_from_mapping
+from binsim.masks.segmenter import SegmenterSettings, reach_px, segment, settings_from_mapping
 
 K = np.array([[200.0, 0.0, 80.0], [0.0, 200.0, 60.0], [0.0, 0.0, 1.0]])
 H, W = 120, 160
@@ -67,13 +67,14 @@ def test_colour_alone_does_not_cut_an_object():
     assert len(pred) == 2 and mask_iou(pred.masks, gt).max(axis=0) == pytest.approx([1.0, 1.0], abs=0.03)
 
 
-def test_small_depth_holes_are_filled_large_ones_never_part_of_an_instance_and_scores_rank_by_area():
+def test_missing_depth_joins_a_region_only_near_it_and_scores_rank_by_area():
     depth, gt = _boxes()
-    depth[50:55, 50:55] = 0  # 25 px, under min_area_px
+    depth[50:55, 50:55] = 0  # 25 px inside the left box
     depth[30:80, 80:105] = 0  # half the right box
     pred = segment(_gray(), depth, K, rng=np.random.default_rng(0))
-    union = pred.masks.any(axis=0)
-    assert union[50:55, 50:55].all() and not union[30:80, 80:105].any()
+    union, reach = pred.masks.any(axis=0), reach_px(SegmenterSettings())
+    assert union[50:55, 50:55].all() and union[30:80, 80:80 + reach].all() and union[30:80, 105 - reach:105].all()
+    assert not union[30:80, 80 + reach + 1:105 - reach - 1].any()
     assert pred.scores.max() == 1.0 and np.argmax(pred.scores) == np.argmax(pred.masks.sum(axis=(1, 2)))
 
 
