@@ -77,18 +77,31 @@ def pair_to_gt(iou: np.ndarray, scores: np.ndarray) -> np.ndarray:
     return greedy_match(1.0 - np.asarray(iou, dtype=np.float64), scores, 1.0 - PAIR_MIN_IOU)
 
 
+#: The error counts of :class:`MaskQuality` (module docstring).
+ERROR_COUNTS = ("merges", "splits", "misses", "false_positives")
+
+
 @dataclass
 class MaskQuality:
-    """Mask-quality figures pooled over images; :meth:`add` one image at a time."""
+    """Mask-quality figures pooled over images; :meth:`add` one image at a time.
+
+    Attributes
+    ----------
+    best_iou : list of float
+        Per GT instance, the best IoU of any prediction.
+    ranked : list of (score, paired)
+        Per prediction, its score and whether it paired with a GT instance.
+    n_gt, n_pred : int
+        GT instances (non-empty masks) and predictions counted.
+    counts : dict name -> int
+        The :data:`ERROR_COUNTS`.
+    """
 
     best_iou: list = field(default_factory=list)
     ranked: list = field(default_factory=list)
     n_gt: int = 0
-    merges: int = 0
-    splits: int = 0
-    misses: int = 0
-    false_positives: int = 0
     n_pred: int = 0
+    counts: dict = field(default_factory=lambda: dict.fromkeys(ERROR_COUNTS, 0))
 
     def add(self, pred: np.ndarray, scores: np.ndarray, gt: np.ndarray) -> None:
         """Count one image: predicted (P, H, W) bool with (P,) scores against GT (G, H, W) bool
@@ -104,11 +117,15 @@ class MaskQuality:
         self.best_iou += (iou.max(axis=0) if len(pred) else np.zeros(len(gt))).tolist()
         self.n_gt += len(gt)
         self.n_pred += len(pred)
-        self.merges += int(np.sum((shared >= gt_px[None, :] / 2).sum(axis=1) >= 2))
-        self.splits += int(np.sum((shared >= pred_px[:, None] / 2).sum(axis=0) >= 2))
         covered = np.any(np.asarray(pred, dtype=bool), axis=0) if len(pred) else np.zeros(gt.shape[1:], bool)
-        self.misses += int(np.sum((gt & covered).sum(axis=(1, 2)) < gt_px / 2))
-        self.false_positives += int(np.sum(shared.sum(axis=1) < pred_px / 2))
+        found = {
+            "merges": (shared >= gt_px[None, :] / 2).sum(axis=1) >= 2,
+            "splits": (shared >= pred_px[:, None] / 2).sum(axis=0) >= 2,
+            "misses": (gt & covered).sum(axis=(1, 2)) < gt_px / 2,
+            "false_positives": shared.sum(axis=1) < pred_px / 2,
+        }
+        for name, flags in found.items():
+            self.counts[name] += int(np.count_nonzero(flags))
 
     @property
     def mean_iou(self) -> float:
@@ -132,11 +149,9 @@ class MaskQuality:
     def as_dict(self) -> dict[str, float | int]:
         """Figures for ``mask_quality.json``."""
         return {"ap50": self.ap50, "mean_iou": self.mean_iou, "gt_instances": self.n_gt,
-                "predicted_instances": self.n_pred, "merges": self.merges, "splits": self.splits,
-                "misses": self.misses, "false_positives": self.false_positives}
+                "predicted_instances": self.n_pred, **self.counts}
 
     def summary_line(self) -> str:
         """The last line of ``binsim segment``."""
-        return (f"AP50 {self.ap50:.3f}  mean IoU {self.mean_iou:.3f}  ({self.n_gt} GT, {self.n_pred} predicted: "
-                f"{self.merges} merges, {self.splits} splits, {self.misses} misses, "
-                f"{self.false_positives} false positives)")
+        errors = ", ".join(f"{self.counts[name]} {name.replace('_', ' ')}" for name in ERROR_COUNTS)
+        return f"AP50 {self.ap50:.3f}  mean IoU {self.mean_iou:.3f}  ({self.n_gt} GT, {self.n_pred} predicted: {errors})"

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any, Mapping
 
 from binsim.eval.params import PRENCH_DIFFICULTIES
+from binsim.masks.quality import ERROR_COUNTS
 from binsim.report.gain_table import correlation_line, gain_table
 from binsim.report.prench_stats import stats_table
 from binsim.report.summary_table import (
@@ -60,14 +61,14 @@ def has_mask_quality(results: Mapping[str, Any]) -> bool:
 
 #: The mask-quality figures of a point (``mask_quality.json``) as columns.
 _MASK_COLUMNS = (Column("mask_iou", "mask mean IoU (%)", "pct"), Column("mask_ap50", "mask AP50 (%)", "pct"),
-                 *[Column(k, k) for k in ("merges", "splits", "misses", "false_positives")])
+                 *[Column(k, k) for k in ERROR_COUNTS])
 
 
 def _mask_cells(point: Mapping[str, Any]) -> list:
     quality = point.get("mask_quality")
     if not quality:  # the GT masks
-        return [1.0, 1.0, 0, 0, 0, 0]
-    return [quality["mean_iou"], quality["ap50"], *[quality[k] for k in ("merges", "splits", "misses", "false_positives")]]
+        return [1.0, 1.0, *[0] * len(ERROR_COUNTS)]
+    return [quality["mean_iou"], quality["ap50"], *[quality[k] for k in ERROR_COUNTS]]
 
 
 def mask_quality_table(results: Mapping[str, Any]) -> Table:

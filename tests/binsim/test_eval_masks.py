@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import json
-import os
 
 import numpy as np
 import pytest
 
 from binsim.bop.reader import BopFormatError, BopScene
 from binsim.cli import main as binsim_main
-from binsim.generation.dataset import generate_dataset
 from binsim.masks.dataset_run import noise_source, write_masks
 from binsim.masks.files import MaskFolder, write_scene
 from binsim.masks.noise import MaskNoise
@@ -22,11 +20,8 @@ from binsim.runner.summaries import method_summaries
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory, tiny_scenario):
-    os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
-    root = tmp_path_factory.mktemp("masks-ds")
-    generate_dataset(tiny_scenario(instances=[4, 5]), root, scenes=2)
-    return root
+def dataset(generated_dataset, tiny_scenario):
+    return generated_dataset("masks-ds", tiny_scenario(instances=[4, 5]), 2)
 
 
 @pytest.fixture(scope="module")

@@ -25,13 +25,13 @@ def _quality(pred, scores=None):
 def test_perfect_predictions_score_one_and_count_nothing():
     q = _quality(_gt())
     assert q.ap50 == 1.0 and q.mean_iou == 1.0
-    assert (q.merges, q.splits, q.misses, q.false_positives) == (0, 0, 0, 0)
+    assert tuple(q.counts.values()) == (0, 0, 0, 0)
 
 
 def test_a_merge_is_counted_and_its_instances_are_not_paired():
     gt = _gt()
     q = _quality(np.stack([gt[0] | gt[1], gt[2]]))
-    assert (q.merges, q.splits, q.misses, q.false_positives) == (1, 0, 0, 0)
+    assert tuple(q.counts.values()) == (1, 0, 0, 0)
     assert q.mean_iou == pytest.approx((0.5 + 0.5 + 1.0) / 3)
     assert q.ap50 == pytest.approx(0.5 * (1 / 3))  # one operating point: precision 1/2, recall 1/3 (IoU 0.5 is not > 0.5)
 
@@ -44,7 +44,7 @@ def test_split_miss_and_false_positive():
     blob = np.zeros_like(gt[0])
     blob[30:38, 2:10] = True
     q = _quality(np.stack([gt[0], left, right, blob]))
-    assert (q.merges, q.splits, q.misses, q.false_positives) == (0, 1, 1, 1)
+    assert tuple(q.counts.values()) == (0, 1, 1, 1)
     assert q.n_gt == 3 and q.n_pred == 4
 
 
@@ -69,4 +69,4 @@ def test_no_prediction_scores_zero_and_empty_gt_masks_are_ignored():
     q = MaskQuality()
     gt = np.concatenate([_gt(), np.zeros((1, 40, 60), bool)])
     q.add(np.zeros((0, 40, 60), bool), np.zeros(0), gt)
-    assert q.n_gt == 3 and q.ap50 == 0.0 and q.mean_iou == 0.0 and q.misses == 3
+    assert q.n_gt == 3 and q.ap50 == 0.0 and q.mean_iou == 0.0 and q.counts["misses"] == 3
