@@ -7,5 +7,6 @@
 - :mod:`binsim.masks.quality`: predicted masks against the GT (mean IoU, AP50, merge / split /
   miss / false-positive counts) and the IoU pairing of predicted to GT instances;
 - :mod:`binsim.masks.files`: the folder of one mask source (BOP scene layout, ``mask_pred/``
-  PNGs and ``mask_pred.json`` per scene), written atomically, read back with checks.
+  PNGs and ``mask_pred.json`` per scene), written atomically, read back with checks;
+- :mod:`binsim.masks.dataset_run`: a mask source over a whole dataset (``binsim segment``).
 """
