@@ -23,11 +23,12 @@ from binsim.methods.registry import UnknownMethodError
 from binsim.generation.physics.model import PileError
 from binsim.runner.run_folder import RunMismatchError
 from binsim.generation.sensors import UnknownSensorError
+from binsim.masks.onnx_segmenter import OnnxModelError
 
 #: Errors caused by user input: printed as one line, exit status 2, no traceback.
 USER_ERRORS = (
     BopFormatError, UnknownMethodError, ParamError, UnknownFamilyError, UnknownSensorError, ConfigError, DatasetMismatchError, PileError,
-    RunMismatchError, ClusterError,
+    RunMismatchError, ClusterError, OnnxModelError,
     PermissionError, FileNotFoundError, NotADirectoryError, IsADirectoryError,
 )
 

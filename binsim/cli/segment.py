@@ -13,8 +13,9 @@ from pathlib import Path
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser(
         "segment", help="write predicted instance masks (segmenter or GT + noise model) and their quality",
-        description="Without --noise: the class-agnostic segmenter (depth, normals, colour; no learned weights). "
-                    "With --noise: the GT visible masks through the seeded noise model. Output: a folder with the "
+        description="By default the class-agnostic segmenter (depth, normals, colour; no learned weights). "
+                    "With --noise: the GT visible masks through the seeded noise model. With --onnx: your own "
+                    "segmentation model. Output: a folder with the "
                     "dataset's scene layout (SPLIT/SCENE/mask_pred/, mask_pred.json), read by `binsim eval --masks`.",
     )
     parser.add_argument("dataset", type=Path, help="BOP dataset folder")
@@ -24,6 +25,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                              "e.g. --noise jitter_px=2 --noise merge_prob=0.2 (docs/masks.md)")
     parser.add_argument("--settings", type=Path, default=None, metavar="FILE.yaml",
                         help="segmenter thresholds (docs/masks.md); default the built-in ones")
+    parser.add_argument("--onnx", type=Path, default=None, metavar="MODEL.onnx",
+                        help="use a segmentation model of your own: image (1, 3, H, W) in [0, 1] in, outputs 'masks' "
+                             "(N, H, W) and 'scores' (N,) (docs/masks.md)")
+    parser.add_argument("--min-score", type=float, default=0.5, help="with --onnx: drop instances scoring less")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise model / RANSAC (default 0)")
     parser.add_argument("--scenes", type=int, nargs="+", default=None, help="scene ids (default: all)")
     parser.add_argument("--split", default="test")
@@ -58,15 +63,21 @@ def run_segment(args: argparse.Namespace) -> int:
     from binsim.generation.scenario import ConfigError
     from binsim.io.atomic import check_writable_folder
     from binsim.io.yaml_io import read_yaml
-    from binsim.masks.dataset_run import noise_source, segmenter_source, write_masks
+    from binsim.masks.dataset_run import noise_source, onnx_source, segmenter_source, write_masks
+    from binsim.masks.onnx_segmenter import OnnxSegmenter
     from binsim.masks.files import check_mask_folder
     from binsim.masks.noise import noise_from_mapping
     from binsim.masks.segmenter import settings_from_mapping
 
-    if args.noise and args.settings:
-        raise ConfigError("--settings sets the segmenter; it cannot be combined with --noise")
+    chosen = [name for name, value in (("--noise", args.noise), ("--settings", args.settings), ("--onnx", args.onnx))
+              if value]
+    if len(chosen) > 1:
+        raise ConfigError(f"{' and '.join(chosen)} choose different mask sources; give one")
     check_writable_folder(check_mask_folder(args.out, args.dataset))
-    if args.noise:
+    if args.onnx:
+        model = OnnxSegmenter(args.onnx, min_score=args.min_score)
+        name, settings, source = "onnx", model.settings, onnx_source(model)
+    elif args.noise:
         noise = noise_from_mapping(*noise_mapping(args.noise))
         name, settings, source = "noise", noise.as_dict(), noise_source(noise)
     else:

@@ -5,7 +5,8 @@
 which other scenes are run):
 
 - ``noise``: :func:`binsim.masks.noise.noisy_masks` of the GT visible masks;
-- ``segmenter``: :func:`binsim.masks.segmenter.segment` of the image and its depth.
+- ``segmenter``: :func:`binsim.masks.segmenter.segment` of the image and its depth;
+- ``onnx``: a user's model by path (:class:`binsim.masks.onnx_segmenter.OnnxSegmenter`).
 
 Quality is measured against every non-empty GT visible mask (:class:`binsim.masks.quality.MaskQuality`).
 """
@@ -20,6 +21,7 @@ import numpy as np
 from binsim.bop.reader import BopScene, Observation, scene_ids
 from binsim.masks import files
 from binsim.masks.noise import MaskNoise, noisy_masks
+from binsim.masks.onnx_segmenter import OnnxSegmenter
 from binsim.masks.predicted import PredictedMasks
 from binsim.masks.quality import MaskQuality
 from binsim.masks.segmenter import SegmenterSettings, segment
@@ -36,6 +38,11 @@ def noise_source(noise: MaskNoise) -> MaskSource:
 def segmenter_source(settings: SegmenterSettings) -> MaskSource:
     """The segmenter as a mask source."""
     return lambda obs, rng: segment(obs.image, obs.depth_m, obs.K, settings, rng=rng)
+
+
+def onnx_source(model: OnnxSegmenter) -> MaskSource:
+    """A user's ONNX segmentation model as a mask source (its generator is not used)."""
+    return lambda obs, rng: model.segment(obs.image)
 
 
 def write_masks(

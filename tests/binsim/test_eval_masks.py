@@ -168,3 +168,31 @@ def test_mask_folder_round_trip(tmp_path):
     assert len(MaskFolder(tmp_path).image("test", 7, 1, (12, 16))) == 0
     with pytest.raises(BopFormatError, match=r"000000_000000.png: mask size \(12, 16\) differs from image size \(6, 8\)"):
         MaskFolder(tmp_path).image("test", 7, 0, (6, 8))
+
+
+def test_cli_segment_with_a_user_onnx_model(dataset, tmp_path, capsys):
+    """A model that calls every pixel brighter than 0.2 in red one instance (score 0.8)."""
+    from onnx import TensorProto, helper, save
+
+    nodes = [helper.make_node("Slice", ["image", "start", "end", "axis"], ["red"]),
+             helper.make_node("Greater", ["red", "level"], ["bright"]),
+             helper.make_node("Cast", ["bright"], ["masks"], to=TensorProto.FLOAT),
+             helper.make_node("Identity", ["score"], ["scores"])]
+    constants = [helper.make_tensor(n, TensorProto.INT64, [1], [v]) for n, v in (("start", 0), ("end", 1), ("axis", 1))]
+    constants += [helper.make_tensor("level", TensorProto.FLOAT, [], [0.2]),
+                  helper.make_tensor("score", TensorProto.FLOAT, [1], [0.8])]
+    graph = helper.make_graph(nodes, "red", [helper.make_tensor_value_info("image", TensorProto.FLOAT, [1, 3, "H", "W"])],
+                              [helper.make_tensor_value_info("masks", TensorProto.FLOAT, [1, 1, "H", "W"]),
+                               helper.make_tensor_value_info("scores", TensorProto.FLOAT, [1])], initializer=constants)
+    save(helper.make_model(graph, opset_imports=[helper.make_opsetid("", 13)]), str(tmp_path / "red.onnx"))
+    out = tmp_path / "onnx-masks"
+    assert binsim_main(["segment", str(dataset), "--out", str(out), "--onnx", str(tmp_path / "red.onnx")]) == 0
+    assert capsys.readouterr().out.strip().splitlines()[-1].startswith("AP50 ")
+    info = json.loads((out / "mask_source.json").read_text())
+    assert info["source"] == "onnx" and info["settings"]["model"] == "red.onnx"
+    image = BopScene(dataset, "test", 0).observation(0).image
+    pred = MaskFolder(out).image("test", 0, 0, image.shape[:2])
+    assert len(pred) == 1 and np.array_equal(pred.masks[0], image[..., 0] / 255.0 > 0.2)
+    assert binsim_main(["segment", str(dataset), "--out", str(out), "--onnx", str(tmp_path / "red.onnx"),
+                        "--noise", "jitter_px=1"]) == 2
+    assert "--noise and --onnx choose different mask sources" in capsys.readouterr().err
