@@ -11,7 +11,8 @@ From one RGB-D frame (depth in metres, K):
    the blurred rim of on-plane pixels); the plane is a support when at most
    ``max_behind_fraction`` of the off-plane pixels around its patches lie behind it (farther
    from the camera by more than ``plane_tol_m``): things stand on a support or rise from it
-   (walls), while around an object's face lies the floor below it. Supports are removed;
+   (walls), while around an object's face lies the floor below it. Supports are removed
+   (:func:`binsim.masks.planes.support_planes`);
 3. a link between a pixel and its neighbour ``edge_stride_px`` to the right or below is an edge
    when the measured depth steps by more than ``max(depth_step_m, depth_step_rel * z)`` plus
    what the surface's slope explains (the lesser slope of the two sides, taken from the normals
@@ -42,11 +43,9 @@ import numpy as np
 from scipy import ndimage
 
 from binsim.io.config_reader import KeyReader, read_settings, setting
+from binsim.masks.planes import support_planes
 from binsim.masks.predicted import PredictedMasks
 
-#: RANSAC hypotheses per plane and the points each is scored on.
-RANSAC_ITERATIONS = 200
-RANSAC_SAMPLE_POINTS = 4000
 #: Largest surface slope (tan of 80 deg) whose depth steps a link allows.
 MAX_TILT = math.tan(math.radians(80.0))
 
@@ -104,7 +103,10 @@ def segment(image: np.ndarray, depth_m: np.ndarray, K: np.ndarray, settings: Seg
     smooth = _smoothed_depth(depth, valid, settings.smoothing_px)
     points = lift(smooth, K)
     normals = point_normals(points)
-    foreground = valid & ~support_planes(lift(depth, K), normals, valid, settings, rng=rng)
+    foreground = valid & ~support_planes(
+        lift(depth, K), normals, valid, tol_m=settings.plane_tol_m, normal_deg=settings.plane_normal_deg,
+        max_behind_fraction=settings.max_behind_fraction, rounds=settings.plane_rounds,
+        min_area_px=settings.min_area_px, reach_px=reach_px(settings), rng=rng)
     edges = edge_pixels(depth, points, normals, _intensity(image), (K[0, 0], K[1, 1]), settings) | ~foreground
     regions, _ = ndimage.label(~edges)
     regions = _grown(regions, foreground, depth, settings)
@@ -250,59 +252,3 @@ def reach_px(settings: SegmenterSettings) -> int:
     """How far (pixels) labels grow into edges and support planes reach into their blurred rim:
     the edge stride plus the smoothing's width (2 sigma)."""
     return settings.edge_stride_px + int(math.ceil(2.0 * settings.smoothing_px))
-
-
-def support_planes(points: np.ndarray, normals: np.ndarray, valid: np.ndarray, settings: SegmenterSettings, *,
-                   rng: np.random.Generator) -> np.ndarray:
-    """(H, W) bool: the pixels of the support planes (module docstring, step 2)."""
-    removed = np.zeros(valid.shape, dtype=bool)
-    tried = np.zeros(valid.shape, dtype=bool)
-    cos_normal = math.cos(math.radians(settings.plane_normal_deg))
-    reach = reach_px(settings)
-    for _ in range(settings.plane_rounds):
-        candidates = np.flatnonzero(valid & ~removed & ~tried)
-        if len(candidates) < 3:
-            break
-        plane = _ransac_plane(points.reshape(-1, 3)[candidates], settings.plane_tol_m, rng=rng)
-        if plane is None:
-            break
-        normal, offset = plane
-        distance = points @ normal + offset  # positive on the camera's side
-        in_play = valid & ~removed
-        on_plane = in_play & (np.abs(distance) < settings.plane_tol_m)
-        patches, n = ndimage.label(on_plane & (np.abs(normals @ normal) > cos_normal))
-        sizes = np.bincount(patches.ravel(), minlength=n + 1)[1:]
-        support = np.isin(patches, 1 + np.flatnonzero(sizes >= settings.min_area_px))
-        # the rim where smoothing tilted the normals: on the plane, next to the patches
-        support |= ndimage.binary_dilation(support, iterations=reach) & on_plane
-        ring = ndimage.binary_dilation(support, iterations=2 * reach) & valid & ~on_plane
-        behind = np.count_nonzero(ring & (distance < -settings.plane_tol_m))
-        if not support.any() or behind > settings.max_behind_fraction * max(np.count_nonzero(ring), 1):
-            tried |= on_plane
-            continue
-        removed |= support
-    return removed
-
-
-def _ransac_plane(points: np.ndarray, tol_m: float, *, rng: np.random.Generator) -> tuple[np.ndarray, float] | None:
-    """The plane (unit normal (3,), offset >= 0: n . x + offset = 0, the camera on the positive
-    side) with most points within ``tol_m`` of :data:`RANSAC_ITERATIONS` hypotheses through 3
-    random points, refitted to its inliers by least squares; None when every hypothesis is
-    degenerate. ``points``: (n, 3) metres."""
-    sample = points[rng.choice(len(points), size=min(len(points), RANSAC_SAMPLE_POINTS), replace=False)]
-    triples = sample[rng.integers(len(sample), size=(RANSAC_ITERATIONS, 3))]
-    normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
-    norm = np.linalg.norm(normals, axis=1)
-    good = norm > 1e-9
-    if not good.any():
-        return None
-    normals = normals[good] / norm[good, None]
-    offsets = -np.sum(normals * triples[good, 0], axis=1)
-    counts = (np.abs(sample @ normals.T + offsets) < tol_m).sum(axis=0)
-    best = int(np.argmax(counts))
-    inliers = sample[np.abs(sample @ normals[best] + offsets[best]) < tol_m]
-    centre = inliers.mean(axis=0)
-    normal = np.linalg.svd(inliers - centre, full_matrices=False)[2][-1]
-    if normal @ centre > 0:
-        normal = -normal
-    return normal, float(-normal @ centre)
