@@ -48,8 +48,7 @@ def run_eval(args: argparse.Namespace) -> int:
     from binsim.masks.files import MaskFolder
 
     out = check_writable_folder(args.out)
-    if args.masks is not None:
-        MaskFolder(args.masks)  # a missing or unfinished mask folder fails before any work
+    masks = None if args.masks is None else MaskFolder(args.masks)  # a missing or unfinished folder fails now
     options = EvalOptions(split=args.split, sensor=args.sensor, vsd=not args.no_vsd,
                           masks=None if args.masks is None else str(args.masks.resolve()))
     scenes = len(args.scenes) if args.scenes else len(scene_ids(args.dataset, args.split))
@@ -69,7 +68,8 @@ def run_eval(args: argparse.Namespace) -> int:
         write_bytes_atomic(out / name, format_results_csv(estimates).encode())
         scores[method] = score_results(args.dataset, args.split, estimates, sensor=args.sensor, vsd=False if args.no_vsd else None,
                                        workers=args.workers)
-    table = markdown_summary(summaries, title=f"{args.dataset.name} ({args.split})")
+    seen = "" if masks is None else f", predicted masks: {masks.info['source']} in {args.masks}"
+    table = markdown_summary(summaries, title=f"{args.dataset.name} ({args.split}{seen})")
     table += "\n" + bop_files_markdown(summaries, files, scores)
     write_bytes_atomic(out / "summary.md", table.encode())
     print(table)

@@ -132,7 +132,8 @@ def test_cli_segment_then_eval_with_the_predicted_masks(dataset, tmp_path, capsy
     assert not (masks / "test" / "000000" / "mask_visib").exists()
     assert binsim_main(["eval", str(dataset), "--method", "oracle", "--out", str(tmp_path / "run"), "--no-vsd",
                         "--masks", str(masks)]) == 0
-    assert "oracle" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "oracle" in out and f"predicted masks: segmenter in {masks}" in out
 
 
 def test_cli_noise_options_and_bad_mask_folders(dataset, tmp_path, capsys):
