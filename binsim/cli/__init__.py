@@ -16,6 +16,7 @@ from binsim.cli import sensors as sensors_cmd
 from binsim.cli import stats as stats_cmd
 from binsim.cli import scenarios as scenarios_cmd
 from binsim.cli import score as score_cmd
+from binsim.cli import segment as segment_cmd
 from binsim.cli import stress as stress_cmd
 from binsim.scaleout.scheduler_address import ClusterError
 from binsim.generation.scenario import ConfigError
@@ -26,15 +27,17 @@ from binsim.generation.physics.model import PileError
 from binsim.runner.run_folder import RunMismatchError
 from binsim.io.messages import BinsimWarning
 from binsim.generation.sensors import UnknownSensorError
+from binsim.masks.onnx_segmenter import OnnxModelError
 
 #: Errors caused by user input: printed as one line, exit status 2, no traceback.
 USER_ERRORS = (
     BopFormatError, UnknownMethodError, ParamError, UnknownFamilyError, UnknownSensorError, ConfigError, DatasetMismatchError, PileError,
-    RunMismatchError, ClusterError,
+    RunMismatchError, ClusterError, OnnxModelError,
     PermissionError, FileNotFoundError, NotADirectoryError, IsADirectoryError,
 )
 
-_COMMANDS = (assets_cmd, scenarios_cmd, generate_cmd, evaluate_cmd, score_cmd, stats_cmd, sensors_cmd, stress_cmd)
+_COMMANDS = (assets_cmd, scenarios_cmd, generate_cmd, evaluate_cmd, score_cmd, segment_cmd, stats_cmd, sensors_cmd,
+             stress_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:

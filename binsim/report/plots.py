@@ -167,6 +167,24 @@ def _stage_bars(ax, groups: Sequence[str], stages: Sequence[str], value, *, mark
     ax.grid(alpha=0.3, axis="y")
 
 
+def ar_vs_mask_iou(results: Mapping, path: Path) -> Path:
+    """AR per point against the mean IoU of the masks its methods saw (the GT masks at 1), one
+    line per method through the points in IoU order."""
+    plt = pyplot()
+    by_method: dict[str, dict] = {}
+    for point in results["points"]:
+        quality = point.get("mask_quality")
+        iou = 1.0 if not quality else float(quality["mean_iou"])
+        for method, figures in point["methods"].items():
+            by_method.setdefault(method, {})[f"{iou!r}|{point['id']}"] = figures["ar"]
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    _lines(ax, by_method, x_of=lambda label: float(label.split("|")[0]))
+    ax.set_xlabel("mean IoU of the masks the method saw (GT masks = 1)")
+    ax.set_ylabel(f"{results['ar_kind']} (%)")
+    ax.set_title("AR vs mask quality")
+    return save_figure(fig, path)
+
+
 def runtime_vs_instances(results: Mapping, path: Path) -> Path:
     """Mean seconds per image per method and instance count, stacked by stage: the
     :data:`RUNTIME_STAGES_SHOWN` slowest stages over all methods by name, the rest as "other"."""
@@ -263,6 +281,8 @@ CAPTIONS = {
     "ar_vs_visible_fraction": "AR against the visible fraction of the target instance (bins of 0.2); {ci}. Read: how "
                               "much of an instance each method needs to see.",
     "axis": "AR per value of the sweep axis {axis}, pooled over the other axes; {ci}. Read: the effect of {axis} alone.",
+    "ar_vs_mask_iou": "AR per point against the mean IoU of the masks its methods saw (GT masks at 1), one line per "
+                      "method; {ci}. Read: how much AR a method loses per point of mask quality.",
     "runtime": "Mean seconds per image, stacked by stage (the {shown} slowest stages by name, the rest grey), per "
                "method and instance count. Read: which stage dominates and how it grows with the pile.",
     "precision_vs_instances": _PRECISION.format(
@@ -300,6 +320,8 @@ def write_plots(results: Mapping, folder: Path) -> list[Figure]:
     for key in results["pooled"]["by_axis"]:
         if key != "instances":
             out.append(figure(f"axis:{key}", ar_vs_axis(results, key, folder / f"ar_vs_{_slug(key)}.png"), axis=key))
+    if any(point.get("mask_quality") for point in results["points"]):
+        out.append(figure("ar_vs_mask_iou", ar_vs_mask_iou(results, folder / "ar_vs_mask_iou.png")))
     out.append(figure("runtime", runtime_vs_instances(results, folder / "runtime_vs_instances.png"),
                       shown=str(RUNTIME_STAGES_SHOWN)))
     if results["pooled"]["precision_by_inst_count"]:

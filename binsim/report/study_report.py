@@ -17,7 +17,9 @@ from typing import Any, Mapping, Sequence
 from binsim.report.figures import Figure
 from binsim.report.gain_table import correlation_line, gain_table, headline_table
 from binsim.report.html import figure_row, folded, write_report
-from binsim.report.study_tables import difficulty_table, method_table, precision_table, prench_points_table
+from binsim.report.study_tables import (
+    difficulty_table, has_mask_quality, mask_quality_table, method_table, precision_table, prench_points_table,
+)
 from binsim.report.summary_table import breakdown_table, rotation_precision_table, summary_table
 from binsim.report.table import to_html
 
@@ -68,6 +70,11 @@ def write_study_report(path: Path, results: Mapping[str, Any], figures: Sequence
          figure_row(_pick(figures, "ar_by_difficulty", "ar_vs_visible_fraction"))
          + to_html(difficulty_table(results)) + to_html(gain_table(results))),
     ]
+    if has_mask_quality(results):
+        sections.append(("AR against mask quality",
+                         figure_row(_pick(figures, "ar_vs_mask_iou"))
+                         + "<p>Mean IoU and AP50 of the masks the methods saw, against the GT visible masks (GT masks: "
+                           "100).</p>" + to_html(mask_quality_table(results))))
     if others:
         sections.append(("Other axes and instance count", figure_row(others)))
     sections.append(("Runtime and correspondence precision",

@@ -123,6 +123,8 @@ def _point_result(run: PointRun, sweep: Sweep, point_of: PointOf, rng) -> dict:
         "fingerprint": run.point.scenario.fingerprint(),
         "scenes": run.point.scenes,
         "dataset": str(run.dataset),
+        "masks": run.point.masks.tag,
+        "mask_quality": run.mask_quality,
         "visib_fract": _distribution(list(targets.values())),
         "inst_count": _distribution(list(problems.values())),
         "methods": {
