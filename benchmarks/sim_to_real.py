@@ -29,20 +29,17 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
 
-from binsim.cli import USER_ERRORS
 from binsim.eval.params import PRENCH_DIFFICULTIES
 from binsim.eval.prench_paper import AR_CITATION, PAPER_AR, PAPER_AR_BY_DIFFICULTY, PAPER_ROWS
 from binsim.eval.scoring import correct_mspd, correct_mssd, correct_vsd
 from binsim.runner.records import PairRecord
 from binsim.study.stats import Interval, bootstrap_mean, image_of
-from machine import describe_machine
-from study_prose_accuracy import VARIANTS, run_variants, seconds_per_image
+from study_prose_accuracy import VARIANTS, add_run_arguments, evaluate_all, seconds_per_image
 
 #: Bootstrap resamples and the stream they are drawn from (fixed: the same records give the same table).
 BOOTSTRAP_SAMPLES = 2000
@@ -117,33 +114,18 @@ def twin_argument(text: str) -> tuple[str, Path]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("twins", nargs="+", type=twin_argument, help="PAPER_DATASET=FOLDER, e.g. IC-BIN=data/icbin")
-    parser.add_argument("--out", type=Path, required=True, help="study folder: OUT/<dataset>/<variant>/ run folders")
-    parser.add_argument("--variant", nargs="+", default=["defaults", "defaults-no-sync", "paper"], choices=list(VARIANTS))
-    parser.add_argument("--scenes", nargs="+", type=int, help="scene ids (default: all)")
-    parser.add_argument("--workers", type=int, default=1, help="evaluation processes")
-    parser.add_argument("--force", action="store_true",
-                        help="discard a run folder's records that come from another dataset, option set or code")
+    add_run_arguments(parser, ["defaults", "defaults-no-sync", "paper"])
     args = parser.parse_args(argv)
-    print(describe_machine(("numpy", "onnxruntime", "open3d-cpu")))
-    results = {}
-    for dataset, folder in args.twins:
-        start = time.perf_counter()
-        try:
-            by_variant = run_variants(folder, args.variant, args.out, scenes=args.scenes, vsd=True,
-                                      workers=args.workers, force=args.force)
-        except USER_ERRORS as error:  # as binsim's commands: one line, exit 2
-            print(f"sim_to_real: {error}", file=sys.stderr)
-            return 2
-        for variant, records in by_variant.items():
-            results[dataset, folder.name, variant] = records
-        print(f"{folder.name}: {', '.join(f'{v} {len(r)} pairs' for v, r in by_variant.items())}, "
-              f"{time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+    evaluated = evaluate_all([folder for _, folder in args.twins], args, vsd=True, prog="sim_to_real")
+    if evaluated is None:
+        return 2
+    results = {(dataset, folder.name, variant): records for dataset, folder in args.twins
+               for variant, records in evaluated[folder].items()}
     text = table(results)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "sim_to_real.md").write_text(text)
     print(text)
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -169,36 +169,50 @@ def tables(results: Mapping[tuple[str, str], Sequence[PairRecord]], vsd: bool) -
             + "\n\n" + "\n".join(by_difficulty) + "\n")
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("datasets", nargs="+", type=Path, help="binsim (PRENCH) BOP dataset folders")
+def add_run_arguments(parser: argparse.ArgumentParser, default_variants: Sequence[str]) -> None:
+    """The options of a study run: ``--out``, ``--variant``, ``--scenes``, ``--workers``, ``--force``."""
     parser.add_argument("--out", type=Path, required=True, help="study folder: OUT/<dataset>/<variant>/ run folders")
-    parser.add_argument("--variant", nargs="+", default=["paper-no-sync", "defaults-no-sync"], choices=list(VARIANTS))
+    parser.add_argument("--variant", nargs="+", default=list(default_variants), choices=list(VARIANTS))
     parser.add_argument("--scenes", nargs="+", type=int, help="scene ids (default: all)")
-    parser.add_argument("--vsd", action="store_true", help="score VSD too and show the BOP AR beside (MSSD+MSPD)/2")
     parser.add_argument("--workers", type=int, default=1, help="evaluation processes")
     parser.add_argument("--force", action="store_true",
                         help="discard a run folder's records that come from another dataset, option set or code")
-    args = parser.parse_args(argv)
+
+
+def evaluate_all(datasets: Sequence[Path], args: argparse.Namespace, *, vsd: bool,
+                 prog: str) -> dict[Path, dict[str, list[PairRecord]]] | None:
+    """Every variant's records on every dataset (:func:`run_variants`), with a line per dataset on
+    stderr; None after a user error, which is printed in one line as binsim's commands print it."""
     print(describe_machine(("numpy", "onnxruntime", "open3d-cpu")))
     results = {}
-    for dataset in args.datasets:
+    for dataset in datasets:
         start = time.perf_counter()
         try:
-            by_variant = run_variants(dataset, args.variant, args.out, scenes=args.scenes, vsd=args.vsd,
-                                      workers=args.workers, force=args.force)
-        except USER_ERRORS as error:  # as binsim's commands: one line, exit 2 (e.g. --vsd into a run without it)
-            print(f"study_prose_accuracy: {error}", file=sys.stderr)
-            return 2
-        for variant, records in by_variant.items():
-            results[dataset.name, variant] = records
-        print(f"{dataset.name}: {', '.join(f'{v} {len(r)} pairs' for v, r in by_variant.items())}, "
+            results[dataset] = run_variants(dataset, args.variant, args.out, scenes=args.scenes, vsd=vsd,
+                                            workers=args.workers, force=args.force)
+        except USER_ERRORS as error:  # e.g. --vsd into a run folder scored without it
+            print(f"{prog}: {error}", file=sys.stderr)
+            return None
+        print(f"{dataset.name}: {', '.join(f'{v} {len(r)} pairs' for v, r in results[dataset].items())}, "
               f"{time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+    return results
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("datasets", nargs="+", type=Path, help="binsim (PRENCH) BOP dataset folders")
+    parser.add_argument("--vsd", action="store_true", help="score VSD too and show the BOP AR beside (MSSD+MSPD)/2")
+    add_run_arguments(parser, ["paper-no-sync", "defaults-no-sync"])
+    args = parser.parse_args(argv)
+    evaluated = evaluate_all(args.datasets, args, vsd=args.vsd, prog="study_prose_accuracy")
+    if evaluated is None:
+        return 2
+    results = {(dataset.name, variant): records for dataset, by_variant in evaluated.items()
+               for variant, records in by_variant.items()}
     text = tables(results, args.vsd)
     (args.out / "tables.md").write_text(text)
     print(text)
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())
