@@ -1,13 +1,16 @@
-# Masks: PROSE behind a segmenter. The quick carton scenes, the methods seeing the GT visible
-# masks, the GT through the mask-noise model at two levels, and the weight-free segmenter
-# (binsim segment; docs/masks.md). Results: AR against the masks' mean IoU and AP50 (the mask
+# Masks: PROSE behind a segmenter. Two scenarios (the quick carton scenes with the ideal sensor,
+# and IC-MI-like tables of 2-3 objects among distractors under the Carmine preset), each with
+# the methods seeing the GT visible masks, the GT through the mask-noise model at two levels,
+# and the weight-free segmenter (binsim segment; docs/masks.md). Results: AR against the masks' mean IoU and AP50 (the mask
 # quality table, plots/ar_vs_mask_iou.png, the report). VSD off to keep it short: AR is
 # (MSSD + MSPD) / 2.
 name: masks
 base: quick.yaml
 seed: 0
-scenes: 4
+scenes: 6
 axes:
+  - key: base
+    values: [quick.yaml, icmi_like.yaml]
   - key: masks
     values:
       - gt

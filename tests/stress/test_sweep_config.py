@@ -115,4 +115,5 @@ def test_masks_axis_takes_gt_the_segmenter_or_noise_parameters():
 
 def test_the_masks_sweep_file_loads():
     sweep = load_sweep(Path(__file__).resolve().parents[2] / "scenarios" / "sweep_masks.yaml")
-    assert [p.masks.kind for p in sweep.points] == ["gt", "noise", "noise", "segmenter"]
+    assert [p.masks.kind for p in sweep.points] == ["gt", "noise", "noise", "segmenter"] * 2
+    assert [p.scenario.name for p in sweep.points] == ["quick"] * 4 + ["icmi_like"] * 4
