@@ -8,6 +8,15 @@ contact Microsoft's telemetry hosts from a background thread, even after
 imported: prose imports onnxruntime only through :func:`onnxruntime_module`, which sets it
 (unless the user has set it). A program that imports onnxruntime itself before prose must set
 the variable itself.
+
+Reproducibility. Sessions are made with settings that do not depend on the machine: a fixed
+intra-op thread count (:data:`INTRA_OP_THREADS`, not onnxruntime's default of one thread per
+core), ``use_deterministic_compute``, and graph optimisations up to "extended", which leave
+out the NCHWc layout transform whose block size onnxruntime picks from the CPU's vector width
+(8 floats with AVX2, 16 with AVX-512). Measured on the default ViT (docs/reproducibility.md):
+features are bit-identical for 1, 2, 3, 8 and 16 intra-op threads; kernels onnxruntime
+selects by instruction set (AVX2, AVX-512, ...) can still change the last bits of a float32
+(up to 1.2e-6 on the features when the kernels change).
 """
 
 from __future__ import annotations
@@ -18,6 +27,11 @@ from typing import Sequence
 
 #: onnxruntime's switch that disables 1DS telemetry (read once, when onnxruntime is imported).
 TELEMETRY_SWITCH = "ORT_DISABLE_TELEMETRY"
+
+#: Intra-op threads of every session unless the caller asks otherwise: a constant, so that no
+#: result depends on the machine's core count, and 1, as the synchroniser's BLAS, because the
+#: machines this project targets share their cores between worker processes.
+INTRA_OP_THREADS = 1
 
 
 def onnxruntime_module():
@@ -37,7 +51,7 @@ def default_providers() -> list[str]:
     return [p for p in preferred if p in available] or ["CPUExecutionProvider"]
 
 
-def make_session(path: Path, *, providers: Sequence[str] | None, what: str):
+def make_session(path: Path, *, providers: Sequence[str] | None, what: str, threads: int = INTRA_OP_THREADS):
     """Open an ONNX model, failing with a message that names the file and its role.
 
     Parameters
@@ -48,6 +62,8 @@ def make_session(path: Path, *, providers: Sequence[str] | None, what: str):
         Execution providers; None -> :func:`default_providers`.
     what : str
         Role of the model, used in error messages ("appearance model", ...).
+    threads : int, optional
+        Intra-op threads (>= 1); default :data:`INTRA_OP_THREADS`, whatever the core count.
 
     Returns
     -------
@@ -58,14 +74,22 @@ def make_session(path: Path, *, providers: Sequence[str] | None, what: str):
     FileNotFoundError
         No file at ``path``.
     ValueError
-        A file onnxruntime cannot load (not ONNX, truncated, unsupported operators).
+        A file onnxruntime cannot load (not ONNX, truncated, unsupported operators), or
+        ``threads`` < 1.
     """
     ort = onnxruntime_module()
+
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads must be an integer >= 1; got {threads!r}")
 
     if not path.is_file():
         raise FileNotFoundError(f"{what} not found: {path}")
     options = ort.SessionOptions()
     options.log_severity_level = 3
+    options.intra_op_num_threads = threads
+    options.inter_op_num_threads = 1
+    options.use_deterministic_compute = True
+    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_EXTENDED
     state = ort.capi.onnxruntime_pybind11_state
     try:
         return ort.InferenceSession(

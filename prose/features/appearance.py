@@ -14,7 +14,7 @@ from typing import Sequence
 import cv2
 import numpy as np
 
-from ..onnx_session import make_session
+from ..onnx_session import INTRA_OP_THREADS, make_session
 
 PATCH = 14
 IMAGENET_MEAN = np.array([0.485, 0.456, 0.406], dtype=np.float32)
@@ -180,6 +180,8 @@ class ViTExtractor:
         Crops per inference call (1 if the model's batch axis is fixed to 1).
     providers : sequence of str, optional
         onnxruntime providers; default CUDA when available, then CPU.
+    threads : int, optional
+        onnxruntime intra-op threads; default :data:`prose.onnx_session.INTRA_OP_THREADS`.
     """
 
     def __init__(
@@ -190,13 +192,14 @@ class ViTExtractor:
         padding: float = 0.1,
         batch_size: int = 8,
         providers: Sequence[str] | None = None,
+        threads: int = INTRA_OP_THREADS,
     ):
         if crop_size <= 0 or crop_size % PATCH:
             raise ValueError(f"crop_size must be a positive multiple of {PATCH}; got {crop_size}")
         self.path = Path(path)
         self.crop_size = crop_size
         self.padding = padding
-        self._session = make_session(self.path, providers=providers, what="appearance model")
+        self._session = make_session(self.path, providers=providers, what="appearance model", threads=threads)
         first = self._session.get_inputs()[0]
         if len(first.shape) != 4:
             raise ValueError(f"appearance model {self.path} must take an NCHW image; got input shape {first.shape}")

@@ -12,7 +12,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..onnx_session import make_session
+from ..onnx_session import INTRA_OP_THREADS, make_session
 
 
 def object_size(clouds: Sequence[np.ndarray]) -> float:
@@ -123,11 +123,13 @@ class OnnxPointDescriptor:
         ONNX file.
     providers : sequence of str, optional
         onnxruntime execution providers; default: CUDA when available, then CPU.
+    threads : int, optional
+        onnxruntime intra-op threads; default :data:`prose.onnx_session.INTRA_OP_THREADS`.
     """
 
-    def __init__(self, path, *, providers: Sequence[str] | None = None):
+    def __init__(self, path, *, providers: Sequence[str] | None = None, threads: int = INTRA_OP_THREADS):
         self.path = Path(path)
-        self._session = make_session(self.path, providers=providers, what="point-descriptor model")
+        self._session = make_session(self.path, providers=providers, what="point-descriptor model", threads=threads)
         inputs = self._session.get_inputs()
         if len(inputs) != 1 or len(inputs[0].shape) not in (2, 3):
             shapes = [i.shape for i in inputs]
