@@ -1,0 +1,90 @@
+"""Golden output of PROSE's paper configuration on a shipped tiny input, and its independence of thread counts.
+
+The input is :mod:`prose.testing.frames`' textured box, three instances (``random_poses(3, rng=3)``),
+estimated by ``ProseConfig.paper()`` with the default ViT. ``golden/prose_paper_frames.json``
+holds what it gave when recorded: the inlier count of every pose (compared exactly) and the
+poses (compared within :data:`POSE_TOLERANCE_M` / :data:`POSE_TOLERANCE_RAD`, the tolerance that
+holds across CPUs when no match changes; docs/reproducibility.md). To record it again after an
+intended change: ``python tests/prose/test_prose_golden.py --record``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from threadpoolctl import threadpool_limits
+
+import prose
+from prose.features.appearance import ViTExtractor
+from prose.features.vit_model import ModelNotFoundError, default_vit
+from prose.testing import frames
+
+GOLDEN = Path(__file__).with_name("golden") / "prose_paper_frames.json"
+#: Translation tolerance, metres.
+POSE_TOLERANCE_M = 1e-6
+#: Rotation tolerance (angle of R_golden^T R), radians.
+POSE_TOLERANCE_RAD = 1e-6
+
+
+def _observation():
+    return frames.render(frames.random_poses(3, rng=3)).observation()
+
+
+def _estimate_dict(est) -> dict:
+    return {"anchor": est.anchor,
+            "poses": {str(p.instance): {"inliers": p.inliers, "T": p.T.tolist()} for p in est.poses}}
+
+
+@pytest.fixture(scope="module")
+def paper_estimator():
+    try:
+        default_vit(4)
+    except ModelNotFoundError as err:
+        pytest.skip(f"default ViT not installed: {err}")
+    return prose.ProseEstimator(prose.ProseConfig.paper())
+
+
+@pytest.fixture(scope="module")
+def paper_features(paper_estimator):
+    return paper_estimator.frame_features(_observation())
+
+
+def test_paper_configuration_reproduces_its_golden_output(paper_estimator, paper_features):
+    golden = json.loads(GOLDEN.read_text())
+    got = _estimate_dict(paper_estimator.estimate_from_features(paper_features))
+    assert got["anchor"] == golden["anchor"]
+    assert sorted(got["poses"]) == sorted(golden["poses"])
+    for j, want in golden["poses"].items():
+        T, T0 = np.array(got["poses"][j]["T"]), np.array(want["T"])
+        assert got["poses"][j]["inliers"] == want["inliers"], j
+        assert np.abs(T[:3, 3] - T0[:3, 3]).max() <= POSE_TOLERANCE_M, (j, T[:3, 3] - T0[:3, 3])
+        cos = np.clip((np.trace(T0[:3, :3].T @ T[:3, :3]) - 1) / 2, -1, 1)
+        assert np.arccos(cos) <= POSE_TOLERANCE_RAD, j
+
+
+def test_appearance_features_do_not_depend_on_the_thread_count(paper_estimator):
+    """onnxruntime at 1 and 2 intra-op threads: bit-identical tokens (measured up to 16 threads)."""
+    obs = _observation()
+    path = paper_estimator.appearance_model().path
+    masks = list(obs.masks)
+    grids = [ViTExtractor(path, threads=t).crop_grids(obs.image, masks)[0] for t in (1, 2)]
+    assert grids[0].tobytes() == grids[1].tobytes()
+
+
+def test_estimate_does_not_depend_on_the_blas_thread_count(paper_estimator, paper_features):
+    """Matching, synchronisation and registration at 1 and 2 BLAS threads: the same poses, bit for bit."""
+    runs = []
+    for threads in (1, 2):
+        with threadpool_limits(limits=threads, user_api="blas"):
+            runs.append(_estimate_dict(paper_estimator.estimate_from_features(paper_features)))
+    assert runs[0] == runs[1]
+
+
+if __name__ == "__main__" and sys.argv[1:] == ["--record"]:
+    estimator = prose.ProseEstimator(prose.ProseConfig.paper())
+    GOLDEN.write_text(json.dumps(_estimate_dict(estimator.estimate(_observation())), indent=1) + "\n")
+    print(f"wrote {GOLDEN}")
