@@ -21,6 +21,7 @@ from threadpoolctl import threadpool_limits
 import prose
 from prose.features.appearance import ViTExtractor
 from prose.features.vit_model import ModelNotFoundError, default_vit
+from prose.onnx_session import INTRA_OP_THREADS, make_session
 from prose.testing import frames
 
 GOLDEN = Path(__file__).with_name("golden") / "prose_paper_frames.json"
@@ -73,6 +74,17 @@ def test_appearance_features_do_not_depend_on_the_thread_count(paper_estimator):
     masks = list(obs.masks)
     grids = [ViTExtractor(path, threads=t).crop_grids(obs.image, masks)[0] for t in (1, 2)]
     assert grids[0].tobytes() == grids[1].tobytes()
+
+
+def test_sessions_use_a_constant_thread_count_and_deterministic_compute(tiny_models, tmp_path):
+    """Not onnxruntime's default of one thread per core: INTRA_OP_THREADS unless asked otherwise."""
+    path = tiny_models.tiny_vit(tmp_path / "vit.onnx")
+    session = make_session(path, providers=["CPUExecutionProvider"], what="appearance model")
+    options = session.get_session_options()
+    assert options.intra_op_num_threads == INTRA_OP_THREADS == 1 and options.use_deterministic_compute
+    assert make_session(path, providers=None, what="x", threads=3).get_session_options().intra_op_num_threads == 3
+    with pytest.raises(ValueError, match="threads must be an integer >= 1; got 0"):
+        make_session(path, providers=None, what="x", threads=0)
 
 
 def test_estimate_does_not_depend_on_the_blas_thread_count(paper_estimator, paper_features):
