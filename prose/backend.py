@@ -6,6 +6,12 @@ of the features alone, which variants with and without sync share) then
 :func:`poses_from_matches` (the rest, per configuration). Random numbers: the synchroniser's
 initial factor comes from ``default_rng([seed, 0])``, the registration of instance j from
 ``default_rng([seed, 1, j])`` (every RANSAC run of that pair in turn).
+
+Threads: the feature products of the matching (:func:`prose.matching.nearest_neighbours`, for
+Pi^0 and for the similarity matrix S) run BLAS on one thread, as the synchroniser does. OpenBLAS
+splits a product differently at another thread count, which moved S by up to 1.4e-6 and the
+synchroniser, which amplifies such bits, moved C* by up to 0.012 (1 vs 2 threads,
+docs/reproducibility.md).
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ from contextlib import contextmanager
 from typing import Callable, Iterator, Mapping
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from .config import ProseConfig
 from .features.geometry import object_size
@@ -93,8 +100,9 @@ def presync_matches(
     _check_inputs(samples, features, anchor)
     t0 = time.perf_counter()
     others = [j for j in sorted(samples) if j != anchor]
-    coarse = {j: nearest_neighbours(features[anchor], features[j]) for j in others}
-    modality = {j: _modality_matches(modality_features or {}, anchor, j) for j in others}
+    with threadpool_limits(limits=1, user_api="blas"):  # the same bits at any thread count (module docstring)
+        coarse = {j: nearest_neighbours(features[anchor], features[j]) for j in others}
+        modality = {j: _modality_matches(modality_features or {}, anchor, j) for j in others}
     return PresyncMatches(anchor=anchor, coarse=coarse, modality=modality, seconds=time.perf_counter() - t0)
 
 
@@ -131,7 +139,8 @@ def poses_from_matches(
     timings: dict[str, float] = {}
 
     with _timed(timings, "matching"):  # Sec. 3.2 as well: the similarities of all instance pairs for the sync
-        S = sparse_similarity([features[i] for i in instances]) if config.sync else None
+        with threadpool_limits(limits=1, user_api="blas"):  # the same bits at any thread count (module docstring)
+            S = sparse_similarity([features[i] for i in instances]) if config.sync else None
     timings["matching"] += matches.seconds
 
     with _timed(timings, "sync"):  # Sec. 3.3: the cycle-consistent C*, read out by the row argmax, Pi

@@ -88,12 +88,20 @@ def test_sessions_use_a_constant_thread_count_and_deterministic_compute(tiny_mod
 
 
 def test_estimate_does_not_depend_on_the_blas_thread_count(paper_estimator, paper_features):
-    """Matching, synchronisation and registration at 1 and 2 BLAS threads: the same poses, bit for bit."""
+    """Matching, synchronisation and registration at 1 and 2 BLAS threads: the same bits at every stage.
+
+    Before the matching pinned BLAS to one thread, S moved by 1.4e-6 at 2 threads and C* by 0.012."""
     runs = []
     for threads in (1, 2):
         with threadpool_limits(limits=threads, user_api="blas"):
-            runs.append(_estimate_dict(paper_estimator.estimate_from_features(paper_features)))
-    assert runs[0] == runs[1]
+            est = paper_estimator.estimate_from_features(paper_features)
+        d = est.diagnostics
+        stages = {f"sync_{j}": d.sync.block(d.instances.index(est.anchor), d.instances.index(j)).tobytes() for j in d.refined}
+        stages.update({f"coarse_{j}": c.target.tobytes() for j, c in d.coarse.items()})
+        stages.update({f"refined_{j}": c.target.tobytes() for j, c in d.refined.items()})
+        runs.append((_estimate_dict(est), stages))
+    assert runs[0][1] == runs[1][1]
+    assert runs[0][0] == runs[1][0]
 
 
 if __name__ == "__main__" and sys.argv[1:] == ["--record"]:
