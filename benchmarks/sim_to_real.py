@@ -11,13 +11,15 @@ twin generated for it (``binsim generate scenarios/icbin_like.yaml ...``). Every
 an image's features). The table gives, per twin and
 variant:
 
-- ``AR`` = mean(AR_VSD, AR_MSSD, AR_MSPD), the paper's AR (BOP19), and ``AR (MSSD+MSPD)/2``
-  under its own name, each with a 95 % bootstrap interval that resamples whole images (the
+- ``BOP AR`` = mean(AR_VSD, AR_MSSD, AR_MSPD), the paper's AR (BOP19), and ``AR (MSSD+MSPD)/2``
+  under its own name (the names of docs/prose_accuracy.md), each with a 95 % bootstrap interval that resamples whole images (the
   pairs of an image share its anchor);
-- ``AR`` per PRENCH difficulty, with its interval and pair count;
-- the paper's real-data AR of the same method (``prose`` = the paper's method, ``prose-coarse``
-  = its "before synchronisation"; ``binsim.eval.prench_paper.PAPER_AR``) and per difficulty
-  where the paper's text gives one.
+- ``BOP AR`` per PRENCH difficulty, with its interval and pair count;
+- the paper's real-data AR of its PROSE with synchronisation beside the variants that
+  synchronise, and without (its "before") beside the ``-coarse`` ones
+  (``binsim.eval.prench_paper.PAPER_AR``), and per difficulty where the paper's text gives one.
+  ``prose-paper`` is binsim's implementation of the paper's configuration; ``prose`` departs
+  from it where that was measured to help.
 
 The paper evaluates on the real datasets, binsim on synthetic twins whose PRENCH statistics are
 calibrated to the paper's table (docs/prench.md): a gap between the columns is the sim-to-real
@@ -84,21 +86,23 @@ def row(dataset: str, twin: str, variant: str, records: Sequence[PairRecord]) ->
         per_difficulty.append(f"{cell(interval(bop[difficulty == name], chosen))} ({len(chosen)})")
     images = len({image_of(r.key) for r in records})
     seconds = seconds_per_image(records)
+    synchronised = not method.endswith("-coarse")
     paper_by_difficulty = " / ".join(paper_cell(PAPER_AR_BY_DIFFICULTY, dataset, d) for d in PRENCH_DIFFICULTIES)
     cells = [dataset, twin, variant, method, str(len(records)), str(images), cell(interval(bop, records)),
              cell(interval(without_vsd, records)), *per_difficulty, "-" if seconds is None else f"{seconds:.1f}",
-             paper_cell(PAPER_AR, dataset, method), paper_by_difficulty if method == "prose" else "-"]
+             paper_cell(PAPER_AR, dataset, "with sync" if synchronised else "without sync"),
+             paper_by_difficulty if synchronised else "-"]
     return "| " + " | ".join(cells) + " |"
 
 
 def table(results: Mapping[tuple[str, str, str], Sequence[PairRecord]]) -> str:
     """The Markdown table of every (paper dataset, twin folder, variant)'s records."""
-    head = ["paper dataset", "twin", "variant", "method", "pairs", "images", "AR [95 %]", "AR (MSSD+MSPD)/2 [95 %]",
-            *(f"AR {d} [95 %] (pairs)" for d in PRENCH_DIFFICULTIES), "s / image", "paper AR (real)",
-            "paper AR easy / medium / hard"]
+    head = ["paper dataset", "twin", "variant", "method", "pairs", "images", "BOP AR [95 %]", "AR (MSSD+MSPD)/2 [95 %]",
+            *(f"BOP AR {d} [95 %] (pairs)" for d in PRENCH_DIFFICULTIES), "s / image", "paper PROSE AR (real)",
+            "paper PROSE AR easy / medium / hard"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += [row(*key, records) for key, records in results.items()]
-    return ("AR in %: BOP19 AR = mean(AR_VSD, AR_MSSD, AR_MSPD) as the paper defines it; intervals resample whole "
+    return ("In %: BOP AR = mean(AR_VSD, AR_MSSD, AR_MSPD), the paper's AR (BOP19); intervals resample whole "
             f"images ({BOOTSTRAP_SAMPLES} resamples). Paper: {AR_CITATION}.\n\n" + "\n".join(lines) + "\n")
 
 

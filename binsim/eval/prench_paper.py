@@ -57,15 +57,17 @@ def paper_stats(name: str) -> dict[str, Any]:
 AR_CITATION = ("PROSE, Tab. 'Quantitative results on PRENCH' (row 3), the supplementary table of the "
                "synchronisation's effect (before / after) and Sec. 'Extended ablation studies' (per difficulty)")
 
-#: name -> {binsim method: BOP AR in % on the real dataset}. ``prose-coarse`` is the paper's
-#: "before" (no synchronisation), ``prose`` its "after" (the method).
+#: name -> {"with sync" / "without sync": BOP AR in % of the paper's PROSE on the real dataset}
+#: (its "after" and "before" synchronisation). binsim's ``prose-paper`` implements the paper's
+#: configuration; ``prose`` departs from it where measured to help (docs/prose_accuracy.md); the
+#: ``-coarse`` methods are the ones without synchronisation.
 PAPER_AR = MappingProxyType({
-    "IC-BIN": MappingProxyType({"prose": 38.0, "prose-coarse": 37.6}),
-    "IC-MI": MappingProxyType({"prose": 70.3, "prose-coarse": 71.2}),
-    "XYZ-IBD": MappingProxyType({"prose": 55.8, "prose-coarse": 53.2}),
+    "IC-BIN": MappingProxyType({"with sync": 38.0, "without sync": 37.6}),
+    "IC-MI": MappingProxyType({"with sync": 70.3, "without sync": 71.2}),
+    "XYZ-IBD": MappingProxyType({"with sync": 55.8, "without sync": 53.2}),
 })
 
-#: name -> {difficulty: BOP AR in % of PROSE}, only where the paper's text gives the number
+#: name -> {difficulty: BOP AR in % of the paper's PROSE (with sync)}, only where the paper's text gives the number
 #: (its per-difficulty figure is not in the source).
 PAPER_AR_BY_DIFFICULTY = MappingProxyType({
     "IC-BIN": MappingProxyType({}),
