@@ -169,18 +169,21 @@ def _stage_bars(ax, groups: Sequence[str], stages: Sequence[str], value, *, mark
 
 def ar_vs_mask_iou(results: Mapping, path: Path) -> Path:
     """AR per point against the mean IoU of the masks its methods saw (the GT masks at 1), one
-    line per method through the points in IoU order."""
+    line per method and setting of the other axes (e.g. per base scenario), through its points
+    in IoU order."""
     plt = pyplot()
-    by_method: dict[str, dict] = {}
+    by_line: dict[str, dict] = {}
     for point in results["points"]:
         quality = point.get("mask_quality")
         iou = 1.0 if not quality else float(quality["mean_iou"])
+        others = ", ".join(f"{key}={label}" for key, label in point["setting_labels"].items() if key != "masks")
         for method, figures in point["methods"].items():
-            by_method.setdefault(method, {})[f"{iou!r}|{point['id']}"] = figures["ar"]
+            line = f"{method} ({others})" if others else method
+            by_line.setdefault(line, {})[f"{iou!r}|{point['id']}"] = figures["ar"]
     fig, ax = plt.subplots(figsize=(6.5, 4))
-    _lines(ax, by_method, x_of=lambda label: float(label.split("|")[0]))
+    _lines(ax, by_line, x_of=lambda label: float(label.split("|")[0]))
     ax.set_xlabel("mean IoU of the masks the method saw (GT masks = 1)")
-    ax.set_ylabel(f"{results['ar_kind']} (%)")
+    _ar_axis(ax, results)
     ax.set_title("AR vs mask quality")
     return save_figure(fig, path)
 
