@@ -60,12 +60,20 @@ def _ar_axis(ax, results: Mapping) -> None:
     ax.set_ylim(-2, 102)
 
 
+def _instances_axis(ax) -> None:
+    """An x axis of instance counts: its label and whole-number ticks only."""
+    from matplotlib.ticker import MaxNLocator
+
+    ax.set_xlabel("instances of the object in the image")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
 def ar_vs_instances(results: Mapping, path: Path) -> Path:
     """AR per instance count of the image, every method (before / after sync: prose-coarse / prose)."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4))
     _lines(ax, results["pooled"]["by_inst_count"])
-    ax.set_xlabel("instances of the object in the image")
+    _instances_axis(ax)
     _ar_axis(ax, results)
     ax.set_title("AR vs instance count")
     return save_figure(fig, path)
@@ -93,7 +101,7 @@ def gain_vs_instances(results: Mapping, path: Path) -> Path:
     low, high = ax.get_ylim()
     ax.set_ylim(min(low, -GAIN_AXIS_MIN_POINTS), max(high, GAIN_AXIS_MIN_POINTS))
     after, before = results["gain_methods"]
-    ax.set_xlabel("instances of the object in the image")
+    _instances_axis(ax)
     ax.set_ylabel(f"{results['ar_kind']} {after} - {before} (points)")
     ax.set_title(f"sync gain vs instance count: Spearman rho = {corr['rho']:.2f} (p = {corr['p']:.2g}, n = {corr['n']})",
                  fontsize=9)
