@@ -38,9 +38,8 @@ import numpy as np
 
 from binsim.eval.params import PRENCH_DIFFICULTIES
 from binsim.eval.prench_paper import AR_CITATION, PAPER_AR, PAPER_AR_BY_DIFFICULTY, PAPER_ROWS
-from binsim.eval.scoring import correct_mspd, correct_mssd, correct_vsd
 from binsim.runner.records import PairRecord
-from binsim.study.stats import Interval, bootstrap_mean, image_of
+from binsim.study.stats import Interval, bootstrap_mean, image_of, pair_scores
 from study_prose_accuracy import VARIANTS, add_run_arguments, evaluate_all, seconds_per_image
 
 #: Bootstrap resamples and the stream they are drawn from (fixed: the same records give the same table).
@@ -51,9 +50,7 @@ BOOTSTRAP_SEED = 0
 def pair_ar(records: Sequence[PairRecord]) -> tuple[np.ndarray, np.ndarray]:
     """Each pair's share of the two ARs: (BOP AR score, (MSSD+MSPD)/2 score), each (n,) in [0, 1]."""
     targets = [r.target() for r in records]
-    mssd, mspd = correct_mssd(targets).mean(axis=1), correct_mspd(targets).mean(axis=1)
-    vsd = correct_vsd(targets).mean(axis=(1, 2))
-    return (vsd + mssd + mspd) / 3, (mssd + mspd) / 2
+    return pair_scores(targets), pair_scores(targets, vsd=False)
 
 
 def interval(scores: np.ndarray, records: Sequence[PairRecord]) -> Interval:

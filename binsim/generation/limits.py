@@ -58,6 +58,7 @@ def check_option(option: str, value: float, bounds: tuple[float, float]) -> None
     if not low <= value <= high:
         raise ConfigError(f"{option} must be between {low:g} and {high:g}; got {value!r}")
 
+
 #: Bytes that do not grow with the image: interpreter, assets, physics model, GL context.
 FIXED_BYTES = 300 * 2**20
 #: Bytes per pixel of the view being rendered and passed through the sensor stages.

@@ -38,13 +38,6 @@ class InstanceCounts:
             return int(rng.integers(self.span[0], self.span[1] + 1))
         return int(rng.choice([v for v, _ in self.distribution], p=[w for _, w in self.distribution]))
 
-    @property
-    def mean(self) -> float:
-        """Expected count."""
-        if self.distribution is None:
-            return (self.span[0] + self.span[1]) / 2
-        return float(sum(v * w for v, w in self.distribution))
-
     def to_data(self) -> list[int] | dict[str, list]:
         """The YAML form: ``[min, max]`` or ``{values: [...], weights: [...]}``."""
         if self.distribution is None:

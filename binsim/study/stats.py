@@ -25,7 +25,7 @@ from binsim.eval.scoring import correct_mspd, correct_mssd, correct_vsd
 _BATCH = 200
 
 
-def pair_scores(targets: Sequence[TargetErrors]) -> np.ndarray:
+def pair_scores(targets: Sequence[TargetErrors], *, vsd: bool = True) -> np.ndarray:
     """Each target's contribution to AR (AR = the mean of the returned scores).
 
     Parameters
@@ -33,6 +33,8 @@ def pair_scores(targets: Sequence[TargetErrors]) -> np.ndarray:
     targets : sequence of TargetErrors
         All with VSD errors (score = mean of the VSD, MSSD and MSPD fractions) or none (score =
         mean of the MSSD and MSPD fractions: the AR without VSD).
+    vsd : bool, optional
+        False: the AR without VSD even for targets that carry VSD errors.
 
     Returns
     -------
@@ -45,7 +47,7 @@ def pair_scores(targets: Sequence[TargetErrors]) -> np.ndarray:
     if any(with_vsd) and not all(with_vsd):
         raise ValueError(f"`targets` must all carry VSD errors or none; got {sum(with_vsd)} of {len(targets)} with VSD")
     parts = [correct_mssd(targets).mean(axis=1), correct_mspd(targets).mean(axis=1)]
-    if all(with_vsd):
+    if vsd and all(with_vsd):
         parts.append(correct_vsd(targets).mean(axis=(1, 2)))
     return np.mean(parts, axis=0)
 

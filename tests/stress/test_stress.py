@@ -107,6 +107,7 @@ def test_pair_scores_average_to_the_bop_ar(tiny_run):
     for path in sorted(tiny_run.glob("eval/*/*/records.jsonl")):
         targets = [r.target() for r in read_records(path)]
         assert np.mean(pair_scores(targets)) == pytest.approx(summarize(targets).ar, abs=1e-12)
+        assert np.mean(pair_scores(targets, vsd=False)) == pytest.approx(summarize(targets).ar_without_vsd, abs=1e-12)
 
 
 def test_rerun_reuses_data_and_gives_identical_results(tiny_run, monkeypatch):
