@@ -43,6 +43,7 @@ def relative_poses(
     clouds: Mapping[int, np.ndarray] | None = None,
     modality_features: Mapping[str, Mapping[int, np.ndarray]] | None = None,
     view: FrameView | None = None,
+    threads: int = 1,
 ) -> Estimate:
     """Correspondences, synchronisation, registration and verification for sampled, described instances.
 
@@ -67,6 +68,8 @@ def relative_poses(
     view : FrameView, optional
         The frame, required when ``config.verification == "view"`` (instance indices = the
         keys of ``samples``); built with the image when ``config.verification_photometric_weight > 0``.
+    threads : int, optional
+        Threads of the synchroniser; the result is the same bits at any count (not a setting).
 
     Returns
     -------
@@ -74,7 +77,7 @@ def relative_poses(
         ``timings`` holds matching, sync, registration.
     """
     matches = presync_matches(samples, features, anchor, modality_features=modality_features)
-    return poses_from_matches(samples, features, matches, config, clouds=clouds, view=view)
+    return poses_from_matches(samples, features, matches, config, clouds=clouds, view=view, threads=threads)
 
 
 def presync_matches(
@@ -114,12 +117,13 @@ def poses_from_matches(
     *,
     clouds: Mapping[int, np.ndarray] | None = None,
     view: FrameView | None = None,
+    threads: int = 1,
 ) -> Estimate:
     """Synchronisation, registration and verification from the matches of :func:`presync_matches`.
 
     Parameters
     ----------
-    samples, features, config, clouds, view
+    samples, features, config, clouds, view, threads
         As :func:`relative_poses`.
     matches : PresyncMatches
         :func:`presync_matches` of ``samples`` and ``features``.
@@ -144,7 +148,7 @@ def poses_from_matches(
     timings["matching"] += matches.seconds
 
     with _timed(timings, "sync"):  # Sec. 3.3: the cycle-consistent C*, read out by the row argmax, Pi
-        sync_result = _synchronise(S, [len(samples[i]) for i in instances], config) if config.sync else None
+        sync_result = _synchronise(S, [len(samples[i]) for i in instances], config, threads) if config.sync else None
         refined = _read_out(sync_result, instances, anchor, others) if config.sync else {}
 
     with _timed(timings, "registration"):  # Sec. 3.4: RANSAC per pair, the pose checked against the frame
@@ -192,7 +196,7 @@ def _modality_matches(modality_features: Mapping[str, Mapping[int, np.ndarray]],
     return {name: nearest_neighbours(f[i], f[j]) for name, f in modality_features.items()}
 
 
-def _synchronise(S, sizes: list[int], config: ProseConfig) -> SyncResult:
+def _synchronise(S, sizes: list[int], config: ProseConfig, threads: int) -> SyncResult:
     """MatchALS on the similarity matrix S of instances with ``sizes`` samples (:func:`prose.sync.synchronise`)."""
     return synchronise(
         S,
@@ -204,6 +208,7 @@ def _synchronise(S, sizes: list[int], config: ProseConfig) -> SyncResult:
         tol=config.sync_tol,
         mu=config.sync_mu,
         rank=config.sync_rank,
+        threads=threads,
         rng=np.random.default_rng([config.seed, 0]),
     )
 

@@ -31,10 +31,11 @@ class ProseEstimator:
     config : ProseConfig, optional
         Settings (default: the measured defaults; ``ProseConfig.paper()`` for the paper's).
     threads : int, optional
-        onnxruntime intra-op threads of its models (default
+        onnxruntime intra-op threads of its models and the synchroniser's threads (default
         :data:`prose.onnx_session.INTRA_OP_THREADS`). Not a setting of the results: the features
-        are the same bits at any count (tests/prose/test_prose_pipeline.py), so it is not in
-        ``config``; ``prose estimate`` gives every usable core.
+        and C* are the same bits at any count (tests/prose/test_prose_pipeline.py,
+        tests/prose/test_prose_sync_sparse.py), so it is not in ``config``; ``prose estimate``
+        gives every usable core.
     """
 
     def __init__(self, config: ProseConfig = ProseConfig(), *, threads: int = INTRA_OP_THREADS):
@@ -142,7 +143,7 @@ class ProseEstimator:
             )
         matches = frame_matches(frame) if matches is None else matches
         result = poses_from_matches(frame.samples, frame.features, matches, config, clouds=frame.clouds,
-                                    view=frame.view)
+                                    view=frame.view, threads=self.threads)
         timings = {**frame.timings, **result.timings}
         timings["total"] = timings.pop("features_total") + sum(result.timings.values())
         diagnostics = dataclasses.replace(

@@ -75,6 +75,7 @@ def synchronise(
     tol: float = 5e-4,
     mu: float = 64.0,
     rank: int | None = None,
+    threads: int = 1,
     rng: np.random.Generator,
 ) -> SyncResult:
     """Synchronise the coarse similarities S with the chosen solver.
@@ -100,6 +101,9 @@ def synchronise(
         Initial ADMM penalty.
     rank : int, optional
         Factor rank k; default :func:`default_rank` for the solver (capped at V).
+    threads : int, optional
+        Threads of the sparse solver (the same bits at any count: :mod:`prose.sync._chunks`);
+        the dense reference runs on one.
     rng : numpy.random.Generator
         Draws the initial factor.
 
@@ -121,7 +125,7 @@ def synchronise(
     options = dict(alpha=alpha, lambda_=lambda_, max_iterations=max_iterations, tol=tol, mu=mu, rank=k, rng=rng)
     if solver == "dense":
         return synchronise_dense(S, offsets, **options)
-    return synchronise_sparse(S, offsets, **options)
+    return synchronise_sparse(S, offsets, threads=threads, **options)
 
 
 __all__ = [

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.linalg import blas, lapack
+from scipy.linalg import lapack
 
 
 def symmetrised(S: sp.spmatrix) -> sp.csr_matrix:
@@ -40,33 +40,21 @@ def ridge_inverse(gram: np.ndarray, ridge: float) -> np.ndarray:
     return (upper + np.triu(upper, 1).T).astype(np.float32)
 
 
-def ridge_solve(rhs: np.ndarray, gram: np.ndarray, ridge: float) -> np.ndarray:
-    """rhs (G + ridge I)^-1 in place, for a Gram matrix G = F^T F.
-
-    Two float32 triangular solves (BLAS trsm) with the float64 Cholesky factor of
-    G + ridge I rounded to float32: no k x k inverse is formed (potri and the V x k x k
-    product cost more than the solves).
+def ridge_factor(gram: np.ndarray, ridge: float) -> np.ndarray:
+    """The upper Cholesky factor U of G + ridge I, (k, k) float32 (factorised in float64, then rounded).
 
     Parameters
     ----------
-    rhs : (V, k) float32, C-contiguous
-        Overwritten with the result.
     gram : (k, k) float32
+        A Gram matrix G = F^T F.
     ridge : float
         > 0.
 
     Returns
     -------
-    (V, k) float32
-        ``rhs`` itself.
+    (k, k) float32
     """
-    if rhs.dtype != np.float32 or not rhs.flags.c_contiguous:
-        raise ValueError("rhs must be a C-contiguous float32 array")
-    upper = _ridge_cholesky(gram, ridge).astype(np.float32)
-    # rhs^T is a Fortran-ordered (k, V) view: solve U^T U rhs^T = rhs^T from the left, in place
-    blas.strsm(1.0, upper, rhs.T, side=0, lower=0, trans_a=1, overwrite_b=1)
-    blas.strsm(1.0, upper, rhs.T, side=0, lower=0, trans_a=0, overwrite_b=1)
-    return rhs
+    return _ridge_cholesky(gram, ridge).astype(np.float32)
 
 
 def adapt_penalty(mu: float, primal_residual: float, dual_residual: float) -> float:

@@ -1,14 +1,13 @@
 """Compiled (numba) kernels of the sparse synchroniser: products restricted to a sparsity pattern.
 
-All kernels take a CSR pattern ``(indptr, indices)`` of a V x V matrix and run on one
-thread: on the shared 2-core machines this project targets, a second thread competes
-with the other processes and OpenBLAS measured 1.5-2.4x slower with two threads than with
-one (../shared/reference/FACTS.md section 8), so the solver pins BLAS to one thread as well.
+All kernels take a CSR pattern ``(indptr, indices)`` of a V x V matrix, run on one thread
+and release the GIL: the solver shares the rows of the two products among its threads
+(:mod:`prose.sync._chunks`), each row summed in the same order whichever thread takes it.
 
 - :func:`block_pointers`: where each row's entries of each column block start;
 - :func:`spmm`: ``out = M D + 1 c^T`` for a sparse M on the pattern, a dense D (V x k) and a
-  row c (k,);
-- :func:`sddmm`: ``out[p] = A[r] . B[c]`` for every pattern entry p = (r, c)
+  row c (k,), in a range of rows;
+- :func:`sddmm`: ``out[p] = A[r] . B[c]`` for every pattern entry p = (r, c) in a range of rows
   (sampled dense-dense product: X = A B^T evaluated on the pattern only);
 - :func:`penalised_target` and :func:`project_and_update`: the element-wise steps of the
   ADMM iteration on the pattern, one pass each;
@@ -57,8 +56,11 @@ def block_pointers(indptr, indices, offsets):
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def spmm(bp, offsets, indices, values, dense, row, out):
-    """out = M @ dense + 1 row^T for M = the pattern with ``values``.
+def spmm(bp, offsets, indices, values, dense, row, out, rows_lo, rows_hi):
+    """out = M @ dense + 1 row^T for M = the pattern with ``values``, in rows [rows_lo, rows_hi).
+
+    A row's sum is taken in the same order whatever the row range, so the rows may be split
+    among threads without changing a bit.
 
     Parameters
     ----------
@@ -71,14 +73,17 @@ def spmm(bp, offsets, indices, values, dense, row, out):
     row : (k,) float32
         Added to every row of the product (the solver's rank-one correction).
     out : (V, k) float32
-        Overwritten.
+        Rows [rows_lo, rows_hi) overwritten.
+    rows_lo, rows_hi : int
+        The rows to compute.
     """
     k = out.shape[1]
     n_blocks = offsets.shape[0] - 1
-    out[:] = row
+    out[rows_lo:rows_hi] = row
     for i in range(n_blocks):
+        r0, r1 = max(offsets[i], rows_lo), min(offsets[i + 1], rows_hi)
         for j in range(n_blocks):
-            for r in range(offsets[i], offsets[i + 1]):
+            for r in range(r0, r1):
                 o = out[r]
                 lo, hi = bp[r, j], bp[r, j + 1]
                 for p in range(lo, hi, 4):
@@ -95,8 +100,8 @@ def spmm(bp, offsets, indices, values, dense, row, out):
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def sddmm(bp, offsets, indices, A, B, out):
-    """out[p] = A[r] . B[c] for every pattern entry p = (r, c).
+def sddmm(bp, offsets, indices, A, B, out, rows_lo, rows_hi):
+    """out[p] = A[r] . B[c] for every pattern entry p = (r, c) with r in [rows_lo, rows_hi).
 
     Parameters
     ----------
@@ -106,13 +111,16 @@ def sddmm(bp, offsets, indices, A, B, out):
     indices : (nnz,) int32
     A, B : (V, k) float32, C-contiguous
     out : (nnz,) float32
-        Overwritten.
+        The entries of rows [rows_lo, rows_hi) overwritten.
+    rows_lo, rows_hi : int
+        The rows to compute.
     """
     k = A.shape[1]
     n_blocks = offsets.shape[0] - 1
     for i in range(n_blocks):
+        r0, r1 = max(offsets[i], rows_lo), min(offsets[i + 1], rows_hi)
         for j in range(n_blocks):
-            for r in range(offsets[i], offsets[i + 1]):
+            for r in range(r0, r1):
                 a = A[r]
                 lo, hi = bp[r, j], bp[r, j + 1]
                 for p in range(lo, hi, 4):

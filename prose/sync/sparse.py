@@ -18,8 +18,9 @@ reads, with Q = Z - (Y - W) / mu on Omega (0 outside) and 1 the all-ones vector,
 and C* = (X + X^T) / 2 on Omega, clipped to [0, 1]; 0 outside. Per iteration: two sparse
 products and one sampled product over nnz(Omega) entries of length k (compiled kernels,
 :mod:`prose.sync._kernels`), two V x k x k Gram matrices and two pairs of k x k triangular
-solves with V x k right-hand sides (BLAS; :func:`prose.sync._common.ridge_solve`), no V x V
-state. Memory: O(nnz(Omega) + V k).
+solves with V x k right-hand sides (BLAS), no V x V state; each step in fixed row chunks that
+any number of threads share with the same bits (:mod:`prose.sync._chunks`). Memory:
+O(nnz(Omega) + V k).
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from . import _kernels
-from ._common import adapt_penalty, ridge_solve, symmetrised
+from ._chunks import RowChunks
+from ._common import adapt_penalty, symmetrised
 from .candidates import DIAGONAL, OTHER_BLOCK, OWN_BLOCK, candidate_pattern
 from ..matching import Correspondences, row_argmax
 
@@ -104,7 +106,8 @@ def synchronise_sparse(
     votes : int, optional
         Two-hop candidates per row and column block.
     threads : int, optional
-        BLAS threads during the solve (1: see :mod:`prose.sync._kernels`).
+        Threads that share the rows of every step (:mod:`prose.sync._chunks`); the result is the
+        same bits at any count. BLAS runs on one thread inside each.
     rng : numpy.random.Generator
         Draws the initial factor A ~ U[0, 1].
 
@@ -116,11 +119,11 @@ def synchronise_sparse(
     n = int(offsets[-1])
     k = int(min(n, rank))
     W = symmetrised(S)
-    with threadpool_limits(limits=threads, user_api="blas"):
-        return _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng)
+    with threadpool_limits(limits=1, user_api="blas"), RowChunks(n, threads) as chunks:
+        return _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng, chunks)
 
 
-def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng):
+def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng, chunks):
     pattern = candidate_pattern(W, offsets, votes=votes)
     indices, transpose = pattern.indices, pattern.transpose
     bp = _kernels.block_pointers(pattern.indptr, indices, offsets)
@@ -140,11 +143,13 @@ def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng
         ridge = lambda_ / mu
         shift = np.float32(alpha / mu)
         _kernels.penalised_target(z, y, w, mu, transpose, q, q_transposed)
-        _kernels.spmm(bp, offsets, indices, q_transposed, A, -shift * A.sum(axis=0, dtype=np.float32), xta)
-        B = ridge_solve(xta, A.T @ A, ridge)
-        _kernels.spmm(bp, offsets, indices, q, B, -shift * B.sum(axis=0, dtype=np.float32), xtb)
-        A = ridge_solve(xtb, B.T @ B, ridge)
-        _kernels.sddmm(bp, offsets, indices, A, B, x)
+        correction = -shift * A.sum(axis=0, dtype=np.float32)
+        chunks.map(lambda lo, hi: _kernels.spmm(bp, offsets, indices, q_transposed, A, correction, xta, lo, hi))
+        B = chunks.ridge_solve(xta, chunks.gram(A), ridge)
+        correction = -shift * B.sum(axis=0, dtype=np.float32)
+        chunks.map(lambda lo, hi: _kernels.spmm(bp, offsets, indices, q, B, correction, xtb, lo, hi))
+        A = chunks.ridge_solve(xtb, chunks.gram(B), ridge)
+        chunks.map(lambda lo, hi: _kernels.sddmm(bp, offsets, indices, A, B, x, lo, hi))
 
         primal, dual = _kernels.project_and_update(x, x_prev, y, own, diagonal, mu, z)
         r_p = float(np.sqrt(primal)) / n

@@ -103,9 +103,10 @@ def test_estimate_end_to_end_is_deterministic_and_complete(synth, tiny_vit_path)
     assert {"instance", "T", "inliers", "confidence"} == set(payload["poses"][0])
 
 
-def test_features_do_not_depend_on_the_onnx_thread_count(synth):
-    """The default ViT and FPFH at 1 and 2 onnxruntime threads: the same feature bits, so the count
-    (``ProseEstimator(threads=)``, chosen per run) is no setting of the results."""
+def test_estimate_does_not_depend_on_the_thread_count(synth):
+    """The default ViT and FPFH at 1 and 2 onnxruntime threads, and the synchroniser at 1 and 2
+    threads: the same feature bits, C* and poses, so the count (``ProseEstimator(threads=)``,
+    chosen per run) is no setting of the results."""
     config = prose.ProseConfig(n_samples=120)
     try:
         default_vit(config.vit_block)
@@ -120,6 +121,10 @@ def test_features_do_not_depend_on_the_onnx_thread_count(synth):
         assert one.features[i].tobytes() == two.features[i].tobytes(), i
         for name, by_instance in one.modality_features.items():
             assert by_instance[i].tobytes() == two.modality_features[name][i].tobytes(), (name, i)
+    a, b = (e.estimate_from_features(one) for e in estimators)  # V = 360: two row chunks, one per thread
+    assert a.diagnostics.sync.C.nnz > 0
+    np.testing.assert_array_equal(a.diagnostics.sync.C.toarray(), b.diagnostics.sync.C.toarray())
+    assert [(p.instance, p.T.tobytes(), p.inliers) for p in a.poses] == [(p.instance, p.T.tobytes(), p.inliers) for p in b.poses]
 
 
 def test_a_prose_method_takes_its_share_of_the_cores(tiny_vit_path):

@@ -18,7 +18,8 @@ from prose.sync import (
     default_rank,
     synchronise,
 )
-from prose.sync._common import ridge_solve
+from prose.sync import _chunks
+from prose.sync._chunks import RowChunks, row_chunks
 from prose.sync.candidates import DIAGONAL, OTHER_BLOCK, OWN_BLOCK, candidate_pattern
 
 
@@ -50,24 +51,64 @@ def test_kernels_match_dense_products():
     D = rng.random((n, k), dtype=np.float32)
     out = np.full((n, k), np.nan, np.float32)
     row = rng.random(k, dtype=np.float32)
-    _kernels.spmm(bp, off, M.indices, M.data, D, row, out)
+    _kernels.spmm(bp, off, M.indices, M.data, D, row, out, 0, n)
     np.testing.assert_allclose(out, M @ D + row, rtol=1e-5)
     A, B = rng.random((n, k), dtype=np.float32), rng.random((n, k), dtype=np.float32)
     x = np.empty(M.nnz, np.float32)
-    _kernels.sddmm(bp, off, M.indices, A, B, x)
+    _kernels.sddmm(bp, off, M.indices, A, B, x, 0, n)
     np.testing.assert_allclose(x, (A @ B.T)[rows, M.indices], rtol=1e-5)
+    # row ranges cutting through blocks give every row the same bits as the whole range
+    split_out = np.full((n, k), np.nan, np.float32)
+    split_x = np.full(M.nnz, np.nan, np.float32)
+    for lo, hi in [(0, 3), (3, 14), (14, 15), (15, n)]:
+        _kernels.spmm(bp, off, M.indices, M.data, D, row, split_out, lo, hi)
+        _kernels.sddmm(bp, off, M.indices, A, B, split_x, lo, hi)
+    np.testing.assert_array_equal(split_out, out)
+    np.testing.assert_array_equal(split_x, x)
 
 
-def test_ridge_solve_applies_the_ridge_inverse_in_place():
+@pytest.mark.parametrize("n_rows", [1, 3, 1200, 2048, 2049, 4000, 12000])
+def test_row_chunks_are_an_even_count_of_near_equal_ranges_that_cover_the_rows(n_rows):
+    chunks = row_chunks(n_rows)
+    sizes = [hi - lo for lo, hi in chunks]
+    assert chunks[0][0] == 0 and chunks[-1][1] == n_rows
+    assert all(a[1] == b[0] for a, b in zip(chunks[:-1], chunks[1:]))
+    assert min(sizes) >= 1 and max(sizes) <= _chunks.CHUNK_ROWS and max(sizes) - min(sizes) <= 1
+    assert len(chunks) % 2 == 0 or n_rows == 1
+    with pytest.raises(ValueError, match="n_rows"):
+        row_chunks(0)
+
+
+@pytest.mark.parametrize("threads", [1, 3])
+def test_row_chunks_gram_and_ridge_solve(monkeypatch, threads):
+    monkeypatch.setattr(_chunks, "CHUNK_ROWS", 64)  # 6 chunks of 300 rows
     rng = np.random.default_rng(0)
     F = rng.random((300, 40), dtype=np.float32)
     rhs = rng.standard_normal((300, 40), dtype=np.float32)
     expected = rhs @ np.linalg.inv(F.T.astype(np.float64) @ F + 0.7 * np.eye(40))
-    out = ridge_solve(rhs, F.T @ F, 0.7)
-    assert out is rhs
-    np.testing.assert_allclose(out, expected, rtol=1e-4, atol=1e-5 * np.abs(expected).max())
-    with pytest.raises(ValueError, match="C-contiguous float32"):
-        ridge_solve(rhs.T, F.T @ F, 0.7)
+    with RowChunks(300, threads) as chunks:
+        assert len(chunks.chunks) == 6
+        gram = chunks.gram(F)
+        np.testing.assert_allclose(gram, F.T.astype(np.float64) @ F, rtol=1e-5)
+        out = chunks.ridge_solve(rhs, gram, 0.7)
+        assert out is rhs
+        np.testing.assert_allclose(out, expected, rtol=1e-4, atol=1e-5 * np.abs(expected).max())
+        with pytest.raises(ValueError, match="C-contiguous float32"):
+            chunks.ridge_solve(rhs.T, gram, 0.7)
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="threads"):
+            RowChunks(300, bad)
+
+
+def test_sparse_sync_is_the_same_bits_at_any_thread_count(pp, monkeypatch):
+    monkeypatch.setattr(_chunks, "CHUNK_ROWS", 24)  # 10 chunks of V = 200, cutting through the blocks of 40
+    S, off, _ = pp.planted(instances=5, seed=3)
+    runs = [synchronise(S, off, solver="sparse", threads=t, max_iterations=8, rng=np.random.default_rng(5))
+            for t in (1, 2, 3)]
+    for other in runs[1:]:
+        assert other.C.nnz == runs[0].C.nnz
+        np.testing.assert_array_equal(other.C.toarray(), runs[0].C.toarray())
+        assert (other.primal_residual, other.dual_residual) == (runs[0].primal_residual, runs[0].dual_residual)
 
 
 def test_candidate_pattern_is_symmetric_and_holds_diagonal_matches_and_votes(pp):

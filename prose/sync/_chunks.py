@@ -1,0 +1,103 @@
+"""The sparse synchroniser's steps on its V x k factors, in fixed row chunks run on any number of threads.
+
+Each step of an iteration is a map over rows (the sparse products, the triangular solves) or a
+sum over rows (the Gram matrices F^T F). Here those rows are cut into chunks fixed by V alone
+(:func:`row_chunks`), each chunk is done by one-threaded BLAS or a compiled kernel that releases
+the GIL, and the sums are added up chunk after chunk in order. The result is therefore the same
+bits whether one thread does every chunk or several share them. BLAS's own threads would split
+the products by thread count instead, and OpenBLAS's bits change with that split
+(docs/reproducibility.md), so BLAS stays pinned to one thread.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from typing import Callable
+
+import numpy as np
+from scipy.linalg import blas
+
+from ._common import ridge_factor
+
+#: Most rows in a chunk. The chunk count is even (two cores share it evenly) and grows with V,
+#: so V = 4000 is 4 chunks of 1000 rows and V = 12,000 is 12 chunks.
+CHUNK_ROWS = 1024
+
+
+def row_chunks(n_rows: int) -> tuple[tuple[int, int], ...]:
+    """The fixed row ranges of V = ``n_rows`` rows: 2 ceil(V / (2 CHUNK_ROWS)) near-equal [lo, hi), none empty."""
+    if n_rows < 1:
+        raise ValueError(f"n_rows must be >= 1; got {n_rows}")
+    count = min(n_rows, 2 * -(-n_rows // (2 * CHUNK_ROWS)))
+    bounds = np.linspace(0, n_rows, count + 1).round().astype(int)
+    return tuple((int(lo), int(hi)) for lo, hi in zip(bounds[:-1], bounds[1:]))
+
+
+class RowChunks:
+    """The chunks of V rows and the threads that run them (a context manager: the pool is closed on exit).
+
+    Parameters
+    ----------
+    n_rows : int
+        V.
+    threads : int
+        Threads sharing the chunks (>= 1); the results do not depend on it.
+    """
+
+    def __init__(self, n_rows: int, threads: int):
+        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+            raise ValueError(f"threads must be an integer >= 1; got {threads!r}")
+        self.chunks = row_chunks(n_rows)
+        workers = min(int(threads), len(self.chunks))
+        self._pool = ThreadPoolExecutor(max_workers=workers) if workers > 1 else None
+
+    def __enter__(self) -> "RowChunks":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+
+    def map(self, step: Callable[[int, int], object]) -> list:
+        """``[step(lo, hi) for (lo, hi) in chunks]``, the chunks shared by the threads, results in chunk order."""
+        if self._pool is None:
+            return [step(lo, hi) for lo, hi in self.chunks]
+        return list(self._pool.map(lambda chunk: step(*chunk), self.chunks))
+
+    def gram(self, factor: np.ndarray) -> np.ndarray:
+        """F^T F of a (V, k) float32 factor, (k, k) float32: the chunks' Gram matrices added in chunk order."""
+        parts = self.map(lambda lo, hi: factor[lo:hi].T @ factor[lo:hi])
+        total = parts[0]
+        for part in parts[1:]:
+            total += part
+        return total
+
+    def ridge_solve(self, rhs: np.ndarray, gram: np.ndarray, ridge: float) -> np.ndarray:
+        """rhs (G + ridge I)^-1 in place, chunk by chunk (:func:`prose.sync._common.ridge_solve`'s two
+        triangular solves with one Cholesky factor).
+
+        Parameters
+        ----------
+        rhs : (V, k) float32, C-contiguous
+            Overwritten with the result.
+        gram : (k, k) float32
+        ridge : float
+            > 0.
+
+        Returns
+        -------
+        (V, k) float32
+            ``rhs`` itself.
+        """
+        if rhs.dtype != np.float32 or not rhs.flags.c_contiguous:
+            raise ValueError("rhs must be a C-contiguous float32 array")
+        upper = ridge_factor(gram, ridge)
+
+        def solve(lo: int, hi: int) -> None:
+            # rows lo:hi of rhs, transposed: a Fortran-ordered (k, hi - lo) view solved in place
+            part = rhs[lo:hi].T
+            blas.strsm(1.0, upper, part, side=0, lower=0, trans_a=1, overwrite_b=1)
+            blas.strsm(1.0, upper, part, side=0, lower=0, trans_a=0, overwrite_b=1)
+
+        self.map(solve)
+        return rhs
