@@ -11,13 +11,15 @@ Threads: the feature products of the matching (:func:`prose.matching.nearest_nei
 Pi^0 and for the similarity matrix S) run BLAS on one thread, as the synchroniser does. OpenBLAS
 splits a product differently at another thread count, which moved S by up to 1.4e-6 and the
 synchroniser, which amplifies such bits, moved C* by up to 0.012 (1 vs 2 threads,
-docs/reproducibility.md).
+docs/reproducibility.md). The caller's ``threads`` share the synchroniser's fixed row chunks
+(:mod:`prose.sync._chunks`) and the registration's pairs, which gives the same bits at any count.
 """
 
 from __future__ import annotations
 
 import functools
 import time
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from typing import Callable, Iterator, Mapping
 
@@ -69,7 +71,8 @@ def relative_poses(
         The frame, required when ``config.verification == "view"`` (instance indices = the
         keys of ``samples``); built with the image when ``config.verification_photometric_weight > 0``.
     threads : int, optional
-        Threads of the synchroniser; the result is the same bits at any count (not a setting).
+        Threads of the synchroniser and of the registration (pairs side by side); the result is
+        the same bits at any count (not a setting).
 
     Returns
     -------
@@ -153,17 +156,24 @@ def poses_from_matches(
 
     with _timed(timings, "registration"):  # Sec. 3.4: RANSAC per pair, the pose checked against the frame
         refine_distance_m = _refine_distance_m(samples, config)
-        poses, failed, iterations, inputs, inliers = [], [], {}, {}, {}
-        for j in others:
-            corr = inputs[j] = _registration_input(coarse[j], refined.get(j), modality_matches[j], config)
+
+        def register(j: int) -> tuple[Correspondences, RansacResult | None, np.ndarray | None]:
+            corr = _registration_input(coarse[j], refined.get(j), modality_matches[j], config)
             if len(corr) < 3:
-                failed.append(Failure(j, f"too few correspondences with the anchor for RANSAC: {len(corr)} < 3"))
-                continue
+                return corr, None, None
             result = _register_pair(samples, anchor, j, corr, coarse[j], config, view, refine_distance_m)
             T = result.T
             if config.icp:
                 T = icp(clouds[anchor], clouds[j], T, max_distance=config.icp_max_distance,
                         max_iterations=config.icp_iterations)
+            return corr, result, T
+
+        poses, failed, iterations, inputs, inliers = [], [], {}, {}, {}
+        for j, (corr, result, T) in zip(others, _pairs_on_threads(register, others, threads)):
+            inputs[j] = corr
+            if result is None:
+                failed.append(Failure(j, f"too few correspondences with the anchor for RANSAC: {len(corr)} < 3"))
+                continue
             iterations[j] = result.iterations
             inliers[j] = corr.subset(result.inliers)
             poses.append(RelativePose(j, T, result.n_inliers, len(corr), result.inlier_ratio))
@@ -181,6 +191,19 @@ def poses_from_matches(
         registration_inliers=inliers,
     )
     return Estimate(anchor=anchor, poses=tuple(poses), failed=tuple(failed), timings=timings, diagnostics=diagnostics)
+
+
+def _pairs_on_threads(register: Callable, others: list[int], threads: int) -> list:
+    """``[register(j) for j in others]``, the pairs shared by ``threads`` threads.
+
+    A pair's registration depends on its own inputs and random stream alone (seeded per pair), and
+    its compiled kernels and numpy's loops release the GIL, so the pairs run side by side with the
+    same results in the same order.
+    """
+    if threads == 1 or len(others) < 2:
+        return [register(j) for j in others]
+    with ThreadPoolExecutor(max_workers=min(threads, len(others))) as pool:
+        return list(pool.map(register, others))
 
 
 @contextmanager

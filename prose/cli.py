@@ -13,8 +13,9 @@ the result as JSON, a stable interface::
      "timings_s": {stage: seconds},
      "config": {ProseConfig field: value}}
 
-The models run on every usable core (:func:`usable_cores`) unless ``--threads K`` says otherwise
-(on a machine busy with other jobs fewer can be faster); the results do not depend on it.
+The models, the synchroniser and the registration run on every usable core (:func:`usable_cores`)
+unless ``--threads K`` says otherwise (on a machine busy with other jobs fewer can be faster); the
+results do not depend on it.
 Instance ids are 0-based indices into the image's scene_gt.json list (BOP) or into the
 masks (npz: id-map value - 1). ``confidence`` is the RANSAC inlier ratio.
 Exit status: 0 on success, 2 on bad input or a missing model.
@@ -58,7 +59,8 @@ def _parser() -> argparse.ArgumentParser:
     est.add_argument("--samples", type=int, default=400, help="points per instance W (default 400)")
     est.add_argument("--seed", type=int, default=0)
     est.add_argument("--threads", type=int, default=None,
-                     help="onnxruntime threads of the models (default: every usable core; results do not depend on it)")
+                     help="threads of the models, the sync and the registration (default: every usable core; "
+                          "results do not depend on it)")
     return parser
 
 
@@ -74,7 +76,7 @@ def _table(est: Estimate) -> str:
 
 def usable_cores() -> int:
     """Cores this process may run on (its CPU affinity where the system has one), at least 1: the
-    onnxruntime threads of one ``prose estimate``, which runs alone."""
+    threads of one ``prose estimate``, which runs alone."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 

@@ -4,8 +4,8 @@ binsim registers these under its ``binsim.methods`` group (see pyproject.toml). 
 is duck-typed: ``estimate(problem)`` reads ``problem.image``, ``.depth_m``, ``.K``, ``.masks``
 ((N, H, W) bool) and ``.anchor``, and returns a plain mapping (``poses``, ``confidence``,
 ``failed``, ``timings_s``, ``samples``, ``matches``) so that prose never imports the harness.
-``use_threads(count)`` takes the harness's share of the cores for the ONNX models (the results do
-not depend on it).
+``use_threads(count)`` takes the harness's share of the cores for the ONNX models, the
+synchroniser and the registration (the results do not depend on it).
 Variants with the same feature settings share work (``shared_work_key``, ``shared_work``,
 ``estimate_with``): a harness that runs them together computes a problem's features and its
 matches before sync once. Nothing after that is shared: with sync, registration runs on the
@@ -66,8 +66,8 @@ class ProseMethod:
         return estimator
 
     def use_threads(self, count: int) -> None:
-        """Run the models on ``count`` onnxruntime intra-op threads from now on (the harness's share
-        of the cores per worker); the results are the same bits at any count."""
+        """Run the models, the synchroniser and the registration on ``count`` threads from now on (the
+        harness's share of the cores per worker); the results are the same bits at any count."""
         if count != self._estimator.threads:
             self._estimator = self._opened_estimator(count)
 
