@@ -100,6 +100,25 @@ def test_row_chunks_gram_and_ridge_solve(monkeypatch, threads):
             RowChunks(300, bad)
 
 
+def test_upper_triangular_solve_is_scipys_strsm_bit_for_bit():
+    from scipy.linalg import blas
+
+    from prose.sync._chunks import upper_triangular_solve
+
+    rng = np.random.default_rng(1)
+    F = rng.random((257, 33), dtype=np.float32)
+    upper = np.linalg.cholesky(F.T.astype(np.float64) @ F + 0.5 * np.eye(33)).T.astype(np.float32)
+    for transposed in (True, False):
+        want, got = F.copy(), F.copy()
+        blas.strsm(1.0, upper, want.T, side=0, lower=0, trans_a=int(transposed), overwrite_b=1)
+        upper_triangular_solve(np.asfortranarray(upper), got, transposed=transposed)
+        np.testing.assert_array_equal(got, want)
+    with pytest.raises(ValueError, match="Fortran-ordered"):
+        upper_triangular_solve(np.ascontiguousarray(upper), F.copy(), transposed=True)
+    with pytest.raises(ValueError, match=r"\(33, 33\) to match"):
+        upper_triangular_solve(np.asfortranarray(upper[:5, :5]), F.copy(), transposed=True)
+
+
 def test_sparse_sync_is_the_same_bits_at_any_thread_count(pp, monkeypatch):
     monkeypatch.setattr(_chunks, "CHUNK_ROWS", 24)  # 10 chunks of V = 200, cutting through the blocks of 40
     S, off, _ = pp.planted(instances=5, seed=3)
