@@ -63,7 +63,7 @@ def main(argv=None) -> int:
             pattern = sum(_seconds(stats, name) for name in ("candidate_pattern", "gather", "block_pointers"))
             spmm, sddmm = _seconds(stats, "spmm") / args.iterations, _seconds(stats, "sddmm") / args.iterations
             ridge = _seconds(stats, "ridge_solve") / args.iterations
-            rest = (_seconds(stats, "_solve", own=True) + _seconds(stats, "penalised_target")
+            rest = (_seconds(stats, "_solve", own=True) + _seconds(stats, "gram") + _seconds(stats, "penalised_target")
                     + _seconds(stats, "project_and_update")) / args.iterations
             per_iteration = spmm + sddmm + ridge + rest
             print(f"{n:>3} {int(off[-1]):>6} {result.rank:>5} {result.candidates:>9} {pattern:>8.2f} {spmm:>8.2f} "

@@ -31,7 +31,8 @@ class ProseEstimator:
     config : ProseConfig, optional
         Settings (default: the measured defaults; ``ProseConfig.paper()`` for the paper's).
     threads : int, optional
-        onnxruntime intra-op threads of its models and the synchroniser's threads (default
+        onnxruntime intra-op threads of its models, and the threads of the synchroniser and of
+        the registration (default
         :data:`prose.onnx_session.INTRA_OP_THREADS`). Not a setting of the results: the features
         and C* are the same bits at any count (tests/prose/test_prose_pipeline.py,
         tests/prose/test_prose_sync_sparse.py), so it is not in ``config``; ``prose estimate``

@@ -75,8 +75,8 @@ class RowChunks:
         return total
 
     def ridge_solve(self, rhs: np.ndarray, gram: np.ndarray, ridge: float) -> np.ndarray:
-        """rhs (G + ridge I)^-1 in place, chunk by chunk (:func:`prose.sync._common.ridge_solve`'s two
-        triangular solves with one Cholesky factor).
+        """rhs (G + ridge I)^-1 in place, chunk by chunk: with the Cholesky factor U^T U = G + ridge I
+        (:func:`prose.sync._common.ridge_factor`), two triangular solves per chunk, no k x k inverse.
 
         Parameters
         ----------
