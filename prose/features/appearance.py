@@ -13,6 +13,7 @@ from typing import Sequence
 
 import cv2
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..onnx_session import INTRA_OP_THREADS, make_session
 
@@ -122,7 +123,9 @@ def best_rotation(reference: np.ndarray, candidates: np.ndarray) -> int:
     """
     ref = reference / np.maximum(np.linalg.norm(reference, axis=1, keepdims=True), 1e-12)
     cand = candidates / np.maximum(np.linalg.norm(candidates, axis=2, keepdims=True), 1e-12)
-    scores = np.einsum("nc,rmc->rnm", ref, cand).max(axis=2).mean(axis=1)
+    with threadpool_limits(limits=1, user_api="blas"):  # the same bits at any thread count
+        similarity = np.matmul(ref, cand.transpose(0, 2, 1))  # (R, n, m), one GEMM per rotation
+    scores = similarity.max(axis=2).mean(axis=1)
     return int(np.argmax(scores))
 
 

@@ -104,6 +104,19 @@ def test_best_rotation_picks_the_matching_set():
     assert best_rotation(reference, candidates) == 2
 
 
+def test_best_rotation_scores_as_the_float64_definition():
+    # the mean over reference rows of the best cosine similarity, here in float64 by einsum
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        reference = rng.normal(size=(60, 24)).astype(np.float32)
+        candidates = rng.normal(size=(8, 50, 24)).astype(np.float32)
+        ref = reference / np.linalg.norm(reference.astype(np.float64), axis=1, keepdims=True)
+        cand = candidates / np.linalg.norm(candidates.astype(np.float64), axis=2, keepdims=True)
+        scores = np.einsum("nc,rmc->rnm", ref, cand).max(axis=2).mean(axis=1)
+        assert np.sort(scores)[-1] - np.sort(scores)[-2] > 1e-4  # no near tie in these draws
+        assert best_rotation(reference, candidates) == int(np.argmax(scores))
+
+
 def test_extractor_rejects_bad_models_and_sizes(tmp_path, tiny_models):
     path = tiny_models.tiny_vit(tmp_path / "vit.onnx")
     with pytest.raises(ValueError, match="crop_size must be a positive multiple of 14; got 50"):
