@@ -143,6 +143,9 @@ class ProseConfig:
     sync_solver : {"sparse", "dense"}
         Synchroniser (:mod:`prose.sync`): MatchALS on a candidate set (default, scalable) or
         exact dense MatchALS (V x V state; the fidelity reference).
+    sync_relaxation : float
+        ADMM over-relaxation rho in (0, 2) of either solver (:func:`prose.sync.synchronise`);
+        1 = MatchALS as published.
 
     Registration and verification
     -----------------------------
@@ -240,6 +243,7 @@ class ProseConfig:
     sync_mu: float = 64.0
     sync_rank: int | None = None
     sync_solver: str = "sparse"
+    sync_relaxation: float = 1.0
     ransac_threshold: float = 0.005
     ransac_iterations: int = 100_000
     ransac_confidence: float = 0.999
@@ -299,6 +303,9 @@ class ProseConfig:
         if self.sync_rank is not None:
             check_int(p + "sync_rank", self.sync_rank, minimum=1)
         check_choice(p + "sync_solver", self.sync_solver, SYNC_SOLVERS)
+        check_positive(p + "sync_relaxation", self.sync_relaxation)
+        if self.sync_relaxation >= 2:
+            raise ValueError(f"{p}sync_relaxation must be in (0, 2); got {self.sync_relaxation!r}")
         check_positive(p + "ransac_threshold", self.ransac_threshold)
         check_positive(p + "ransac_confidence", self.ransac_confidence)
         if self.ransac_confidence > 1:

@@ -11,15 +11,13 @@ the products by thread count instead, and OpenBLAS's bits change with that split
 
 from __future__ import annotations
 
-import ctypes
-import functools
 from concurrent.futures import ThreadPoolExecutor
 from typing import Callable
 
 import numpy as np
-from scipy.linalg import cython_blas
 
 from ._common import ridge_factor
+from ._fortran import upper_triangular_solve
 
 #: Most rows in a chunk. The chunk count is even (two cores share it evenly) and grows with V,
 #: so V = 4000 is 4 chunks of 1000 rows and V = 12,000 is 12 chunks.
@@ -74,9 +72,14 @@ class RowChunks:
             total += part
         return total
 
-    def ridge_solve(self, rhs: np.ndarray, gram: np.ndarray, ridge: float) -> np.ndarray:
+    def ridge_solve(self, rhs: np.ndarray, gram: np.ndarray, ridge: float,
+                    fill: Callable[[int, int], object] | None = None) -> np.ndarray:
         """rhs (G + ridge I)^-1 in place, chunk by chunk: with the Cholesky factor U^T U = G + ridge I
         (:func:`prose.sync._common.ridge_factor`), two triangular solves per chunk, no k x k inverse.
+
+        The factor is one serial k^3 / 3 step; with ``fill``, the chunks of the right-hand side are
+        written meanwhile by the other threads, so the factor costs no idle thread. The result is
+        the same bits either way.
 
         Parameters
         ----------
@@ -85,6 +88,9 @@ class RowChunks:
         gram : (k, k) float32
         ridge : float
             > 0.
+        fill : callable (lo, hi), optional
+            Writes rows lo:hi of ``rhs`` (run for every chunk before the solves, beside the factor);
+            without it ``rhs`` holds the right-hand side already.
 
         Returns
         -------
@@ -93,7 +99,15 @@ class RowChunks:
         """
         if rhs.dtype != np.float32 or not rhs.flags.c_contiguous:
             raise ValueError("rhs must be a C-contiguous float32 array")
-        upper = np.asfortranarray(ridge_factor(gram, ridge))
+        if fill is None:
+            upper = np.asfortranarray(ridge_factor(gram, ridge))
+        elif self._pool is None:
+            self.map(fill)
+            upper = np.asfortranarray(ridge_factor(gram, ridge))
+        else:
+            factored = self._pool.submit(lambda: np.asfortranarray(ridge_factor(gram, ridge)))  # taken first
+            self.map(fill)
+            upper = factored.result()
 
         def solve(lo: int, hi: int) -> None:
             # rows lo:hi of rhs, transposed: a Fortran-ordered (k, hi - lo) matrix solved in place
@@ -103,47 +117,3 @@ class RowChunks:
 
         self.map(solve)
         return rhs
-
-
-def upper_triangular_solve(upper: np.ndarray, rows: np.ndarray, *, transposed: bool) -> None:
-    """B := op(U)^-1 B in place for B = ``rows``^T, op(U) = U^T or U: BLAS strsm, the GIL released.
-
-    The routine is scipy's own strsm (the one ``scipy.linalg.blas.strsm`` wraps, reached through
-    ``scipy.linalg.cython_blas``), so the bits are those of
-    ``blas.strsm(1.0, upper, rows.T, side=0, lower=0, trans_a=transposed, overwrite_b=1)``;
-    called through ctypes, it lets other threads run meanwhile, which the f2py wrapper does not
-    (two threads took as long as one).
-
-    Parameters
-    ----------
-    upper : (k, k) float32, Fortran-ordered
-        Upper triangular U.
-    rows : (n, k) float32, C-contiguous
-        Overwritten: row r becomes op(U)^-1 applied to row r.
-    transposed : bool
-        Solve with U^T (True) or U (False).
-    """
-    if upper.dtype != np.float32 or not upper.flags.f_contiguous or rows.dtype != np.float32 or not rows.flags.c_contiguous:
-        raise ValueError("upper must be a Fortran-ordered and rows a C-contiguous float32 array")
-    n, k = rows.shape
-    if upper.shape != (k, k):
-        raise ValueError(f"upper must be ({k}, {k}) to match rows {rows.shape}; got {upper.shape}")
-    m_, n_, ld = ctypes.c_int(k), ctypes.c_int(n), ctypes.c_int(k)
-    _fortran_strsm()(b"L", b"U", b"T" if transposed else b"N", b"N", ctypes.byref(m_), ctypes.byref(n_),
-                     ctypes.byref(ctypes.c_float(1.0)), upper.ctypes.data, ctypes.byref(ld), rows.ctypes.data,
-                     ctypes.byref(ld))
-
-
-@functools.cache
-def _fortran_strsm():
-    """scipy's Fortran strsm as a ctypes function (which releases the GIL while it runs)."""
-    capsule = cython_blas.__pyx_capi__["strsm"]
-    get_name = ctypes.pythonapi.PyCapsule_GetName
-    get_name.restype, get_name.argtypes = ctypes.c_char_p, [ctypes.py_object]
-    get_pointer = ctypes.pythonapi.PyCapsule_GetPointer
-    get_pointer.restype, get_pointer.argtypes = ctypes.c_void_p, [ctypes.py_object, ctypes.c_char_p]
-    address = get_pointer(capsule, get_name(capsule))
-    char, integer, real = ctypes.c_char_p, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_float)
-    signature = ctypes.CFUNCTYPE(None, char, char, char, char, integer, integer, real, ctypes.c_void_p, integer,
-                                 ctypes.c_void_p, integer)
-    return signature(address)

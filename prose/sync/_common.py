@@ -6,6 +6,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import lapack
 
+from ._fortran import upper_cholesky
+
 
 def symmetrised(S: sp.spmatrix) -> sp.csr_matrix:
     """MatchALS's data term W = (S + S^T) / 2 with a zero diagonal, (V, V) float32 CSR."""
@@ -18,14 +20,15 @@ def symmetrised(S: sp.spmatrix) -> sp.csr_matrix:
 def _ridge_cholesky(gram: np.ndarray, ridge: float) -> np.ndarray:
     """Upper Cholesky factor U of G + ridge I = U^T U, (k, k) float64, for a Gram matrix G = F^T F.
 
-    G + ridge I is symmetric positive definite (ridge > 0); factorised in float64 (LAPACK potrf).
+    G + ridge I is symmetric positive definite (ridge > 0); factorised in float64 (LAPACK potrf,
+    with the GIL released: :func:`prose.sync._fortran.upper_cholesky`).
     """
-    g = gram.astype(np.float64)
+    g = np.asfortranarray(gram, dtype=np.float64)
     g[np.diag_indices_from(g)] += ridge
-    factor, info = lapack.dpotrf(g, lower=False, overwrite_a=True)
+    info = upper_cholesky(g)
     if info != 0:
         raise np.linalg.LinAlgError(f"ridge Gram matrix is not positive definite (LAPACK info {info})")
-    return factor
+    return g
 
 
 def ridge_inverse(gram: np.ndarray, ridge: float) -> np.ndarray:

@@ -127,6 +127,7 @@ def synchronise_dense(
     tol: float,
     mu: float,
     rank: int,
+    relaxation: float = 1.0,
     chunk_bytes: int = 64 * 2**20,
     rng: np.random.Generator,
 ) -> DenseSyncResult:
@@ -134,7 +135,7 @@ def synchronise_dense(
 
     Parameters
     ----------
-    S, offsets, alpha, lambda_, max_iterations, tol, mu
+    S, offsets, alpha, lambda_, max_iterations, tol, mu, relaxation
         As :func:`prose.sync.synchronise`.
     rank : int
         Factor rank k (capped at V).
@@ -194,7 +195,12 @@ def synchronise_dense(
             x_old = A[r0:r1] @ B.T if projected else W[r0:r1].toarray()
             dual_sq += float(np.sum(np.square(x - x_old), dtype=np.float64))
             u = state[r0:r1]
-            u_new = x + ratio * (u - _project(u, r0, blocks, offsets)) if projected else x
+            if relaxation != 1.0:  # over-relaxed X' = rho X + (1 - rho) Z_prev in the Z and Y updates
+                z_prev = _project(u, r0, blocks, offsets) if projected else W[r0:r1].toarray()
+                x_relaxed = np.float32(relaxation) * x + np.float32(1.0 - relaxation) * z_prev
+                u_new = x_relaxed + ratio * (u - z_prev) if projected else x_relaxed
+            else:
+                u_new = x + ratio * (u - _project(u, r0, blocks, offsets)) if projected else x
             primal_sq += float(np.sum(np.square(x - _project(u_new, r0, blocks, offsets)), dtype=np.float64))
             state[r0:r1] = u_new
         A, B = A_new, B_new

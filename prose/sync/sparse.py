@@ -11,8 +11,9 @@ reads, with Q = Z - (Y - W) / mu on Omega (0 outside) and 1 the all-ones vector,
     B      = (Q^T A - (alpha / mu) 1 (1^T A)) (A^T A + lambda/mu I)^-1
     A      = (Q B   - (alpha / mu) 1 (1^T B)) (B^T B + lambda/mu I)^-1
     X_Omega = rows of A . rows of B on Omega             (sampled dense-dense product)
-    Z      = proj(X + Y / mu) on Omega                   (diagonal blocks: I; else clip to [0, 1])
-    Y      = Y + mu (X - Z) on Omega
+    X'     = rho X + (1 - rho) Z                         (over-relaxation; X' = X at rho = 1)
+    Z      = proj(X' + Y / mu) on Omega                  (diagonal blocks: I; else clip to [0, 1])
+    Y      = Y + mu (X' - Z) on Omega
     r_p = ||X - Z||_Omega / V,  r_d = mu ||X - X_prev||_Omega / V;  mu adapted as MatchALS
 
 and C* = (X + X^T) / 2 on Omega, clipped to [0, 1]; 0 outside. Per iteration: two sparse
@@ -91,6 +92,7 @@ def synchronise_sparse(
     tol: float,
     mu: float,
     rank: int,
+    relaxation: float = 1.0,
     votes: int = 2,
     threads: int = 1,
     rng: np.random.Generator,
@@ -99,7 +101,7 @@ def synchronise_sparse(
 
     Parameters
     ----------
-    S, offsets, alpha, lambda_, max_iterations, tol, mu
+    S, offsets, alpha, lambda_, max_iterations, tol, mu, relaxation
         As :func:`prose.sync.synchronise`.
     rank : int
         Factor rank k (capped at V).
@@ -120,10 +122,10 @@ def synchronise_sparse(
     k = int(min(n, rank))
     W = symmetrised(S)
     with threadpool_limits(limits=1, user_api="blas"), RowChunks(n, threads) as chunks:
-        return _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng, chunks)
+        return _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, relaxation, votes, rng, chunks)
 
 
-def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng, chunks):
+def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, relaxation, votes, rng, chunks):
     pattern = candidate_pattern(W, offsets, votes=votes)
     indices, transpose = pattern.indices, pattern.transpose
     bp = _kernels.block_pointers(pattern.indptr, indices, offsets)
@@ -144,14 +146,14 @@ def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng
         shift = np.float32(alpha / mu)
         _kernels.penalised_target(z, y, w, mu, transpose, q, q_transposed)
         correction = -shift * A.sum(axis=0, dtype=np.float32)
-        chunks.map(lambda lo, hi: _kernels.spmm(bp, offsets, indices, q_transposed, A, correction, xta, lo, hi))
-        B = chunks.ridge_solve(xta, chunks.gram(A), ridge)
+        B = chunks.ridge_solve(xta, chunks.gram(A), ridge, fill=lambda lo, hi: _kernels.spmm(
+            bp, offsets, indices, q_transposed, A, correction, xta, lo, hi))
         correction = -shift * B.sum(axis=0, dtype=np.float32)
-        chunks.map(lambda lo, hi: _kernels.spmm(bp, offsets, indices, q, B, correction, xtb, lo, hi))
-        A = chunks.ridge_solve(xtb, chunks.gram(B), ridge)
+        A = chunks.ridge_solve(xtb, chunks.gram(B), ridge, fill=lambda lo, hi: _kernels.spmm(
+            bp, offsets, indices, q, B, correction, xtb, lo, hi))
         chunks.map(lambda lo, hi: _kernels.sddmm(bp, offsets, indices, A, B, x, lo, hi))
 
-        primal, dual = _kernels.project_and_update(x, x_prev, y, own, diagonal, mu, z)
+        primal, dual = _kernels.project_and_update(x, x_prev, y, own, diagonal, mu, relaxation, z)
         r_p = float(np.sqrt(primal)) / n
         r_d = mu * float(np.sqrt(dual)) / n
         x_prev, x = x, x_prev

@@ -95,6 +95,15 @@ def test_row_chunks_gram_and_ridge_solve(monkeypatch, threads):
         np.testing.assert_allclose(out, expected, rtol=1e-4, atol=1e-5 * np.abs(expected).max())
         with pytest.raises(ValueError, match="C-contiguous float32"):
             chunks.ridge_solve(rhs.T, gram, 0.7)
+        source = rng.standard_normal((300, 40), dtype=np.float32)
+        filled = np.zeros_like(source)
+
+        def fill(lo, hi):
+            filled[lo:hi] = source[lo:hi]
+
+        # the right-hand side written beside the factor: the same bits as written before it
+        want = chunks.ridge_solve(source.copy(), gram, 0.7)
+        np.testing.assert_array_equal(chunks.ridge_solve(filled, gram, 0.7, fill=fill), want)
     for bad in (0, 1.5, True):
         with pytest.raises(ValueError, match="threads"):
             RowChunks(300, bad)
@@ -103,7 +112,7 @@ def test_row_chunks_gram_and_ridge_solve(monkeypatch, threads):
 def test_upper_triangular_solve_is_scipys_strsm_bit_for_bit():
     from scipy.linalg import blas
 
-    from prose.sync._chunks import upper_triangular_solve
+    from prose.sync._fortran import upper_triangular_solve
 
     rng = np.random.default_rng(1)
     F = rng.random((257, 33), dtype=np.float32)
@@ -117,6 +126,26 @@ def test_upper_triangular_solve_is_scipys_strsm_bit_for_bit():
         upper_triangular_solve(np.ascontiguousarray(upper), F.copy(), transposed=True)
     with pytest.raises(ValueError, match=r"\(33, 33\) to match"):
         upper_triangular_solve(np.asfortranarray(upper[:5, :5]), F.copy(), transposed=True)
+
+
+def test_upper_cholesky_is_scipys_dpotrf_bit_for_bit():
+    from scipy.linalg import lapack
+
+    from prose.sync._fortran import upper_cholesky
+
+    rng = np.random.default_rng(2)
+    F = rng.random((90, 37))
+    spd = F.T @ F + 0.3 * np.eye(37)
+    want, info = lapack.dpotrf(spd, lower=False)
+    got = np.asfortranarray(spd)
+    assert info == 0 and upper_cholesky(got) == 0
+    np.testing.assert_array_equal(got, want)
+    indefinite = np.asfortranarray(np.diag([1.0, -1.0, 2.0]))
+    assert upper_cholesky(indefinite) == 2
+    with pytest.raises(ValueError, match="square Fortran-ordered float64"):
+        upper_cholesky(np.ascontiguousarray(spd[:, :5]))
+    with pytest.raises(ValueError, match="square Fortran-ordered float64"):
+        upper_cholesky(np.asfortranarray(spd, dtype=np.float32))
 
 
 def test_sparse_sync_is_the_same_bits_at_any_thread_count(pp, monkeypatch):
@@ -204,6 +233,16 @@ def test_row_argmax_matches_dense_matchals_within_002(pp, instances, visible, un
     assert sparse["precision_05"] > 0.25 and sparse["recall_05"] > 0.25
 
 
+def test_both_solvers_take_the_relaxation(pp):
+    S, off, _ = pp.planted(instances=4, seed=2)
+    for solver in ("dense", "sparse"):
+        plain, relaxed = (synchronise(S, off, solver=solver, relaxation=rho, max_iterations=6, rng=np.random.default_rng(3))
+                          for rho in (1.0, 1.6))
+        assert not np.array_equal(plain.block(0, 1), relaxed.block(0, 1))
+        block = relaxed.block(0, 1)
+        assert block.min() >= 0 and block.max() <= 1
+
+
 def test_sparse_sync_is_deterministic_symmetric_and_follows_the_protocol(pp):
     S, off, _ = pp.planted(instances=5, seed=3)
     a = synchronise(S, off, solver="sparse", rng=np.random.default_rng(5), max_iterations=10)
@@ -243,6 +282,26 @@ def test_solver_inputs_are_validated(pp):
     with pytest.raises(ValueError, match=r"ProseConfig.sync_solver must be one of \['dense', 'sparse'\]; got 'admm'"):
         prose.ProseConfig(sync_solver="admm")
     assert prose.ProseConfig().sync_solver == "sparse"
+    for bad in (0.0, 2.0, True, "1.6"):
+        with pytest.raises(ValueError, match="relaxation must be a number in \\(0, 2\\)"):
+            synchronise(S, off, relaxation=bad, rng=np.random.default_rng(0))
+    for bad in (0.0, 2.0, -1.0):
+        with pytest.raises(ValueError, match="ProseConfig.sync_relaxation must be"):
+            prose.ProseConfig(sync_relaxation=bad)
+
+
+@pytest.mark.parametrize("instances, visible, universe, wrong, seed", FIDELITY_CASES)
+def test_over_relaxed_sparse_sync_in_half_the_iterations_stays_within_0035(pp, instances, visible, universe, wrong, seed):
+    # measured on these problems: rho 1.6 x 20 iterations loses at most 0.030 precision or recall
+    # against rho 1 x 40; the relaxation does change the iterates
+    S, off, latent = pp.planted(instances=instances, universe=universe, visible=visible, wrong=wrong, seed=seed)
+    plain = synchronise(S, off, solver="sparse", rng=np.random.default_rng(0))
+    relaxed = synchronise(S, off, solver="sparse", relaxation=1.6, max_iterations=20, rng=np.random.default_rng(0))
+    plain_20 = synchronise(S, off, solver="sparse", max_iterations=20, rng=np.random.default_rng(0))
+    assert (relaxed.C != plain_20.C).nnz > 0
+    got, want = _metrics(pp, relaxed, latent), _metrics(pp, plain, latent)
+    assert got["precision"] >= want["precision"] - 0.035, (got, want)
+    assert got["recall"] >= want["recall"] - 0.035, (got, want)
 
 
 @pytest.mark.parametrize("solver, kind", [("dense", DenseSyncResult), ("sparse", SparseSyncResult)])
