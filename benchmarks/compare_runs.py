@@ -1,7 +1,7 @@
 """Two evaluations of one dataset side by side: AR of each, the paired difference with its interval.
 
     .venv/bin/python benchmarks/compare_runs.py BEFORE_RUN AFTER_RUN [BEFORE_RUN AFTER_RUN ...] \\
-        [--names before after] [--no-vsd]
+        [--names before after] [--no-vsd] [--pooled]
 
 Each argument is a run folder of ``binsim eval`` (or of ``study_prose_accuracy.py``'s
 ``OUT/<dataset>/<variant>/``) holding ``records.jsonl``, and they come in (before, after) pairs of
@@ -11,6 +11,8 @@ after - before with a 95 % bootstrap interval that resamples whole images (paire
 pairs on both sides), and the median seconds per image of each, in all and in the stages of ``--stages`` (the
 records' ``timings_s``; default sync and registration). "holds" is yes when the
 interval of the difference contains 0 or lies above it, the adoption rule of a faster default.
+With ``--pooled``, the difference over all the pairs together follows (its interval resamples the
+images of every set): a small loss on every set shows there when no single set's interval excludes 0.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ import argparse
 import statistics
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from binsim.runner.records import read_records
 from binsim.study.stats import bootstrap_mean, image_of, paired_differences, pair_scores
@@ -40,6 +44,7 @@ def compare(before_dir: Path, after_dir: Path, *, vsd: bool, stages=()) -> dict:
     keys, diff = paired_differences(a, b)
     interval = bootstrap_mean(diff, groups=[image_of(k) for k in keys], samples=BOOTSTRAP_SAMPLES, rng=BOOTSTRAP_SEED)
     return {
+        "keys": keys, "differences": diff,
         "pairs": len(keys), "images": len({image_of(k) for k in keys}), "vsd": vsd,
         "before": 100 * statistics.fmean(b[k] for k in keys), "after": 100 * statistics.fmean(a[k] for k in keys),
         "diff": 100 * interval.value, "low": 100 * interval.low, "high": 100 * interval.high,
@@ -53,6 +58,8 @@ def main(argv=None) -> int:
     parser.add_argument("runs", type=Path, nargs="+", help="(before, after) pairs of run folders")
     parser.add_argument("--names", nargs=2, default=["before", "after"], metavar=("BEFORE", "AFTER"))
     parser.add_argument("--no-vsd", action="store_true", help="AR (MSSD+MSPD)/2 even where the records have VSD")
+    parser.add_argument("--pooled", action="store_true",
+                        help="also the difference over the pairs of every pair of runs together")
     parser.add_argument("--stages", nargs="*", default=["sync", "registration"],
                         help="stages of the records' timings_s whose seconds per image are shown too")
     args = parser.parse_args(argv)
@@ -62,16 +69,25 @@ def main(argv=None) -> int:
     columns = "".join(f" {stage} s {b} | {a} |" for stage in args.stages)
     print(f"| runs | pairs (images) | AR | {b} | {a} | {a} - {b} [95 %] | holds | s / image {b} | {a} |{columns}")
     print("|---|---|---|---|---|---|---|---|---|" + "---|---|" * len(args.stages))
-    for before_dir, after_dir in zip(args.runs[::2], args.runs[1::2]):
+    pooled_groups, pooled_diff = [], []
+    for index, (before_dir, after_dir) in enumerate(zip(args.runs[::2], args.runs[1::2])):
         for d in (before_dir, after_dir):
             if not (d / "records.jsonl").is_file():
                 print(f"error: {d}: no records.jsonl (a run folder of binsim eval is expected)", file=sys.stderr)
                 return 2
         r = compare(before_dir, after_dir, vsd=not args.no_vsd, stages=args.stages)
+        pooled_groups += [(index, *image_of(k)) for k in r["keys"]]
+        pooled_diff.append(r["differences"])
         stage_cells = "".join(f" {x:.2f} | {y:.2f} |" for x, y in r["stages"].values())
         print(f"| {before_dir} vs {after_dir} | {r['pairs']} ({r['images']}) | {'BOP' if r['vsd'] else '(MSSD+MSPD)/2'} "
               f"| {r['before']:.1f} | {r['after']:.1f} | {r['diff']:+.1f} [{r['low']:+.1f}, {r['high']:+.1f}] "
               f"| {'yes' if r['high'] >= 0 else 'no'} | {r['s_before']:.1f} | {r['s_after']:.1f} |{stage_cells}")
+    if args.pooled and len(pooled_diff) > 1:
+        diff = np.concatenate(pooled_diff)
+        interval = bootstrap_mean(diff, groups=pooled_groups, samples=BOOTSTRAP_SAMPLES, rng=BOOTSTRAP_SEED)
+        print(f"\npooled over the {len(pooled_diff)} pairs of runs: {len(diff)} pairs ({len(set(pooled_groups))} images), "
+              f"{a} - {b} = {100 * interval.value:+.2f} [{100 * interval.low:+.2f}, {100 * interval.high:+.2f}] "
+              "(each pair weighted alike; the interval resamples whole images of every set)")
     return 0
 
 
