@@ -1,0 +1,83 @@
+"""best_rotation (one GEMM per rotation) against its einsum form on every PRENCH problem of datasets:
+do they choose the same crop rotation, and by what margin?
+
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/check_best_rotation.py DATASET[:SCENE,SCENE...] ...
+
+For every PRENCH entry (GT masks), prose's defaults lift and sample the instances and run the
+appearance stage; at each instance's rotation search the scores are also computed by
+``np.einsum("nc,rmc->rnm")`` (the form before 2026-12-24). Prints per dataset: instances searched,
+choices that differ and the smallest margin between the best and second-best einsum score.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from binsim.bop.models import DatasetModels
+from binsim.bop.reader import BopScene, scene_ids
+from binsim.runner.method_problems import gt_problem
+from binsim.runner.problems import image_problems
+from machine import describe_machine
+from prose import ProseConfig, ProseEstimator, frontend
+from prose.features import appearance
+from prose.observation import Observation
+
+
+def einsum_scores(reference: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+    """The rotation scores as einsum computed them, (R,) float32."""
+    ref = reference / np.maximum(np.linalg.norm(reference, axis=1, keepdims=True), 1e-12)
+    cand = candidates / np.maximum(np.linalg.norm(candidates, axis=2, keepdims=True), 1e-12)
+    return np.einsum("nc,rmc->rnm", ref, cand).max(axis=2).mean(axis=1)
+
+
+def main(argv=None) -> int:
+    specs = sys.argv[1:] if argv is None else argv
+    if not specs:
+        print(__doc__, file=sys.stderr)
+        return 2
+    print(describe_machine(("numpy", "onnxruntime")), flush=True)
+    searches: list[tuple[int, int, float]] = []  # (chosen, einsum's choice, einsum's margin)
+
+    def checked(reference, candidates):
+        chosen = appearance.best_rotation(reference, candidates)
+        scores = np.sort(einsum_scores(reference, candidates))
+        searches.append((chosen, int(np.argmax(einsum_scores(reference, candidates))), float(scores[-1] - scores[-2])))
+        return chosen
+
+    frontend.best_rotation = checked
+    estimator = ProseEstimator(ProseConfig(), threads=1)
+    config, vit = estimator.config, estimator.appearance_model()
+    for spec in specs:
+        path, _, listed = spec.partition(":")
+        dataset = Path(path)
+        models = DatasetModels(dataset)
+        wanted = [int(s) for s in listed.split(",")] if listed else scene_ids(dataset, "test")
+        t0, first = time.perf_counter(), len(searches)
+        for scene_id in wanted:
+            scene = BopScene(dataset, "test", scene_id)
+            for im_id in scene.image_ids():
+                obs, entries = image_problems(scene, im_id, models=models)
+                for entry in entries:
+                    mi = gt_problem(obs, entry).method_input
+                    o = Observation(image=mi.image, depth=mi.depth_m, K=mi.K, masks=list(mi.masks), anchor=mi.anchor)
+                    try:
+                        clouds, failed = frontend._lift(o, config)
+                        anchor = frontend._anchor(o, clouds, failed)
+                    except ValueError:
+                        continue  # too few points: no rotation search either
+                    picks = {i: frontend.farthest_point_sampling(c.points, config.n_samples) for i, c in clouds.items()}
+                    pixels = {i: clouds[i].pixels[picks[i]] for i in clouds}
+                    frontend._appearance(o, vit, anchor, pixels, config.appearance_rotations)
+        mine = searches[first:]
+        print(f"{dataset.name}: {len(mine)} instances searched, {sum(a != b for a, b, _ in mine)} choices differ, "
+              f"smallest margin {min((m for *_, m in mine), default=float('nan')):.2e}, "
+              f"{time.perf_counter() - t0:.0f} s", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
