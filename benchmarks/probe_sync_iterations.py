@@ -12,7 +12,8 @@ right at 0.05 x the diameter (:mod:`binsim.eval.correspondences`), summed over t
 and the share of Pi equal to Pi^0. Choose with tuning seeds; the held-out sets decide.
 
 Writes ``OUT/sync_iterations.json``, ``OUT/sync_iterations.md`` (the table, also printed) and
-``OUT/sync_iterations.png`` (right matches of Pi / of Pi^0 against t, one line per problem and rho).
+``OUT/sync_iterations.png`` (right matches of Pi / of Pi^0 against t, one line per problem and rho;
+problems with fewer than 10 right matches in Pi^0 only in the table).
 """
 
 from __future__ import annotations
@@ -124,8 +125,13 @@ def markdown(rows, iterations, relaxations) -> str:
     return "\n".join(lines) + "\n\nCells: right matches of Pi summed over the anchor's pairs (share of Pi equal to Pi^0).\n"
 
 
+#: Problems whose Pi^0 has fewer right matches are left out of the plot (their ratios swing by 2-3x).
+PLOT_MIN_RIGHT = 10
+
+
 def plot(rows, iterations, relaxations, path: Path) -> None:
-    """Right matches of Pi / of Pi^0 against t: one line per problem and rho."""
+    """Right matches of Pi / of Pi^0 against t: one line per problem (with >= PLOT_MIN_RIGHT right in Pi^0) and rho."""
+    rows = [row for row in rows if row["coarse_right"] >= PLOT_MIN_RIGHT]
     import matplotlib
 
     matplotlib.use("Agg")
@@ -140,7 +146,7 @@ def plot(rows, iterations, relaxations, path: Path) -> None:
     ax.axhline(1.0, color="0.5", lw=0.8)
     ax.set_xlabel("sync iterations t")
     ax.set_ylabel("right matches of Pi / of Pi^0")
-    ax.set_title("Anchor readout against the coarse matches (one colour per problem)")
+    ax.set_title(f"Readout Pi against Pi^0: a colour per problem (>= {PLOT_MIN_RIGHT} right in Pi^0)")
     ax.legend()
     fig.tight_layout()
     fig.savefig(path)
