@@ -23,7 +23,7 @@ def _ridge_cholesky(gram: np.ndarray, ridge: float) -> np.ndarray:
     G + ridge I is symmetric positive definite (ridge > 0); factorised in float64 (LAPACK potrf,
     with the GIL released: :func:`prose.sync._fortran.upper_cholesky`).
     """
-    g = np.asfortranarray(gram, dtype=np.float64)
+    g = np.array(gram, dtype=np.float64, order="F", copy=True)  # never the caller's array
     g[np.diag_indices_from(g)] += ridge
     info = upper_cholesky(g)
     if info != 0:

@@ -197,7 +197,7 @@ def synchronise_dense(
             u = state[r0:r1]
             if relaxation != 1.0:  # over-relaxed X' = rho X + (1 - rho) Z_prev in the Z and Y updates
                 z_prev = _project(u, r0, blocks, offsets) if projected else W[r0:r1].toarray()
-                x_relaxed = np.float32(relaxation) * x + np.float32(1.0 - relaxation) * z_prev
+                x_relaxed = np.float32(relaxation) * x + (np.float32(1.0) - np.float32(relaxation)) * z_prev
                 u_new = x_relaxed + ratio * (u - z_prev) if projected else x_relaxed
             else:
                 u_new = x + ratio * (u - _project(u, r0, blocks, offsets)) if projected else x

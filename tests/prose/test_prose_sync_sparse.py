@@ -285,9 +285,10 @@ def test_solver_inputs_are_validated(pp):
     for bad in (0.0, 2.0, True, "1.6"):
         with pytest.raises(ValueError, match="relaxation must be a number in \\(0, 2\\)"):
             synchronise(S, off, relaxation=bad, rng=np.random.default_rng(0))
-    for bad in (0.0, 2.0, -1.0):
-        with pytest.raises(ValueError, match="ProseConfig.sync_relaxation must be"):
+    for bad in (0.0, 2.0, -1.0, True):
+        with pytest.raises(ValueError, match=r"ProseConfig.sync_relaxation must be a number in \(0, 2\)"):
             prose.ProseConfig(sync_relaxation=bad)
+    assert synchronise(S, off, relaxation=np.int64(1), max_iterations=1, rng=np.random.default_rng(0)).iterations == 1
 
 
 @pytest.mark.parametrize("instances, visible, universe, wrong, seed", FIDELITY_CASES)
