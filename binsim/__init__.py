@@ -6,8 +6,11 @@ unless the user has set it, e.g. to ``osmesa`` or ``glfw``.
 """
 
 import os as _os
+from importlib import metadata as _metadata
 
 _os.environ.setdefault("MUJOCO_GL", "egl")
 _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
 
-__version__ = "0.1.0"
+#: The installed distribution's version (pyproject.toml is its one source; the CLI's --version,
+#: the dataset manifests and the run fingerprints read the same).
+__version__ = _metadata.version("binsim-prose")

@@ -53,3 +53,9 @@ def test_version(main, name, capsys):
         main(["--version"])
     assert done.value.code == 0
     assert capsys.readouterr().out == f"{name} {metadata.version('binsim-prose')}\n"
+
+
+def test_the_package_version_is_the_distributions():
+    import binsim
+
+    assert binsim.__version__ == metadata.version("binsim-prose")  # pyproject.toml's, not a second copy
