@@ -143,9 +143,10 @@ class MaskQuality:
         if not self.ranked:
             return 0.0
         scores, hits = (np.array(c) for c in zip(*self.ranked))
-        levels = np.unique(scores)[::-1]
-        tp = np.array([hits[scores >= s].sum() for s in levels], dtype=np.float64)
-        n = np.array([(scores >= s).sum() for s in levels], dtype=np.float64)
+        # per distinct score, from the highest: predictions and hits at or above it (cumulative sums, O(P log P))
+        _, level = np.unique(scores, return_inverse=True)
+        tp = np.cumsum(np.bincount(level, weights=hits.astype(np.float64))[::-1])
+        n = np.cumsum(np.bincount(level)[::-1]).astype(np.float64)
         precision = np.maximum.accumulate((tp / n)[::-1])[::-1]
         recall = tp / self.n_gt
         return float(np.sum(np.diff(np.concatenate([[0.0], recall])) * precision))

@@ -65,6 +65,22 @@ def test_ap50_ranks_by_score():
     assert late_fp == 1.0 and confident_fp == pytest.approx(0.75)
 
 
+def test_ap50_over_many_ranked_predictions_is_the_definition():
+    # the cumulative-sum AP against its definition: per distinct score from the highest, precision
+    # (made monotone) times the recall gained; ties in score share one operating point
+    rng = np.random.default_rng(7)
+    q = MaskQuality()
+    q.ranked = list(zip(rng.integers(0, 40, 500).astype(float).tolist(), (rng.random(500) < 0.4).tolist()))
+    q.n_gt = 300
+    scores, hits = (np.array(c) for c in zip(*q.ranked))
+    levels = np.unique(scores)[::-1]
+    tp = np.array([hits[scores >= s].sum() for s in levels], dtype=float)
+    n = np.array([(scores >= s).sum() for s in levels], dtype=float)
+    precision = np.maximum.accumulate((tp / n)[::-1])[::-1]
+    want = float(np.sum(np.diff(np.concatenate([[0.0], tp / q.n_gt])) * precision))
+    assert q.ap50 == want
+
+
 def test_no_prediction_scores_zero_and_empty_gt_masks_are_ignored():
     q = MaskQuality()
     gt = np.concatenate([_gt(), np.zeros((1, 40, 60), bool)])
