@@ -11,17 +11,16 @@ choices that differ and the smallest margin between the best and second-best ein
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from binsim.bop.models import DatasetModels
-from binsim.bop.reader import BopScene, scene_ids
 from binsim.runner.method_problems import gt_problem
-from binsim.runner.problems import image_problems
 from machine import describe_machine
+from probe_sync_iterations import problems
 from prose import ProseConfig, ProseEstimator, frontend
 from prose.features import appearance
 from prose.observation import Observation
@@ -44,34 +43,27 @@ def main(argv=None) -> int:
 
     def checked(reference, candidates):
         chosen = appearance.best_rotation(reference, candidates)
-        scores = np.sort(einsum_scores(reference, candidates))
-        searches.append((chosen, int(np.argmax(einsum_scores(reference, candidates))), float(scores[-1] - scores[-2])))
+        scores = einsum_scores(reference, candidates)
+        ranked = np.sort(scores)
+        searches.append((chosen, int(np.argmax(scores)), float(ranked[-1] - ranked[-2])))
         return chosen
 
     frontend.best_rotation = checked
-    estimator = ProseEstimator(ProseConfig(), threads=1)
-    config, vit = estimator.config, estimator.appearance_model()
+    # the defaults' front end up to the appearance features (no geometry: nothing here needs it)
+    config = dataclasses.replace(ProseConfig(), features="appearance")
+    vit = ProseEstimator(config, threads=1).appearance_model()
     for spec in specs:
         path, _, listed = spec.partition(":")
         dataset = Path(path)
-        models = DatasetModels(dataset)
-        wanted = [int(s) for s in listed.split(",")] if listed else scene_ids(dataset, "test")
+        scenes = [int(s) for s in listed.split(",")] if listed else None
         t0, first = time.perf_counter(), len(searches)
-        for scene_id in wanted:
-            scene = BopScene(dataset, "test", scene_id)
-            for im_id in scene.image_ids():
-                obs, entries = image_problems(scene, im_id, models=models)
-                for entry in entries:
-                    mi = gt_problem(obs, entry).method_input
-                    o = Observation(image=mi.image, depth=mi.depth_m, K=mi.K, masks=list(mi.masks), anchor=mi.anchor)
-                    try:
-                        clouds, failed = frontend._lift(o, config)
-                        anchor = frontend._anchor(o, clouds, failed)
-                    except ValueError:
-                        continue  # too few points: no rotation search either
-                    picks = {i: frontend.farthest_point_sampling(c.points, config.n_samples) for i, c in clouds.items()}
-                    pixels = {i: clouds[i].pixels[picks[i]] for i in clouds}
-                    frontend._appearance(o, vit, anchor, pixels, config.appearance_rotations)
+        for *_, obs, entry, _model in problems(dataset, scenes=scenes):
+            mi = gt_problem(obs, entry).method_input
+            try:
+                frontend.frame_features(Observation(image=mi.image, depth=mi.depth_m, K=mi.K, masks=list(mi.masks),
+                                                    anchor=mi.anchor), config, vit=vit)
+            except ValueError:
+                continue  # fewer than two instances with enough points: no rotation search either
         mine = searches[first:]
         print(f"{dataset.name}: {len(mine)} instances searched, {sum(a != b for a, b, _ in mine)} choices differ, "
               f"smallest margin {min((m for *_, m in mine), default=float('nan')):.2e}, "

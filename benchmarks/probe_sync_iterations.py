@@ -41,11 +41,13 @@ from prose.config import ProseConfig
 from prose.sync import synchronise
 
 
-def problems(dataset: Path, images: int, entries: int):
-    """(scene id, image id, observation, entry) of the first ``entries`` entries of the first ``images`` images."""
+def problems(dataset: Path, *, scenes=None, images: int | None = None, entries: int | None = None):
+    """(scene id, image id, observation, PRENCH entry, object model) of a dataset's test split: the
+    first ``entries`` entries (default all) of the first ``images`` images (default all) of ``scenes``
+    (default all)."""
     models = DatasetModels(dataset)
     seen = 0
-    for scene_id in scene_ids(dataset, "test"):
+    for scene_id in scene_ids(dataset, "test") if scenes is None else scenes:
         scene = BopScene(dataset, "test", scene_id)
         for im_id in scene.image_ids():
             if seen == images:
@@ -56,11 +58,10 @@ def problems(dataset: Path, images: int, entries: int):
                 yield scene_id, im_id, obs, entry, models[entry["obj_id"]]
 
 
-def readout_scores(frame, coarse, right, config: ProseConfig, rho: float, iterations: int) -> dict:
-    """Right matches of Pi after ``iterations`` at relaxation ``rho``, and Pi's share equal to Pi^0."""
+def readout_scores(frame, S, coarse, right, config: ProseConfig, rho: float, iterations: int) -> dict:
+    """Right matches of Pi after ``iterations`` at relaxation ``rho``, and Pi's share equal to Pi^0
+    (``S``: the frame's similarity matrix)."""
     instances = tuple(sorted(frame.samples))
-    with threadpool_limits(limits=1, user_api="blas"):
-        S = sparse_similarity([frame.features[i] for i in instances])
     result = synchronise(S, block_offsets([len(frame.samples[i]) for i in instances]), solver="sparse",
                          alpha=config.alpha, lambda_=config.lambda_, max_iterations=iterations, tol=config.sync_tol,
                          mu=config.sync_mu, rank=config.sync_rank, relaxation=rho, threads=1,
@@ -89,7 +90,7 @@ def main(argv=None) -> int:
     method = ProseMethod("prose", ProseConfig())
     config = method.config
     rows = []
-    for scene_id, im_id, obs, entry, model in problems(args.dataset, args.images, args.entries):
+    for scene_id, im_id, obs, entry, model in problems(args.dataset, images=args.images, entries=args.entries):
         t0 = time.perf_counter()
         frame, matches = method.shared_work(gt_problem(obs, entry).method_input)
         gt_ids = list(entry["gt_ids"])
@@ -98,8 +99,10 @@ def main(argv=None) -> int:
         right = {j: right_targets(frame.samples[frame.anchor], frame.samples[j], pose[frame.anchor], pose[j],
                                   model.eval_model.symmetries, tol_m=tol_m) for j in matches.coarse}
         coarse_right = sum(int(np.count_nonzero(right[j][c.source, c.target])) for j, c in matches.coarse.items())
+        with threadpool_limits(limits=1, user_api="blas"):
+            S = sparse_similarity([frame.features[i] for i in sorted(frame.samples)])
         row = {"scene_id": scene_id, "im_id": im_id, "instances": len(frame.samples), "coarse_right": coarse_right,
-               "runs": {str(rho): {str(t): readout_scores(frame, matches.coarse, right, config, rho, t)
+               "runs": {str(rho): {str(t): readout_scores(frame, S, matches.coarse, right, config, rho, t)
                                    for t in args.iterations} for rho in args.relaxations}}
         rows.append(row)
         print(f"scene {scene_id} image {im_id}: {len(frame.samples)} instances, {time.perf_counter() - t0:.0f} s", flush=True)

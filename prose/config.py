@@ -5,9 +5,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-import numpy as np
-
-from ._checks import check_choice, check_int, check_positive
+from ._checks import check_choice, check_int, check_open_interval, check_positive
 from .features.fuse import FUSIONS, MODES
 from .features.vit_model import DEFAULT_BLOCK
 from .limits import COUNT_LIMITS
@@ -311,10 +309,7 @@ class ProseConfig:
         if self.sync_rank is not None:
             check_int(p + "sync_rank", self.sync_rank, minimum=1)
         check_choice(p + "sync_solver", self.sync_solver, SYNC_SOLVERS)
-        relaxation = self.sync_relaxation
-        if (isinstance(relaxation, bool) or not isinstance(relaxation, (int, float, np.integer, np.floating))
-                or not 0 < relaxation < 2):
-            raise ValueError(f"{p}sync_relaxation must be a number in (0, 2); got {relaxation!r}")
+        check_open_interval(p + "sync_relaxation", self.sync_relaxation, 0, 2)
         check_positive(p + "ransac_threshold", self.ransac_threshold)
         check_positive(p + "ransac_confidence", self.ransac_confidence)
         if self.ransac_confidence > 1:

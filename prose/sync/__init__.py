@@ -20,6 +20,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import scipy.sparse as sp
 
+from .._checks import check_open_interval
 from ..matching import Correspondences
 from .dense import DenseSyncResult, synchronise_dense
 from .sparse import SparseSyncResult, synchronise_sparse
@@ -126,9 +127,7 @@ def synchronise(
         raise ValueError(f"S must have shape (V, V) = ({n}, {n}) to match offsets; got {S.shape}")
     if rank is not None and (not isinstance(rank, (int, np.integer)) or rank < 1):
         raise ValueError(f"rank must be an integer >= 1 or None; got {rank!r}")
-    if isinstance(relaxation, bool) or not isinstance(relaxation, (int, float, np.integer, np.floating)) \
-            or not 0 < relaxation < 2:
-        raise ValueError(f"relaxation must be a number in (0, 2); got {relaxation!r}")
+    check_open_interval("relaxation", relaxation, 0, 2)
     k = rank if rank is not None else default_rank(np.diff(offsets), solver)
     options = dict(alpha=alpha, lambda_=lambda_, max_iterations=max_iterations, tol=tol, mu=mu, rank=k,
                    relaxation=float(relaxation), rng=rng)

@@ -99,15 +99,11 @@ class RowChunks:
         """
         if rhs.dtype != np.float32 or not rhs.flags.c_contiguous:
             raise ValueError("rhs must be a C-contiguous float32 array")
-        if fill is None:
-            upper = np.asfortranarray(ridge_factor(gram, ridge))
-        elif self._pool is None:
+        parallel = fill is not None and self._pool is not None
+        factored = self._pool.submit(ridge_factor, gram, ridge) if parallel else None  # queued before the fills
+        if fill is not None:
             self.map(fill)
-            upper = np.asfortranarray(ridge_factor(gram, ridge))
-        else:
-            factored = self._pool.submit(lambda: np.asfortranarray(ridge_factor(gram, ridge)))  # taken first
-            self.map(fill)
-            upper = factored.result()
+        upper = np.asfortranarray(factored.result() if factored else ridge_factor(gram, ridge))
 
         def solve(lo: int, hi: int) -> None:
             # rows lo:hi of rhs, transposed: a Fortran-ordered (k, hi - lo) matrix solved in place

@@ -195,12 +195,12 @@ def synchronise_dense(
             x_old = A[r0:r1] @ B.T if projected else W[r0:r1].toarray()
             dual_sq += float(np.sum(np.square(x - x_old), dtype=np.float64))
             u = state[r0:r1]
-            if relaxation != 1.0:  # over-relaxed X' = rho X + (1 - rho) Z_prev in the Z and Y updates
-                z_prev = _project(u, r0, blocks, offsets) if projected else W[r0:r1].toarray()
-                x_relaxed = np.float32(relaxation) * x + (np.float32(1.0) - np.float32(relaxation)) * z_prev
-                u_new = x_relaxed + ratio * (u - z_prev) if projected else x_relaxed
-            else:
-                u_new = x + ratio * (u - _project(u, r0, blocks, offsets)) if projected else x
+            z_prev = _project(u, r0, blocks, offsets) if projected else None
+            x_relaxed = x  # over-relaxed X' = rho X + (1 - rho) Z_prev in the Z and Y updates
+            if relaxation != 1.0:
+                rho = np.float32(relaxation)
+                x_relaxed = rho * x + (np.float32(1.0) - rho) * (z_prev if projected else W[r0:r1].toarray())
+            u_new = x_relaxed + ratio * (u - z_prev) if projected else x_relaxed
             primal_sq += float(np.sum(np.square(x - _project(u_new, r0, blocks, offsets)), dtype=np.float64))
             state[r0:r1] = u_new
         A, B = A_new, B_new
