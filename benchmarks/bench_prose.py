@@ -15,7 +15,7 @@ N <= ``--repeat-upto``, one above, medians reported.
 Above ``--full-upto`` for a solver, only ``--project-iterations`` p ADMM iterations are run,
 then the matching + sync + RANSAC stages again with 2p: the difference gives the seconds per
 iteration, the rest the set-up (candidate set, state), and sync (and total) are projected to
-the configuration's iteration budget (``sync_iterations``: 20 by default, 40 in the paper's);
+the configuration's iteration budget (``sync_iterations``, 40 in both presets);
 those rows are marked ``*`` (RANSAC runs on the correspondences of the short
 solve, and the CPU column covers the p-iteration estimate only).
 
@@ -23,7 +23,7 @@ Columns: seconds per stage (features = appearance + geometry + fusion; matching 
 coarse maps and S; sync; RANSAC), seconds per ADMM iteration, total seconds per image, CPU
 seconds of the whole estimate (all threads; on a loaded machine wall >> CPU), peak RSS of the
 process in GB (models included); fidelity: the sparse solver's anchor -> instance
-correspondences against the dense solver's at the same N (dense at :data:`DENSE_REFERENCE`) (precision = share of sparse matches
+correspondences against the dense solver's at the same N (precision = share of sparse matches
 that dense also makes, recall = share of dense matches that sparse makes; only where dense
 ran its whole budget), and ``gt5mm``: the share of the refined correspondences whose target
 lies within 5 mm of the true counterpart of the source (ground-truth poses).
@@ -54,11 +54,6 @@ import numpy as np
 
 import stage_floors
 from machine import describe_machine
-
-#: The dense solver's settings in every cell: MatchALS as published (docs/sync.md: the relaxation
-#: that the sparse default runs fared worse in the dense solver).
-DENSE_REFERENCE = {"sync_iterations": 40, "sync_relaxation": 1.0}
-
 
 def frame(synth, n: int, seed: int = 0):
     """The benchmark frame: N boxes, 1280x960, f = 1000 px, 0.8 m away; and its scene (GT poses)."""
@@ -147,8 +142,6 @@ def measure(n: int, solver: str, iterations: int | None, repeats: int, rank: int
     from prose.testing import frames as synth
 
     base = prose.ProseConfig.paper() if preset == "paper" else prose.ProseConfig()
-    if solver == "dense":  # the fidelity reference: MatchALS as published, whatever the preset's sync budget
-        base = dataclasses.replace(base, **DENSE_REFERENCE)
     budget = base.sync_iterations
     projected = iterations is not None
     config = dataclasses.replace(

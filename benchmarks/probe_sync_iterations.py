@@ -2,17 +2,17 @@
 anchor's matches are right, against the coarse matches Pi^0.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/probe_sync_iterations.py DATASET --out OUT \\
-        [--images 3] [--entries 1] [--iterations 1 5 10 15 20 25 30 40] [--relaxations 1.0 1.6]
+        [--images 3] [--entries 1] [--iterations 1 5 10 15 20 25 30 40]
 
 For the first ``--entries`` PRENCH entries of the first ``--images`` images (GT masks), prose's
-defaults compute the features and Pi^0 once; then, for every relaxation rho and budget t, the
+defaults compute the features and Pi^0 once; then, for every budget t, the
 sparse synchroniser runs t iterations from the same seed (a run of t iterations is the first t of
 a longer one) and its readout Pi (the row argmax of the anchor's blocks of C*) is scored: matches
 right at 0.05 x the diameter (:mod:`binsim.eval.correspondences`), summed over the anchor's pairs,
 and the share of Pi equal to Pi^0. Choose with tuning seeds; the held-out sets decide.
 
 Writes ``OUT/sync_iterations.json``, ``OUT/sync_iterations.md`` (the table, also printed) and
-``OUT/sync_iterations.png`` (right matches of Pi / of Pi^0 against t, one line per problem and rho;
+``OUT/sync_iterations.png`` (right matches of Pi / of Pi^0 against t, one line per problem;
 problems with fewer than 10 right matches in Pi^0 only in the table).
 """
 
@@ -58,13 +58,13 @@ def problems(dataset: Path, *, scenes=None, images: int | None = None, entries: 
                 yield scene_id, im_id, obs, entry, models[entry["obj_id"]]
 
 
-def readout_scores(frame, S, coarse, right, config: ProseConfig, rho: float, iterations: int) -> dict:
-    """Right matches of Pi after ``iterations`` at relaxation ``rho``, and Pi's share equal to Pi^0
+def readout_scores(frame, S, coarse, right, config: ProseConfig, iterations: int) -> dict:
+    """Right matches of Pi after ``iterations``, and Pi's share equal to Pi^0
     (``S``: the frame's similarity matrix)."""
     instances = tuple(sorted(frame.samples))
     result = synchronise(S, block_offsets([len(frame.samples[i]) for i in instances]), solver="sparse",
                          alpha=config.alpha, lambda_=config.lambda_, max_iterations=iterations, tol=config.sync_tol,
-                         mu=config.sync_mu, rank=config.sync_rank, relaxation=rho, threads=1,
+                         mu=config.sync_mu, rank=config.sync_rank, threads=1,
                          rng=np.random.default_rng([config.seed, 0]))
     a = instances.index(frame.anchor)
     n_right = n_same = n_rows = 0
@@ -84,7 +84,6 @@ def main(argv=None) -> int:
     parser.add_argument("--images", type=int, default=3)
     parser.add_argument("--entries", type=int, default=1)
     parser.add_argument("--iterations", type=int, nargs="+", default=[1, 5, 10, 15, 20, 25, 30, 40])
-    parser.add_argument("--relaxations", type=float, nargs="+", default=[1.0, 1.6])
     args = parser.parse_args(argv)
     print(describe_machine(("numpy", "scipy", "numba", "onnxruntime")), flush=True)
     method = ProseMethod("prose", ProseConfig())
@@ -102,29 +101,26 @@ def main(argv=None) -> int:
         with threadpool_limits(limits=1, user_api="blas"):
             S = sparse_similarity([frame.features[i] for i in sorted(frame.samples)])
         row = {"scene_id": scene_id, "im_id": im_id, "instances": len(frame.samples), "coarse_right": coarse_right,
-               "runs": {str(rho): {str(t): readout_scores(frame, S, matches.coarse, right, config, rho, t)
-                                   for t in args.iterations} for rho in args.relaxations}}
+               "runs": {str(t): readout_scores(frame, S, matches.coarse, right, config, t) for t in args.iterations}}
         rows.append(row)
         print(f"scene {scene_id} image {im_id}: {len(frame.samples)} instances, {time.perf_counter() - t0:.0f} s", flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     write_bytes_atomic(args.out / "sync_iterations.json", json.dumps(rows, indent=1).encode())
-    table = markdown(rows, args.iterations, args.relaxations)
+    table = markdown(rows, args.iterations)
     write_bytes_atomic(args.out / "sync_iterations.md", table.encode())
-    plot(rows, args.iterations, args.relaxations, args.out / "sync_iterations.png")
+    plot(rows, args.iterations, args.out / "sync_iterations.png")
     print(table)
     return 0
 
 
-def markdown(rows, iterations, relaxations) -> str:
-    """Right matches of Pi per problem, rho and t (Pi^0's beside), and the share of Pi equal to Pi^0."""
-    head = "| image | N | rho | " + " | ".join(f"t = {t}" for t in iterations) + " | Pi^0 |"
-    lines = [head, "|" + " --- |" * (len(iterations) + 4)]
+def markdown(rows, iterations) -> str:
+    """Right matches of Pi per problem and t (Pi^0's beside), and the share of Pi equal to Pi^0."""
+    lines = ["| image | N | " + " | ".join(f"t = {t}" for t in iterations) + " | Pi^0 |",
+             "|" + " --- |" * (len(iterations) + 3)]
     for row in rows:
-        for rho in relaxations:
-            run = row["runs"][str(rho)]
-            cells = [f"{run[str(t)]['right']} ({run[str(t)]['same_as_coarse']:.2f})" for t in iterations]
-            lines.append(f"| {row['scene_id']}/{row['im_id']} | {row['instances']} | {rho} | " + " | ".join(cells)
-                         + f" | {row['coarse_right']} |")
+        cells = [f"{row['runs'][str(t)]['right']} ({row['runs'][str(t)]['same_as_coarse']:.2f})" for t in iterations]
+        lines.append(f"| {row['scene_id']}/{row['im_id']} | {row['instances']} | " + " | ".join(cells)
+                     + f" | {row['coarse_right']} |")
     return "\n".join(lines) + "\n\nCells: right matches of Pi summed over the anchor's pairs (share of Pi equal to Pi^0).\n"
 
 
@@ -132,24 +128,22 @@ def markdown(rows, iterations, relaxations) -> str:
 PLOT_MIN_RIGHT = 10
 
 
-def plot(rows, iterations, relaxations, path: Path) -> None:
-    """Right matches of Pi / of Pi^0 against t: one line per problem (with >= PLOT_MIN_RIGHT right in Pi^0) and rho."""
-    rows = [row for row in rows if row["coarse_right"] >= PLOT_MIN_RIGHT]
+def plot(rows, iterations, path: Path) -> None:
+    """Right matches of Pi / of Pi^0 against t: one line per problem with >= PLOT_MIN_RIGHT right in Pi^0."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
-    for rho, style in zip(relaxations, ("-", "--", ":", "-.")):
-        for k, row in enumerate(rows):
-            ratio = [row["runs"][str(rho)][str(t)]["right"] / max(row["coarse_right"], 1) for t in iterations]
-            ax.plot(iterations, ratio, style, color=f"C{k}", marker="o", ms=3,
-                    label=f"rho {rho}" if k == 0 else None)
+    for row in rows:
+        if row["coarse_right"] >= PLOT_MIN_RIGHT:
+            ratio = [row["runs"][str(t)]["right"] / row["coarse_right"] for t in iterations]
+            ax.plot(iterations, ratio, marker="o", ms=3, label=f"{row['scene_id']}/{row['im_id']} (N = {row['instances']})")
     ax.axhline(1.0, color="0.5", lw=0.8)
     ax.set_xlabel("sync iterations t")
     ax.set_ylabel("right matches of Pi / of Pi^0")
-    ax.set_title(f"Readout Pi against Pi^0: a colour per problem (>= {PLOT_MIN_RIGHT} right in Pi^0)")
+    ax.set_title(f"Readout Pi against Pi^0 (problems with >= {PLOT_MIN_RIGHT} right in Pi^0)")
     ax.legend()
     fig.tight_layout()
     fig.savefig(path)

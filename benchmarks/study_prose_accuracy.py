@@ -73,7 +73,6 @@ VARIANTS: dict[str, tuple[str, Mapping[str, Any]]] = {
     "defaults+sync-rank-400": ("prose", {"sync_rank": 400}),
     "defaults+sync-rank-400-20-iterations": ("prose", {"sync_rank": 400, "sync_iterations": 20}),
     "defaults+sync-rank-800": ("prose", {"sync_rank": 800}),
-    "defaults+sync-plain-40": ("prose", {"sync_relaxation": 1.0, "sync_iterations": 40}),
     # bins of small metal parts
     "defaults-no-sync+final-icp": ("prose-coarse", {"icp": True}),
     "defaults-no-sync+size-refine": ("prose-coarse", SIZE_REFINE),

@@ -33,13 +33,6 @@ def check_positive(name: str, value, *, allow_zero: bool = False) -> None:
         raise ValueError(f"{name} must be a finite number {bound}; got {value!r}")
 
 
-def check_open_interval(name: str, value, low: float, high: float) -> None:
-    """Raise ``ValueError`` unless ``value`` is a number (not a bool) in the open interval (``low``, ``high``)."""
-    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-    if not (ok and low < value < high):
-        raise ValueError(f"{name} must be a number in ({low:g}, {high:g}); got {value!r}")
-
-
 def check_int(name: str, value, *, minimum: int, maximum: int | None = None) -> None:
     """Raise ``ValueError`` unless ``value`` is an integer >= ``minimum`` (and <= ``maximum``)."""
     if (not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < minimum

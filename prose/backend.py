@@ -231,7 +231,6 @@ def _synchronise(S, sizes: list[int], config: ProseConfig, threads: int) -> Sync
         tol=config.sync_tol,
         mu=config.sync_mu,
         rank=config.sync_rank,
-        relaxation=config.sync_relaxation,
         threads=threads,
         rng=np.random.default_rng([config.seed, 0]),
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from ._checks import check_choice, check_int, check_open_interval, check_positive
+from ._checks import check_choice, check_int, check_positive
 from .features.fuse import FUSIONS, MODES
 from .features.vit_model import DEFAULT_BLOCK
 from .limits import COUNT_LIMITS
@@ -39,8 +39,6 @@ PAPER_SETTINGS = {
     "verification_photometric_gate": 0.0,
     "verification_flips": 0,
     "hypothesis_sources": "input",
-    "sync_iterations": 40,
-    "sync_relaxation": 1.0,
 }
 
 
@@ -53,7 +51,7 @@ class ProseConfig:
     "Each default setting alone, added to the paper's", unless named otherwise).
 
     As the paper: W = 400 samples, fused ViT + geometric features, MatchALS synchronisation
-    (alpha 0.2, lambda 50), 3-point RANSAC at 5 mm with up to 100k hypotheses.
+    (alpha 0.2, lambda 50, 40 iterations), 3-point RANSAC at 5 mm with up to 100k hypotheses.
 
     Departures:
 
@@ -68,10 +66,6 @@ class ProseConfig:
     - hypothesis_sources "coarse" (paper "input"): RANSAC on Pi^0 beside the synchronised matches,
       +0.7 AR over the previous defaults on five sets, with sync (section "RANSAC on Pi^0 as well as on the
       synchronised matches").
-    - sync_iterations 20 with sync_relaxation 1.6 (paper: 40 iterations of MatchALS as published):
-      the over-relaxed ADMM in half the iterations, so half the sync's time; held out on four sets,
-      -0.3 to -0.2 AR, every interval reaching 0 (pooled -0.25 [-0.65, +0.15]; section "The
-      over-relaxed sync in 20 iterations, held out").
     - geometry_descriptor "fpfh" (paper: dGeDi, whose weights are not public).
     - numpy RANSAC seeded per (seed, instance) (paper: Open3D's, which is not deterministic).
 
@@ -149,9 +143,6 @@ class ProseConfig:
     sync_solver : {"sparse", "dense"}
         Synchroniser (:mod:`prose.sync`): MatchALS on a candidate set (default, scalable) or
         exact dense MatchALS (V x V state; the fidelity reference).
-    sync_relaxation : float
-        ADMM over-relaxation rho in (0, 2) of either solver (:func:`prose.sync.synchronise`);
-        1 = MatchALS as published (paper).
 
     Registration and verification
     -----------------------------
@@ -244,12 +235,11 @@ class ProseConfig:
     sync: bool = True
     alpha: float = 0.2
     lambda_: float = 50.0
-    sync_iterations: int = 20
+    sync_iterations: int = 40
     sync_tol: float = 5e-4
     sync_mu: float = 64.0
     sync_rank: int | None = None
     sync_solver: str = "sparse"
-    sync_relaxation: float = 1.6
     ransac_threshold: float = 0.005
     ransac_iterations: int = 100_000
     ransac_confidence: float = 0.999
@@ -309,7 +299,6 @@ class ProseConfig:
         if self.sync_rank is not None:
             check_int(p + "sync_rank", self.sync_rank, minimum=1)
         check_choice(p + "sync_solver", self.sync_solver, SYNC_SOLVERS)
-        check_open_interval(p + "sync_relaxation", self.sync_relaxation, 0, 2)
         check_positive(p + "ransac_threshold", self.ransac_threshold)
         check_positive(p + "ransac_confidence", self.ransac_confidence)
         if self.ransac_confidence > 1:

@@ -20,7 +20,6 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import scipy.sparse as sp
 
-from .._checks import check_open_interval
 from ..matching import Correspondences
 from .dense import DenseSyncResult, synchronise_dense
 from .sparse import SparseSyncResult, synchronise_sparse
@@ -76,7 +75,6 @@ def synchronise(
     tol: float = 5e-4,
     mu: float = 64.0,
     rank: int | None = None,
-    relaxation: float = 1.0,
     threads: int = 1,
     rng: np.random.Generator,
 ) -> SyncResult:
@@ -103,10 +101,6 @@ def synchronise(
         Initial ADMM penalty.
     rank : int, optional
         Factor rank k; default :func:`default_rank` for the solver (capped at V).
-    relaxation : float, optional
-        ADMM over-relaxation rho in (0, 2) (Boyd et al., Distributed optimization and statistical
-        learning via ADMM, 2011, sec. 3.4.3): the Z and Y updates see rho X + (1 - rho) Z_prev
-        instead of X. 1 = MatchALS as published; 1.5-1.8 usually converge in fewer iterations.
     threads : int, optional
         Threads of the sparse solver (the same bits at any count: :mod:`prose.sync._chunks`);
         the dense reference runs on one.
@@ -127,10 +121,8 @@ def synchronise(
         raise ValueError(f"S must have shape (V, V) = ({n}, {n}) to match offsets; got {S.shape}")
     if rank is not None and (not isinstance(rank, (int, np.integer)) or rank < 1):
         raise ValueError(f"rank must be an integer >= 1 or None; got {rank!r}")
-    check_open_interval("relaxation", relaxation, 0, 2)
     k = rank if rank is not None else default_rank(np.diff(offsets), solver)
-    options = dict(alpha=alpha, lambda_=lambda_, max_iterations=max_iterations, tol=tol, mu=mu, rank=k,
-                   relaxation=float(relaxation), rng=rng)
+    options = dict(alpha=alpha, lambda_=lambda_, max_iterations=max_iterations, tol=tol, mu=mu, rank=k, rng=rng)
     if solver == "dense":
         return synchronise_dense(S, offsets, **options)
     return synchronise_sparse(S, offsets, threads=threads, **options)

@@ -166,12 +166,11 @@ def penalised_target(z, y, w, mu, transpose, q, q_transposed):
 
 
 @numba.njit(cache=True, nogil=True)
-def project_and_update(x, x_prev, y, own, diagonal, mu, relaxation, z):
+def project_and_update(x, x_prev, y, own, diagonal, mu, z):
     """Projection, multiplier update and residual sums on the pattern, in one pass.
 
-    With the over-relaxed x' = rho x + (1 - rho) z (z the last iteration's; x' = x at rho = 1):
-    z = proj(x' + y / mu) (1 on the diagonal, 0 in the rest of the diagonal blocks, else
-    clipped to [0, 1]); then y += mu (x' - z).
+    z = proj(x + y / mu) (1 on the diagonal, 0 in the rest of the diagonal blocks, else
+    clipped to [0, 1]); then y += mu (x - z).
 
     Parameters
     ----------
@@ -183,10 +182,8 @@ def project_and_update(x, x_prev, y, own, diagonal, mu, relaxation, z):
         Entries in a diagonal block off the diagonal; entries on the diagonal.
     mu : float
         Penalty.
-    relaxation : float
-        rho in (0, 2).
     z : (nnz,) float32
-        The last Z on entry; overwritten with the new one.
+        Overwritten.
 
     Returns
     -------
@@ -194,22 +191,19 @@ def project_and_update(x, x_prev, y, own, diagonal, mu, relaxation, z):
         sum (x - z)^2 and sum (x - x_prev)^2 (float64 sums of float32 squares).
     """
     mu32 = np.float32(mu)
-    rho = np.float32(relaxation)
-    relaxed = relaxation != 1.0
     primal = 0.0
     dual = 0.0
     for p in range(x.shape[0]):
         xp = x[p]
-        xr = rho * xp + (np.float32(1.0) - rho) * z[p] if relaxed else xp
         if diagonal[p]:
             zp = np.float32(1.0)
         elif own[p]:
             zp = np.float32(0.0)
         else:
-            zp = min(max(xr + y[p] / mu32, np.float32(0.0)), np.float32(1.0))
+            zp = min(max(xp + y[p] / mu32, np.float32(0.0)), np.float32(1.0))
         z[p] = zp
-        y[p] += mu32 * (xr - zp)
         d = xp - zp
+        y[p] += mu32 * d
         primal += d * d
         e = xp - x_prev[p]
         dual += e * e

@@ -127,7 +127,6 @@ def synchronise_dense(
     tol: float,
     mu: float,
     rank: int,
-    relaxation: float = 1.0,
     chunk_bytes: int = 64 * 2**20,
     rng: np.random.Generator,
 ) -> DenseSyncResult:
@@ -135,7 +134,7 @@ def synchronise_dense(
 
     Parameters
     ----------
-    S, offsets, alpha, lambda_, max_iterations, tol, mu, relaxation
+    S, offsets, alpha, lambda_, max_iterations, tol, mu
         As :func:`prose.sync.synchronise`.
     rank : int
         Factor rank k (capped at V).
@@ -195,12 +194,7 @@ def synchronise_dense(
             x_old = A[r0:r1] @ B.T if projected else W[r0:r1].toarray()
             dual_sq += float(np.sum(np.square(x - x_old), dtype=np.float64))
             u = state[r0:r1]
-            z_prev = _project(u, r0, blocks, offsets) if projected else None
-            x_relaxed = x  # over-relaxed X' = rho X + (1 - rho) Z_prev in the Z and Y updates
-            if relaxation != 1.0:
-                rho = np.float32(relaxation)
-                x_relaxed = rho * x + (np.float32(1.0) - rho) * (z_prev if projected else W[r0:r1].toarray())
-            u_new = x_relaxed + ratio * (u - z_prev) if projected else x_relaxed
+            u_new = x + ratio * (u - _project(u, r0, blocks, offsets)) if projected else x
             primal_sq += float(np.sum(np.square(x - _project(u_new, r0, blocks, offsets)), dtype=np.float64))
             state[r0:r1] = u_new
         A, B = A_new, B_new

@@ -11,9 +11,8 @@ reads, with Q = Z - (Y - W) / mu on Omega (0 outside) and 1 the all-ones vector,
     B      = (Q^T A - (alpha / mu) 1 (1^T A)) (A^T A + lambda/mu I)^-1
     A      = (Q B   - (alpha / mu) 1 (1^T B)) (B^T B + lambda/mu I)^-1
     X_Omega = rows of A . rows of B on Omega             (sampled dense-dense product)
-    X'     = rho X + (1 - rho) Z                         (over-relaxation; X' = X at rho = 1)
-    Z      = proj(X' + Y / mu) on Omega                  (diagonal blocks: I; else clip to [0, 1])
-    Y      = Y + mu (X' - Z) on Omega
+    Z      = proj(X + Y / mu) on Omega                   (diagonal blocks: I; else clip to [0, 1])
+    Y      = Y + mu (X - Z) on Omega
     r_p = ||X - Z||_Omega / V,  r_d = mu ||X - X_prev||_Omega / V;  mu adapted as MatchALS
 
 and C* = (X + X^T) / 2 on Omega, clipped to [0, 1]; 0 outside. Per iteration: two sparse
@@ -92,7 +91,6 @@ def synchronise_sparse(
     tol: float,
     mu: float,
     rank: int,
-    relaxation: float = 1.0,
     votes: int = 2,
     threads: int = 1,
     rng: np.random.Generator,
@@ -101,7 +99,7 @@ def synchronise_sparse(
 
     Parameters
     ----------
-    S, offsets, alpha, lambda_, max_iterations, tol, mu, relaxation
+    S, offsets, alpha, lambda_, max_iterations, tol, mu
         As :func:`prose.sync.synchronise`.
     rank : int
         Factor rank k (capped at V).
@@ -122,10 +120,10 @@ def synchronise_sparse(
     k = int(min(n, rank))
     W = symmetrised(S)
     with threadpool_limits(limits=1, user_api="blas"), RowChunks(n, threads) as chunks:
-        return _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, relaxation, votes, rng, chunks)
+        return _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng, chunks)
 
 
-def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, relaxation, votes, rng, chunks):
+def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, votes, rng, chunks):
     pattern = candidate_pattern(W, offsets, votes=votes)
     indices, transpose = pattern.indices, pattern.transpose
     bp = _kernels.block_pointers(pattern.indptr, indices, offsets)
@@ -153,7 +151,7 @@ def _solve(W, offsets, n, k, alpha, lambda_, max_iterations, tol, mu, relaxation
             bp, offsets, indices, q, B, correction, xtb, lo, hi))
         chunks.map(lambda lo, hi: _kernels.sddmm(bp, offsets, indices, A, B, x, lo, hi))
 
-        primal, dual = _kernels.project_and_update(x, x_prev, y, own, diagonal, mu, relaxation, z)
+        primal, dual = _kernels.project_and_update(x, x_prev, y, own, diagonal, mu, z)
         r_p = float(np.sqrt(primal)) / n
         r_d = mu * float(np.sqrt(dual)) / n
         x_prev, x = x, x_prev

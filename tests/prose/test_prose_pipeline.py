@@ -56,12 +56,7 @@ def _featured_instances(n_inst=4, *, seed=0, W=300, point_noise=0.0002, feature_
 @pytest.mark.parametrize("sync", [True, False])
 def test_relative_poses_recovered_within_1deg_1mm(sync, synth):
     poses, samples, features = _featured_instances()
-    # MatchALS as published (40 plain iterations): on this problem the most-inliers pose of
-    # instance 2 is a 6 deg neighbour (165-175 inliers) after 20 relaxed, 20 or 30 plain
-    # iterations, and with seed 1 even 40 miss by 2-5 deg: the choice is fragile whatever the
-    # budget (docs/sync.md, "The readout after t iterations")
-    config = prose.ProseConfig(sync=sync, n_samples=300, sync_rank=600, verification="inliers", sync_iterations=40,
-                               sync_relaxation=1.0)
+    config = prose.ProseConfig(sync=sync, n_samples=300, sync_rank=600, verification="inliers")
     est = prose.relative_poses(samples, features, 0, config)
     assert est.anchor == 0 and [p.instance for p in est.poses] == [1, 2, 3] and not est.failed
     for p in est.poses:
@@ -262,7 +257,7 @@ def test_providers_given_as_a_list_are_kept_as_a_tuple():
 
 def test_config_defaults_are_the_papers_where_not_measured_better():
     c = prose.ProseConfig()
-    assert (c.n_samples, c.alpha, c.lambda_, c.sync_iterations, c.sync_relaxation) == (400, 0.2, 50.0, 20, 1.6)
+    assert (c.n_samples, c.alpha, c.lambda_, c.sync_iterations) == (400, 0.2, 50.0, 40)
     assert (c.ransac_threshold, c.ransac_iterations, c.features, c.sync, c.icp) == (0.005, 100_000, "fused", True, False)
     paper = prose.ProseConfig.paper()
     assert (paper.fusion, paper.appearance_rotations, paper.vit_block, paper.verification) == ("paper", 1, 4, "inliers")
@@ -271,9 +266,8 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     assert changed == {
         "fusion", "appearance_rotations", "match_union", "vit_block", "ransac_local_refits", "verification",
         "verification_refine_iterations", "verification_photometric_weight", "verification_photometric_gate",
-        "verification_flips", "hypothesis_sources", "sync_iterations", "sync_relaxation",
+        "verification_flips", "hypothesis_sources",
     } and changed <= set(PAPER_SETTINGS)
-    assert (paper.sync_iterations, paper.sync_relaxation) == (40, 1.0)
 
 
 def _pairs(corr) -> set:

@@ -233,16 +233,6 @@ def test_row_argmax_matches_dense_matchals_within_002(pp, instances, visible, un
     assert sparse["precision_05"] > 0.25 and sparse["recall_05"] > 0.25
 
 
-def test_both_solvers_take_the_relaxation(pp):
-    S, off, _ = pp.planted(instances=4, seed=2)
-    for solver in ("dense", "sparse"):
-        plain, relaxed = (synchronise(S, off, solver=solver, relaxation=rho, max_iterations=6, rng=np.random.default_rng(3))
-                          for rho in (1.0, 1.6))
-        assert not np.array_equal(plain.block(0, 1), relaxed.block(0, 1))
-        block = relaxed.block(0, 1)
-        assert block.min() >= 0 and block.max() <= 1
-
-
 def test_sparse_sync_is_deterministic_symmetric_and_follows_the_protocol(pp):
     S, off, _ = pp.planted(instances=5, seed=3)
     a = synchronise(S, off, solver="sparse", rng=np.random.default_rng(5), max_iterations=10)
@@ -282,27 +272,6 @@ def test_solver_inputs_are_validated(pp):
     with pytest.raises(ValueError, match=r"ProseConfig.sync_solver must be one of \['dense', 'sparse'\]; got 'admm'"):
         prose.ProseConfig(sync_solver="admm")
     assert prose.ProseConfig().sync_solver == "sparse"
-    for bad in (0.0, 2.0, True, "1.6"):
-        with pytest.raises(ValueError, match="relaxation must be a number in \\(0, 2\\)"):
-            synchronise(S, off, relaxation=bad, rng=np.random.default_rng(0))
-    for bad in (0.0, 2.0, -1.0, True):
-        with pytest.raises(ValueError, match=r"ProseConfig.sync_relaxation must be a number in \(0, 2\)"):
-            prose.ProseConfig(sync_relaxation=bad)
-    assert synchronise(S, off, relaxation=np.int64(1), max_iterations=1, rng=np.random.default_rng(0)).iterations == 1
-
-
-@pytest.mark.parametrize("instances, visible, universe, wrong, seed", FIDELITY_CASES)
-def test_over_relaxed_sparse_sync_in_half_the_iterations_stays_within_0035(pp, instances, visible, universe, wrong, seed):
-    # measured on these problems: rho 1.6 x 20 iterations loses at most 0.030 precision or recall
-    # against rho 1 x 40; the relaxation does change the iterates
-    S, off, latent = pp.planted(instances=instances, universe=universe, visible=visible, wrong=wrong, seed=seed)
-    plain = synchronise(S, off, solver="sparse", rng=np.random.default_rng(0))
-    relaxed = synchronise(S, off, solver="sparse", relaxation=1.6, max_iterations=20, rng=np.random.default_rng(0))
-    plain_20 = synchronise(S, off, solver="sparse", max_iterations=20, rng=np.random.default_rng(0))
-    assert (relaxed.C != plain_20.C).nnz > 0
-    got, want = _metrics(pp, relaxed, latent), _metrics(pp, plain, latent)
-    assert got["precision"] >= want["precision"] - 0.035, (got, want)
-    assert got["recall"] >= want["recall"] - 0.035, (got, want)
 
 
 @pytest.mark.parametrize("solver, kind", [("dense", DenseSyncResult), ("sparse", SparseSyncResult)])
