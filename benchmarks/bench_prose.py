@@ -1,7 +1,7 @@
 """PROSE end to end per instance count and synchroniser: stage seconds, peak memory, fidelity.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_prose.py [--counts 3 5 10 20 30 59]
-        [--solvers sparse dense] [--full-upto sparse=30 dense=10] [--project-iterations 3]
+        [--solvers spectral sparse dense] [--full-upto sparse=30 dense=10] [--project-iterations 3]
         [--repeats 3] [--repeat-upto 5] [--rank K] [--config default|paper]
 
 For each instance count N: a synthetic frame of N textured boxes (the splatting helper of
@@ -17,7 +17,8 @@ then the matching + sync + RANSAC stages again with 2p: the difference gives the
 iteration, the rest the set-up (candidate set, state), and sync (and total) are projected to
 the configuration's iteration budget (``sync_iterations``, 40 in both presets);
 those rows are marked ``*`` (RANSAC runs on the correspondences of the short
-solve, and the CPU column covers the p-iteration estimate only).
+solve, and the CPU column covers the p-iteration estimate only). The spectral solver (the
+default) is one Lanczos run, always run whole.
 
 Columns: seconds per stage (features = appearance + geometry + fusion; matching builds the
 coarse maps and S; sync; RANSAC), seconds per ADMM iteration, total seconds per image, CPU
@@ -228,7 +229,7 @@ def agreement(maps: dict, reference: dict) -> tuple[float, float]:
 
 
 def _parse_upto(values: list[str]) -> dict:
-    out = {"sparse": 30, "dense": 10}
+    out = {"sparse": 30, "dense": 10, "spectral": 59}
     for v in values:
         name, _, count = v.partition("=")
         if name not in out or not count.isdigit():
@@ -240,7 +241,7 @@ def _parse_upto(values: list[str]) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--counts", type=int, nargs="+", default=[3, 5, 10, 20, 30, 59])
-    parser.add_argument("--solvers", nargs="+", default=["sparse", "dense"], choices=["sparse", "dense"])
+    parser.add_argument("--solvers", nargs="+", default=["spectral", "sparse", "dense"], choices=["spectral", "sparse", "dense"])
     parser.add_argument("--full-upto", nargs="*", default=[], metavar="SOLVER=N",
                         help="largest N whose iterations are run in full (default sparse=30 dense=10)")
     parser.add_argument("--project-iterations", type=int, default=3)

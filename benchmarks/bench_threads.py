@@ -31,13 +31,14 @@ STAGES = ("appearance", "geometry", "matching", "sync", "registration", "total")
 
 
 def output_digest(est) -> str:
-    """SHA-256 of an estimate's poses, inliers and C* (what must not depend on the thread count)."""
+    """SHA-256 of an estimate's poses, inliers and sync state (what must not depend on the thread count)."""
     h = hashlib.sha256()
     for p in est.poses:
         h.update(np.int64([p.instance, p.inliers]).tobytes() + np.ascontiguousarray(p.T).tobytes())
     sync = est.diagnostics.sync
-    if sync is not None:
-        h.update(sync.C.data.tobytes() + sync.C.indices.tobytes() + sync.C.indptr.tobytes())
+    if sync is not None:  # the sparse MatchALS's C*, or the spectral solver's eigenvectors
+        state = (sync.C.data, sync.C.indices, sync.C.indptr) if hasattr(sync, "C") else (sync.U,)
+        h.update(b"".join(np.ascontiguousarray(a).tobytes() for a in state))
     return h.hexdigest()
 
 

@@ -14,7 +14,10 @@ measured / floor says how far each stage is from running at matrix-product speed
   computes F^T F by syrk, one triangle), four
   triangular solves with V x k right-hand sides (V k^2 each); dense solver
   (:mod:`prose.sync.dense`): four V x V x k products (2 V^2 k each), the two Grams and two
-  V x k x k products by the ridge inverses (2 V k^2 each; the k x k inverses left out).
+  V x k x k products by the ridge inverses (2 V k^2 each; the k x k inverses left out);
+  spectral solver (:mod:`prose.sync.spectral`), one solve: the d Lanczos vectors of length V
+  orthogonalised once (2 V d^2), the least any Lanczos run to d eigenvectors does (ARPACK's
+  restarts and the d products with the sparse W, 2 nnz(W) d, left out).
 - Registration: per RANSAC hypothesis the residuals of m correspondences as one (m x 17) x 17
   product (2 x 17 m) and the 3-point Kabsch (~300 flops); per verification candidate the
   ICP steps (moving W samples, 18 flops each, and the 3 x 3 cross-covariance, 18 more) and
@@ -83,7 +86,10 @@ def matching_flops(sizes: list[int], feature_dim: int) -> float:
 
 
 def sync_flops_per_iteration(solver: str, samples: int, rank: int, candidates: int) -> float:
-    """Flops of one MatchALS iteration of ``solver`` on V = ``samples`` at ``rank`` (``candidates`` = nnz, sparse)."""
+    """Flops of one MatchALS iteration of ``solver`` on V = ``samples`` at ``rank`` (``candidates`` = nnz, sparse);
+    of the whole solve for the spectral solver (one "iteration")."""
+    if solver == "spectral":
+        return 2.0 * samples * rank**2
     factors = 2.0 * samples * rank**2 + 4.0 * samples * rank**2  # two Grams; the ridge solves or inverse products
     if solver == "sparse":
         return 3 * 2.0 * candidates * rank + factors

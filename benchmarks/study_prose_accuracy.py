@@ -73,6 +73,7 @@ VARIANTS: dict[str, tuple[str, Mapping[str, Any]]] = {
     "defaults+sync-rank-400": ("prose", {"sync_rank": 400}),
     "defaults+sync-rank-400-20-iterations": ("prose", {"sync_rank": 400, "sync_iterations": 20}),
     "defaults+sync-rank-800": ("prose", {"sync_rank": 800}),
+    "defaults+sync-spectral": ("prose", {"sync_solver": "spectral"}),
     # bins of small metal parts
     "defaults-no-sync+final-icp": ("prose-coarse", {"icp": True}),
     "defaults-no-sync+size-refine": ("prose-coarse", SIZE_REFINE),

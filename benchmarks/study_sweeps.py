@@ -109,8 +109,9 @@ def main() -> int:
     parser.add_argument("--max-instances", type=int, default=12, help="instance cap of the synth-prench scenes")
     parser.add_argument("--samples", type=int, default=100, help="PROSE samples per instance (paper: 400)")
     parser.add_argument("--sync-iterations", type=int, default=20, help="ADMM iterations (paper: 40)")
-    parser.add_argument("--sync-solver", choices=("sparse", "dense"), default="sparse",
-                        help="synchroniser (prose.sync; dense = exact MatchALS, V x V state)")
+    parser.add_argument("--sync-solver", choices=("sparse", "dense", "spectral"), default="sparse",
+                        help="synchroniser (prose.sync; sparse = the paper's MatchALS, dense = exact MatchALS, V x V "
+                             "state, spectral = prose's default)")
     parser.add_argument("--resolution", type=int, nargs=2, default=[320, 240], metavar=("W", "H"))
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--skip", choices=("instances", "prench"), default=None, help="leave one study out")

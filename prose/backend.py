@@ -220,7 +220,7 @@ def _modality_matches(modality_features: Mapping[str, Mapping[int, np.ndarray]],
 
 
 def _synchronise(S, sizes: list[int], config: ProseConfig, threads: int) -> SyncResult:
-    """MatchALS on the similarity matrix S of instances with ``sizes`` samples (:func:`prose.sync.synchronise`)."""
+    """The configured synchroniser on the similarity matrix S of instances with ``sizes`` samples (:func:`prose.sync.synchronise`)."""
     return synchronise(
         S,
         block_offsets(sizes),

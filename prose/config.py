@@ -39,6 +39,7 @@ PAPER_SETTINGS = {
     "verification_photometric_gate": 0.0,
     "verification_flips": 0,
     "hypothesis_sources": "input",
+    "sync_solver": "sparse",
 }
 
 
@@ -50,8 +51,8 @@ class ProseConfig:
     each setting alone added to the paper's, without sync, mean of three held-out sets, section
     "Each default setting alone, added to the paper's", unless named otherwise).
 
-    As the paper: W = 400 samples, fused ViT + geometric features, MatchALS synchronisation
-    (alpha 0.2, lambda 50, 40 iterations), 3-point RANSAC at 5 mm with up to 100k hypotheses.
+    As the paper: W = 400 samples, fused ViT + geometric features, cycle-consistency
+    synchronisation of all instances, 3-point RANSAC at 5 mm with up to 100k hypotheses.
 
     Departures:
 
@@ -66,6 +67,10 @@ class ProseConfig:
     - hypothesis_sources "coarse" (paper "input"): RANSAC on Pi^0 beside the synchronised matches,
       +0.7 AR over the previous defaults on five sets, with sync (section "RANSAC on Pi^0 as well as on the
       synchronised matches").
+    - sync_solver "spectral" (paper: MatchALS, alpha 0.2, lambda 50, 40 iterations; here
+      ``"sparse"``): the top W / 2 eigenvectors of the match matrix, BOP AR and ADD(S) held on
+      four held-out sets against 40 MatchALS iterations (pooled -0.1 and -0.7 points, intervals
+      through 0) with the sync stage 28-53x faster there (docs/prose_accuracy.md, "The spectral sync, held out").
     - geometry_descriptor "fpfh" (paper: dGeDi, whose weights are not public).
     - numpy RANSAC seeded per (seed, instance) (paper: Open3D's, which is not deterministic).
 
@@ -128,21 +133,24 @@ class ProseConfig:
         Refine correspondences by synchronisation (False = the paper's coarse variant, Pi^0);
         the correspondences are read from C*_aj by the paper's row argmax.
     alpha : float
-        l1 (sparsity) weight (paper: 0.2; MatchALS code calls it ``beta``).
+        l1 (sparsity) weight of MatchALS (paper: 0.2; MatchALS code calls it ``beta``).
     lambda_ : float
-        Nuclear-norm weight (paper: 50; MatchALS code calls it ``alpha``).
+        Nuclear-norm weight of MatchALS (paper: 50; MatchALS code calls it ``alpha``).
     sync_iterations : int
-        ADMM iteration cap (paper: 40).
+        MatchALS's ADMM iteration cap (paper: 40).
     sync_tol : float
-        Residual tolerance (MatchALS: 5e-4).
+        MatchALS's residual tolerance (MatchALS: 5e-4).
     sync_mu : float
-        Initial ADMM penalty (MatchALS: 64).
+        MatchALS's initial ADMM penalty (MatchALS: 64).
     sync_rank : int or None
-        Factor rank; None = the solver's default (:data:`prose.sync.RANK_PER_POINT`: dense
-        4 x, MatchALS's; sparse 3 x the largest instance), capped at V.
-    sync_solver : {"sparse", "dense"}
-        Synchroniser (:mod:`prose.sync`): MatchALS on a candidate set (default, scalable) or
-        exact dense MatchALS (V x V state; the fidelity reference).
+        Rank: MatchALS's factor rank or the spectral solver's eigenvectors; None = the solver's
+        default (:data:`prose.sync.RANK_PER_POINT`: dense 4 x, MatchALS's; sparse 3 x; spectral
+        0.5 x the largest instance), capped at V.
+    sync_solver : {"spectral", "sparse", "dense"}
+        Synchroniser (:mod:`prose.sync`): the top eigenvectors of the match matrix (default;
+        alpha, lambda_ and the sync_iterations, sync_tol and sync_mu of MatchALS do not apply),
+        MatchALS on a candidate set (the paper's, scalable) or exact dense MatchALS (V x V
+        state; the fidelity reference).
 
     Registration and verification
     -----------------------------
@@ -239,7 +247,7 @@ class ProseConfig:
     sync_tol: float = 5e-4
     sync_mu: float = 64.0
     sync_rank: int | None = None
-    sync_solver: str = "sparse"
+    sync_solver: str = "spectral"
     ransac_threshold: float = 0.005
     ransac_iterations: int = 100_000
     ransac_confidence: float = 0.999

@@ -1,16 +1,19 @@
-"""Cycle-consistency synchronisation of correspondences: the PROSE problem (paper Eq. 4),
+"""Cycle-consistency synchronisation of correspondences across all instances, by one of three solvers:
 
-    min_C  -<S, C> + alpha ||C||_1 + lambda ||C||_*   s.t.  0 <= C <= 1,  C = C^T,  C_ii = I,
+- ``"spectral"`` (:mod:`prose.sync.spectral`): C* = U U^T from the top eigenvectors U of the
+  match matrix (Pachauri et al. 2013; MatchEIG), one Lanczos run, no iteration state. The
+  default of ``ProseConfig``.
+- ``"sparse"`` (:mod:`prose.sync.sparse`): the PROSE problem (paper Eq. 4),
 
-solved with MatchALS's alternating-least-squares ADMM by one of two solvers:
+      min_C  -<S, C> + alpha ||C||_1 + lambda ||C||_*   s.t.  0 <= C <= 1,  C = C^T,  C_ii = I,
 
+  solved with MatchALS's alternating-least-squares ADMM with Z, Y, W restricted to a candidate set
+  of C (:mod:`prose.sync.candidates`), O(nnz k + V k^2) per iteration and no V x V state. The
+  paper's method (``ProseConfig.paper()``).
 - ``"dense"`` (:mod:`prose.sync.dense`): MatchALS exactly, V x V state, O(V^2 k) per
-  iteration — the fidelity reference;
-- ``"sparse"`` (:mod:`prose.sync.sparse`): the same iteration with Z, Y, W restricted to a
-  candidate set of C (:mod:`prose.sync.candidates`), O(nnz k + V k^2) per iteration and no
-  V x V state. The default.
+  iteration — the fidelity reference of the sparse one.
 
-Both return an object with the :class:`SyncResult` interface.
+All return an object with the :class:`SyncResult` interface.
 """
 
 from __future__ import annotations
@@ -23,13 +26,16 @@ import scipy.sparse as sp
 from ..matching import Correspondences
 from .dense import DenseSyncResult, synchronise_dense
 from .sparse import SparseSyncResult, synchronise_sparse
+from .spectral import SpectralSyncResult, synchronise_spectral
 
 #: Solver name -> default rank as a multiple of the largest instance. MatchALS's default is
 #: 4 x. The sparse solver matched dense MatchALS's row-argmax precision and recall within 0.02
 #: on every planted problem tried at 3 x; at 2 x it lost up to 0.04 recall on the hardest
 #: ones (few instances, 60-80 % wrong coarse matches) at half the cost per iteration
-#: (README, "Synchronisation"; ``sync_rank`` overrides).
-RANK_PER_POINT = {"dense": 4, "sparse": 3}
+#: (README, "Synchronisation"; ``sync_rank`` overrides). The spectral solver keeps W / 2
+#: eigenvectors, chosen on tuning frames (docs/sync.md, "The spectral synchroniser"): as many right
+#: anchor matches as 40 MatchALS iterations, with more of them new against Pi^0 than at W or more.
+RANK_PER_POINT = {"dense": 4, "sparse": 3, "spectral": 0.5}
 SOLVERS = tuple(RANK_PER_POINT)
 
 
@@ -50,13 +56,13 @@ class SyncResult(Protocol):
 
 
 def default_rank(sizes: np.ndarray, solver: str) -> int:
-    """The solver's default rank: :data:`RANK_PER_POINT` x the largest instance, capped at V.
+    """The solver's default rank: :data:`RANK_PER_POINT` x the largest instance (at least 1), capped at V.
 
     Partial views share only part of the object, so the latent universe is larger than one
     instance's W samples; a rank of W alone cannot represent it.
     """
     _check_solver(solver)
-    return int(min(int(np.sum(sizes)), RANK_PER_POINT[solver] * int(np.max(sizes))))
+    return int(min(int(np.sum(sizes)), max(1, int(RANK_PER_POINT[solver] * int(np.max(sizes))))))
 
 
 def _check_solver(solver: str) -> None:
@@ -87,8 +93,8 @@ def synchronise(
         (:func:`prose.matching.sparse_similarity`).
     offsets : (N + 1,) int64
         Block offsets of the N instances.
-    solver : {"dense", "sparse"}, optional
-        See the module docstring.
+    solver : {"spectral", "sparse", "dense"}, optional
+        See the module docstring. The spectral solver uses ``rank`` and ``rng`` only.
     alpha : float, optional
         l1 (sparsity) weight, the paper's alpha (MatchALS's ``beta``).
     lambda_ : float, optional
@@ -100,17 +106,18 @@ def synchronise(
     mu : float, optional
         Initial ADMM penalty.
     rank : int, optional
-        Factor rank k; default :func:`default_rank` for the solver (capped at V).
+        Factor rank k, or the spectral solver's eigenvectors; default :func:`default_rank` for
+        the solver (capped at V).
     threads : int, optional
         Threads of the sparse solver (the same bits at any count: :mod:`prose.sync._chunks`);
-        the dense reference runs on one.
+        the dense reference and the spectral solver run on one.
     rng : numpy.random.Generator
-        Draws the initial factor.
+        Draws the initial factor (MatchALS) or the Lanczos start vector (spectral).
 
     Returns
     -------
-    DenseSyncResult or SparseSyncResult
-        Both follow the :class:`SyncResult` protocol.
+    SpectralSyncResult, SparseSyncResult or DenseSyncResult
+        All follow the :class:`SyncResult` protocol.
     """
     _check_solver(solver)
     offsets = np.asarray(offsets, dtype=np.int64)
@@ -125,6 +132,8 @@ def synchronise(
     options = dict(alpha=alpha, lambda_=lambda_, max_iterations=max_iterations, tol=tol, mu=mu, rank=k, rng=rng)
     if solver == "dense":
         return synchronise_dense(S, offsets, **options)
+    if solver == "spectral":
+        return synchronise_spectral(S, offsets, rank=k, rng=rng)
     return synchronise_sparse(S, offsets, threads=threads, **options)
 
 
@@ -133,9 +142,11 @@ __all__ = [
     "RANK_PER_POINT",
     "SOLVERS",
     "SparseSyncResult",
+    "SpectralSyncResult",
     "SyncResult",
     "default_rank",
     "synchronise",
     "synchronise_dense",
     "synchronise_sparse",
+    "synchronise_spectral",
 ]

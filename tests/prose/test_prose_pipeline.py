@@ -1,3 +1,4 @@
+import dataclasses
 import json
 
 import numpy as np
@@ -53,10 +54,12 @@ def _featured_instances(n_inst=4, *, seed=0, W=300, point_noise=0.0002, feature_
     return poses, samples, features
 
 
-@pytest.mark.parametrize("sync", [True, False])
-def test_relative_poses_recovered_within_1deg_1mm(sync, synth):
+@pytest.mark.parametrize("options", [
+    dict(sync=False), dict(sync_solver="spectral"), dict(sync_solver="sparse", sync_rank=600)])
+def test_relative_poses_recovered_within_1deg_1mm(options, synth):
     poses, samples, features = _featured_instances()
-    config = prose.ProseConfig(sync=sync, n_samples=300, sync_rank=600, verification="inliers")
+    config = prose.ProseConfig(n_samples=300, verification="inliers", **options)
+    sync = config.sync
     est = prose.relative_poses(samples, features, 0, config)
     assert est.anchor == 0 and [p.instance for p in est.poses] == [1, 2, 3] and not est.failed
     for p in est.poses:
@@ -121,7 +124,11 @@ def test_estimate_does_not_depend_on_the_thread_count(synth):
         assert one.features[i].tobytes() == two.features[i].tobytes(), i
         for name, by_instance in one.modality_features.items():
             assert by_instance[i].tobytes() == two.modality_features[name][i].tobytes(), (name, i)
-    a, b = (e.estimate_from_features(one) for e in estimators)  # V = 360: two row chunks, one per thread
+    a, b = (e.estimate_from_features(one) for e in estimators)  # the default, spectral sync
+    np.testing.assert_array_equal(a.diagnostics.sync.U, b.diagnostics.sync.U)
+    assert [(p.instance, p.T.tobytes(), p.inliers) for p in a.poses] == [(p.instance, p.T.tobytes(), p.inliers) for p in b.poses]
+    sparse = dataclasses.replace(config, sync_solver="sparse")  # MatchALS, V = 360: two row chunks, one per thread
+    a, b = (prose.ProseEstimator(sparse, threads=t).estimate_from_features(one) for t in (1, 2))
     assert a.diagnostics.sync.C.nnz > 0
     np.testing.assert_array_equal(a.diagnostics.sync.C.toarray(), b.diagnostics.sync.C.toarray())
     assert [(p.instance, p.T.tobytes(), p.inliers) for p in a.poses] == [(p.instance, p.T.tobytes(), p.inliers) for p in b.poses]
@@ -266,7 +273,7 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     assert changed == {
         "fusion", "appearance_rotations", "match_union", "vit_block", "ransac_local_refits", "verification",
         "verification_refine_iterations", "verification_photometric_weight", "verification_photometric_gate",
-        "verification_flips", "hypothesis_sources",
+        "verification_flips", "hypothesis_sources", "sync_solver",
     } and changed <= set(PAPER_SETTINGS)
 
 

@@ -13,6 +13,7 @@ from prose.sync import (
     RANK_PER_POINT,
     DenseSyncResult,
     SparseSyncResult,
+    SpectralSyncResult,
     SyncResult,
     _kernels,
     default_rank,
@@ -261,7 +262,7 @@ def test_rank_overrides_the_solver_default(pp):
 
 def test_solver_inputs_are_validated(pp):
     S, off, _ = pp.planted(instances=3, seed=4)
-    with pytest.raises(ValueError, match=r"solver must be one of \['dense', 'sparse'\]; got 'fast'"):
+    with pytest.raises(ValueError, match=r"solver must be one of \['dense', 'sparse', 'spectral'\]; got 'fast'"):
         synchronise(S, off, solver="fast", rng=np.random.default_rng(0))
     with pytest.raises(ValueError, match=r"S must have shape \(V, V\) = \(120, 120\) to match offsets; got \(119, 119\)"):
         synchronise(S[:119, :119], off, rng=np.random.default_rng(0))
@@ -269,13 +270,14 @@ def test_solver_inputs_are_validated(pp):
         synchronise(S, off[::-1], rng=np.random.default_rng(0))
     with pytest.raises(ValueError, match="rank must be an integer >= 1 or None; got 0"):
         synchronise(S, off, rank=0, rng=np.random.default_rng(0))
-    with pytest.raises(ValueError, match=r"ProseConfig.sync_solver must be one of \['dense', 'sparse'\]; got 'admm'"):
+    with pytest.raises(ValueError, match=r"ProseConfig.sync_solver must be one of \['dense', 'sparse', 'spectral'\]; got 'admm'"):
         prose.ProseConfig(sync_solver="admm")
-    assert prose.ProseConfig().sync_solver == "sparse"
+    assert prose.ProseConfig().sync_solver == "spectral" and prose.ProseConfig.paper().sync_solver == "sparse"
 
 
-@pytest.mark.parametrize("solver, kind", [("dense", DenseSyncResult), ("sparse", SparseSyncResult)])
-def test_the_pipeline_runs_the_configured_solver(solver, kind):
+@pytest.mark.parametrize("solver, kind, iterations", [
+    ("dense", DenseSyncResult, 3), ("sparse", SparseSyncResult, 3), ("spectral", SpectralSyncResult, 1)])
+def test_the_pipeline_runs_the_configured_solver(solver, kind, iterations):
     rng = np.random.default_rng(0)
     samples = {i: rng.normal(scale=0.02, size=(30, 3)) for i in range(3)}
     features = {i: rng.normal(size=(30, 8)).astype(np.float32) for i in range(3)}
@@ -285,4 +287,4 @@ def test_the_pipeline_runs_the_configured_solver(solver, kind):
     )
     est = prose.relative_poses(samples, features, 0, config)
     assert isinstance(est.diagnostics.sync, kind)
-    assert est.diagnostics.sync.iterations == 3
+    assert est.diagnostics.sync.iterations == iterations
