@@ -2,11 +2,43 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import lapack
 
 from ._fortran import upper_cholesky
+from ..matching import Correspondences, row_argmax
+
+
+@dataclass(frozen=True)
+class SolveOutcome:
+    """What every synchroniser's result holds beside its C*: the solve's state, and the read-out
+    over the result's own ``block(i, j)`` (C*_ij) and ``offsets`` ((N + 1,) block offsets).
+
+    Attributes
+    ----------
+    iterations : int
+        Iterations run (1 for a closed-form solve).
+    converged : bool
+        Whether the solve reached its tolerance.
+    primal_residual, dual_residual : float
+        The solve's last residuals (see each solver).
+    """
+
+    iterations: int
+    converged: bool
+    primal_residual: float
+    dual_residual: float
+
+    def identity(self, i: int) -> np.ndarray:
+        """The diagonal block C*_ii = I, (V_i, V_i) float32."""
+        return np.eye(int(self.offsets[i + 1] - self.offsets[i]), dtype=np.float32)
+
+    def correspondences(self, i: int, j: int) -> Correspondences:
+        """Refined map Pi_ij: row-wise maximum of C*_ij over its non-empty rows."""
+        return row_argmax(self.block(i, j))
 
 
 def symmetrised(S: sp.spmatrix) -> sp.csr_matrix:

@@ -42,12 +42,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from ..matching import Correspondences, row_argmax
-from ._common import adapt_penalty, ridge_inverse, symmetrised
+from ._common import SolveOutcome, adapt_penalty, ridge_inverse, symmetrised
 
 
 @dataclass(frozen=True)
-class DenseSyncResult:
+class DenseSyncResult(SolveOutcome):
     """Synchronised correspondences C* = (A B^T + B A^T) / 2 in factored form.
 
     Attributes
@@ -67,10 +66,6 @@ class DenseSyncResult:
     A: np.ndarray
     B: np.ndarray
     offsets: np.ndarray
-    iterations: int
-    converged: bool
-    primal_residual: float
-    dual_residual: float
 
     def block(self, i: int, j: int) -> np.ndarray:
         """Block C*_ij of the symmetrised output, clipped to [0, 1].
@@ -83,15 +78,11 @@ class DenseSyncResult:
         si = slice(self.offsets[i], self.offsets[i + 1])
         sj = slice(self.offsets[j], self.offsets[j + 1])
         if i == j:
-            return np.eye(si.stop - si.start, dtype=np.float32)
+            return self.identity(i)
         if i > j:  # the transpose of block (j, i) bit for bit (BLAS rounds the two products differently)
             return np.ascontiguousarray(self.block(j, i).T)
         c = 0.5 * (self.A[si] @ self.B[sj].T + self.B[si] @ self.A[sj].T)
         return np.clip(c, 0.0, 1.0)
-
-    def correspondences(self, i: int, j: int) -> Correspondences:
-        """Refined map Pi_ij: row-wise maximum of C*_ij over its non-empty rows."""
-        return row_argmax(self.block(i, j))
 
 
 def _row_chunks(offsets: np.ndarray, max_rows: int) -> list[tuple[int, int, list[int]]]:

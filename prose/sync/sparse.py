@@ -33,13 +33,12 @@ from threadpoolctl import threadpool_limits
 
 from . import _kernels
 from ._chunks import RowChunks
-from ._common import adapt_penalty, symmetrised
+from ._common import SolveOutcome, adapt_penalty, symmetrised
 from .candidates import DIAGONAL, OTHER_BLOCK, OWN_BLOCK, candidate_pattern
-from ..matching import Correspondences, row_argmax
 
 
 @dataclass(frozen=True)
-class SparseSyncResult:
+class SparseSyncResult(SolveOutcome):
     """Synchronised correspondences C* on the candidate set.
 
     Attributes
@@ -63,22 +62,12 @@ class SparseSyncResult:
     offsets: np.ndarray
     rank: int
     candidates: int
-    iterations: int
-    converged: bool
-    primal_residual: float
-    dual_residual: float
 
     def block(self, i: int, j: int) -> np.ndarray:
         """Block C*_ij, (V_i, V_j) float32 in [0, 1]; the identity for ``i == j``, 0 off the candidates."""
-        si = slice(self.offsets[i], self.offsets[i + 1])
-        sj = slice(self.offsets[j], self.offsets[j + 1])
         if i == j:
-            return np.eye(si.stop - si.start, dtype=np.float32)
-        return self.C[si, sj].toarray()
-
-    def correspondences(self, i: int, j: int) -> Correspondences:
-        """Refined map Pi_ij: row-wise maximum of C*_ij over its non-empty rows."""
-        return row_argmax(self.block(i, j))
+            return self.identity(i)
+        return self.C[self.offsets[i]:self.offsets[i + 1], self.offsets[j]:self.offsets[j + 1]].toarray()
 
 
 def synchronise_sparse(

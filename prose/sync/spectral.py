@@ -22,12 +22,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 from threadpoolctl import threadpool_limits
 
-from ._common import symmetrised
-from ..matching import Correspondences, row_argmax
+from ._common import SolveOutcome, symmetrised
 
 
 @dataclass(frozen=True)
-class SpectralSyncResult:
+class SpectralSyncResult(SolveOutcome):
     """Synchronised correspondences C* = U U^T from the top eigenvectors of M = W + I.
 
     Attributes
@@ -54,25 +53,16 @@ class SpectralSyncResult:
     eigenvalues: np.ndarray
     offsets: np.ndarray
     rank: int
-    iterations: int
-    converged: bool
-    primal_residual: float
-    dual_residual: float
 
     def block(self, i: int, j: int) -> np.ndarray:
         """Block C*_ij = U_i U_j^T clipped to [0, 1], (V_i, V_j) float32; the identity for ``i == j``."""
-        si = slice(self.offsets[i], self.offsets[i + 1])
         if i == j:
-            return np.eye(si.stop - si.start, dtype=np.float32)
+            return self.identity(i)
         if i > j:  # the product of the lower-numbered block first, so that C*_ji = C*_ij^T bit for bit
             return self.block(j, i).T.copy()
-        sj = slice(self.offsets[j], self.offsets[j + 1])
+        rows_i = self.U[self.offsets[i]:self.offsets[i + 1]]
         with threadpool_limits(limits=1, user_api="blas"):
-            return np.clip(self.U[si] @ self.U[sj].T, 0.0, 1.0)
-
-    def correspondences(self, i: int, j: int) -> Correspondences:
-        """Refined map Pi_ij: row-wise maximum of C*_ij over its non-empty rows."""
-        return row_argmax(self.block(i, j))
+            return np.clip(rows_i @ self.U[self.offsets[j]:self.offsets[j + 1]].T, 0.0, 1.0)
 
 
 def synchronise_spectral(S: sp.spmatrix, offsets: np.ndarray, *, rank: int, rng: np.random.Generator) -> SpectralSyncResult:
