@@ -69,11 +69,12 @@ VARIANTS: dict[str, tuple[str, Mapping[str, Any]]] = {
     "paper-no-sync+view-verification": ("prose-paper-coarse", VIEW_VERIFICATION),
     # the hypotheses of sync before RANSAC on Pi^0 joined them (the paper's hypothesis_sources)
     "defaults+sync-hypotheses-input": ("prose", {"hypothesis_sources": "input"}),
-    # the sync at rank W (= 400 at the default W) x 40 and 20 iterations, and 2 W x 40 (not adopted: docs/history)
-    "defaults+sync-rank-400": ("prose", {"sync_rank": 400}),
-    "defaults+sync-rank-400-20-iterations": ("prose", {"sync_rank": 400, "sync_iterations": 20}),
-    "defaults+sync-rank-800": ("prose", {"sync_rank": 800}),
-    "defaults+sync-spectral": ("prose", {"sync_solver": "spectral"}),
+    # MatchALS at rank W (= 400 at the default W) x 40 and 20 iterations, and 2 W x 40 (not adopted: docs/history)
+    "defaults+sync-rank-400": ("prose", {"sync_solver": "sparse", "sync_rank": 400}),
+    "defaults+sync-rank-400-20-iterations": ("prose", {"sync_solver": "sparse", "sync_rank": 400, "sync_iterations": 20}),
+    "defaults+sync-rank-800": ("prose", {"sync_solver": "sparse", "sync_rank": 800}),
+    # the defaults with the paper's synchroniser, MatchALS (the defaults before 2026-12-25)
+    "defaults+sync-matchals": ("prose", {"sync_solver": "sparse"}),
     # bins of small metal parts
     "defaults-no-sync+final-icp": ("prose-coarse", {"icp": True}),
     "defaults-no-sync+size-refine": ("prose-coarse", SIZE_REFINE),

@@ -43,6 +43,10 @@ PAPER_SETTINGS = {
 }
 
 
+#: The settings of the MatchALS synchronisers only (``sync_solver`` "sparse" or "dense").
+MATCHALS_FIELDS = ("alpha", "lambda_", "sync_iterations", "sync_tol", "sync_mu")
+
+
 @dataclass(frozen=True)
 class ProseConfig:
     """Every setting of PROSE. The defaults are the measured ones (``prose``); :meth:`paper`
@@ -148,7 +152,7 @@ class ProseConfig:
         0.5 x the largest instance), capped at V.
     sync_solver : {"spectral", "sparse", "dense"}
         Synchroniser (:mod:`prose.sync`): the top eigenvectors of the match matrix (default;
-        alpha, lambda_ and the sync_iterations, sync_tol and sync_mu of MatchALS do not apply),
+        the MatchALS settings, :data:`MATCHALS_FIELDS`, must then keep their defaults),
         MatchALS on a candidate set (the paper's, scalable) or exact dense MatchALS (V x V
         state; the fidelity reference).
 
@@ -307,6 +311,12 @@ class ProseConfig:
         if self.sync_rank is not None:
             check_int(p + "sync_rank", self.sync_rank, minimum=1)
         check_choice(p + "sync_solver", self.sync_solver, SYNC_SOLVERS)
+        if self.sync_solver == "spectral":  # a MatchALS setting would do nothing: refuse it rather than ignore it
+            for name in MATCHALS_FIELDS:
+                value, default = getattr(self, name), type(self).__dataclass_fields__[name].default
+                if value != default:
+                    raise ValueError(f"{p}{name} is a setting of MatchALS (sync_solver 'sparse' or 'dense'), which "
+                                     f"sync_solver 'spectral' does not run; got {name}={value!r} (leave it at {default!r})")
         check_positive(p + "ransac_threshold", self.ransac_threshold)
         check_positive(p + "ransac_confidence", self.ransac_confidence)
         if self.ransac_confidence > 1:

@@ -1,5 +1,5 @@
 # The test suite's sweep (tests/stress): two points, one scene each, three hex nuts at
-# 160 x 120, PROSE with small settings (64 samples, 8 sync iterations). About 20 s on 2 cores.
+# 160 x 120, PROSE with small settings (64 samples, 16 sync eigenvectors). About 20 s on 2 cores.
 name: tiny
 base:
   name: tiny-nuts
@@ -17,7 +17,7 @@ methods:
   - name: prose-coarse
     options: &small {n_samples: 64, crop_size: 112, ransac_iterations: 4000}
   - name: prose
-    options: {<<: *small, sync_iterations: 8}
+    options: {<<: *small, sync_rank: 16}
 bootstrap: {samples: 200, confidence: 0.9}
 qualitative: {pairs: 2}
 gain: {before: prose-coarse, after: prose}   # sync gain: AR(prose) - AR(prose-coarse) per pair

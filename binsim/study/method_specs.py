@@ -5,7 +5,7 @@ two of them whose per-pair AR difference is the sweep's gain::
 
     methods:
       - prose-coarse
-      - {name: prose, options: {sync_iterations: 20}}
+      - {name: prose, options: {sync_rank: 100}}
     gain: {before: prose-coarse, after: prose}
 
 An option the factory does not declare fails naming ``methods[i].options.KEY`` and the allowed

@@ -17,7 +17,7 @@ axes; zip: the i-th value of every axis together), validated as a scenario. Exam
     mode: grid                     # or zip
     methods:                       # registered method names, optionally with factory options
       - prose-coarse
-      - {name: prose, options: {sync_iterations: 20}}
+      - {name: prose, options: {sync_rank: 100}}
     gain: {before: prose-coarse, after: prose}   # optional: AR(after) - AR(before) per pair
     vsd: true                      # score VSD (ray casting; off is faster)
     bootstrap: {samples: 1000, confidence: 0.95}

@@ -125,7 +125,7 @@ def test_a_bad_scenario_fails_with_one_line(tmp_path, capsys, text, argv, expect
                         f"    values: {[[80, 90]] * 1000}\n  - key: camera.azimuth_deg\n    values: {[[0, 10]] * 1000}"),
      "sweep.yaml: axes expand to 1000000 points (grid: '1000 camera.elevation_deg x 1000 camera.azimuth_deg'); "
      "a sweep has at most 1000"),
-    (TINY_SWEEP.replace("sync_iterations: 8}", "sync_iterations: 8, appearance_rotations: 1000000}"),
+    (TINY_SWEEP.replace("sync_rank: 16}", "sync_rank: 16, appearance_rotations: 1000000}"),
      "methods[1].options are refused by 'prose': ProseConfig.appearance_rotations must be an integer in [1, 36]"),
     (TINY_SWEEP.replace("scenes: 1\n", "scenes: 1000000\n"), "scenes = 1000000 is outside the allowed range [1, 100000]"),
     (TINY_SWEEP.replace("axes:\n", "axes:\n  - key: scenes\n    values: [1, 1000000]\n"),
@@ -143,7 +143,7 @@ def test_a_sweep_may_give_onnx_providers_as_a_yaml_list(tmp_path):
     from binsim.study.spec import load_sweep
 
     path = tmp_path / "sweep.yaml"
-    path.write_text(TINY_SWEEP.replace("sync_iterations: 8}", "sync_iterations: 8, providers: [CPUExecutionProvider]}"))
+    path.write_text(TINY_SWEEP.replace("sync_rank: 16}", "sync_rank: 16, providers: [CPUExecutionProvider]}"))
     assert load_sweep(path).methods[1].options["providers"] == ["CPUExecutionProvider"]
 
 
@@ -285,7 +285,7 @@ def test_a_sweep_naming_an_unloadable_onnx_model_fails_before_any_work(tmp_path,
     model = tmp_path / "vit.onnx"
     model.write_bytes(bytes(range(256)) * 4)
     sweep = (REPO / "scenarios" / "sweep_tiny.yaml").read_text().replace(
-        "options: {<<: *small, sync_iterations: 8}", f"options: {{<<: *small, vit_model: '{model}'}}")
+        "options: {<<: *small, sync_rank: 16}", f"options: {{<<: *small, vit_model: '{model}'}}")
     path = tmp_path / "sweep.yaml"
     path.write_text(sweep)
     status = binsim_main(["stress", str(path), "--out", str(tmp_path / "run")])

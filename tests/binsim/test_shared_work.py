@@ -21,7 +21,7 @@ from binsim.runner.records import RECORDS_FILE, bop_estimates
 TIMINGS = ("time_s", "timings_s")
 #: PROSE at the tiny sweep's small settings (scenarios/sweep_tiny.yaml); prose-paper's feature settings differ.
 SMALL = {"n_samples": 64, "crop_size": 112, "ransac_iterations": 4000}
-METHODS = {"prose-coarse": SMALL, "prose": {**SMALL, "sync_iterations": 8}, "prose-paper": SMALL}
+METHODS = {"prose-coarse": SMALL, "prose": {**SMALL, "sync_rank": 16}, "prose-paper": SMALL}
 SHARED_S, OWN_S = 0.05, 0.01
 
 

@@ -282,9 +282,8 @@ def test_the_pipeline_runs_the_configured_solver(solver, kind, iterations):
     samples = {i: rng.normal(scale=0.02, size=(30, 3)) for i in range(3)}
     features = {i: rng.normal(size=(30, 8)).astype(np.float32) for i in range(3)}
     features = {i: f / np.linalg.norm(f, axis=1, keepdims=True) for i, f in features.items()}
-    config = prose.ProseConfig(
-        n_samples=30, sync_solver=solver, sync_iterations=3, ransac_iterations=50, verification="inliers"
-    )
+    matchals = {} if solver == "spectral" else {"sync_iterations": 3}  # the spectral solver has no iterations
+    config = prose.ProseConfig(n_samples=30, sync_solver=solver, ransac_iterations=50, verification="inliers", **matchals)
     est = prose.relative_poses(samples, features, 0, config)
     assert isinstance(est.diagnostics.sync, kind)
     assert est.diagnostics.sync.iterations == iterations

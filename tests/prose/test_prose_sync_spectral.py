@@ -71,6 +71,13 @@ def test_default_rank_and_config():
     assert ProseConfig(sync_solver="spectral").sync_solver == "spectral"
     with pytest.raises(ValueError, match="sync_solver"):
         ProseConfig(sync_solver="eigen")
+    # a MatchALS setting with the spectral solver would do nothing: refused, not ignored
+    with pytest.raises(ValueError, match=r"ProseConfig.sync_iterations is a setting of MatchALS .*got sync_iterations=8 \(leave it at 40\)"):
+        ProseConfig(sync_iterations=8)
+    with pytest.raises(ValueError, match=r"ProseConfig.lambda_ is a setting of MatchALS"):
+        ProseConfig(lambda_=10.0)
+    assert ProseConfig(sync_solver="sparse", sync_iterations=8).sync_iterations == 8
+    assert ProseConfig.paper(sync_iterations=8).sync_iterations == 8
 
 
 def test_no_convergence_is_a_clear_error(pp, monkeypatch):
