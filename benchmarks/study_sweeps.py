@@ -49,7 +49,9 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 def _reduced(name: str, args: argparse.Namespace) -> dict:
     """A shipped sweep file as a mapping, with the reductions of this script applied."""
     data = yaml.safe_load((SCENARIOS / name).read_text())
-    options = {"n_samples": args.samples, "sync_iterations": args.sync_iterations, "sync_solver": args.sync_solver}
+    options = {"n_samples": args.samples, "sync_solver": args.sync_solver}
+    if args.sync_solver != "spectral":  # MatchALS's iterations; the spectral solver refuses them
+        options["sync_iterations"] = args.sync_iterations
     data["methods"] = [{"name": m if isinstance(m, str) else m["name"], "options": options} for m in data["methods"]]
     data.setdefault("overrides", {})["camera.resolution"] = list(args.resolution)
     return data
@@ -108,7 +110,7 @@ def main() -> int:
     parser.add_argument("--prench-scenes", type=int, nargs=3, default=[2, 4, 4], metavar=("ICBIN", "ICMI", "XYZIBD"))
     parser.add_argument("--max-instances", type=int, default=12, help="instance cap of the synth-prench scenes")
     parser.add_argument("--samples", type=int, default=100, help="PROSE samples per instance (paper: 400)")
-    parser.add_argument("--sync-iterations", type=int, default=20, help="ADMM iterations (paper: 40)")
+    parser.add_argument("--sync-iterations", type=int, default=20, help="MatchALS's ADMM iterations (paper: 40; not with spectral)")
     parser.add_argument("--sync-solver", choices=("sparse", "dense", "spectral"), default="sparse",
                         help="synchroniser (prose.sync; sparse = the paper's MatchALS, dense = exact MatchALS, V x V "
                              "state, spectral = prose's default)")
