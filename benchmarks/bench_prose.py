@@ -111,8 +111,7 @@ def floors(est, obs, config, candidates: int, iterations: int, rate: float) -> d
         "appearance": stage_floors.vit_flops_per_crop(config.crop_size, config.vit_block + 1) * crops
         / (rate * os.cpu_count()),
         "matching": stage_floors.matching_flops(sizes, d.features[est.anchor].shape[1]) / rate,
-        "sync": iterations * stage_floors.sync_flops_per_iteration(
-            config.sync_solver, v, rank, getattr(sync, "candidates", 0)) / rate,
+        "sync": stage_floors.sync_flops(config.sync_solver, v, rank, getattr(sync, "candidates", 0), iterations) / rate,
         "registration": ransac / rate,
         "crops": crops, "hypotheses": hypotheses, "candidates": candidates, "nnz": getattr(sync, "candidates", 0),
         "rank": rank,
@@ -229,7 +228,7 @@ def agreement(maps: dict, reference: dict) -> tuple[float, float]:
 
 
 def _parse_upto(values: list[str]) -> dict:
-    out = {"sparse": 30, "dense": 10, "spectral": 59}
+    out = {"sparse": 30, "dense": 10}
     for v in values:
         name, _, count = v.partition("=")
         if name not in out or not count.isdigit():
@@ -262,7 +261,8 @@ def main(argv=None) -> int:
     for n in args.counts:
         cells = {}
         for solver in args.solvers:
-            iterations = None if n <= upto[solver] else args.project_iterations
+            # the spectral solver has no iterations to project: always run whole
+            iterations = None if solver == "spectral" or n <= upto[solver] else args.project_iterations
             with cf.ProcessPoolExecutor(max_workers=1, mp_context=spawn) as pool:
                 cells[solver] = pool.submit(measure, n, solver, iterations, args.repeats if n <= args.repeat_upto else 1, args.rank,
                                             args.config, rate).result()

@@ -85,15 +85,15 @@ def matching_flops(sizes: list[int], feature_dim: int) -> float:
     return coarse + similarity
 
 
-def sync_flops_per_iteration(solver: str, samples: int, rank: int, candidates: int) -> float:
-    """Flops of one MatchALS iteration of ``solver`` on V = ``samples`` at ``rank`` (``candidates`` = nnz, sparse);
-    of the whole solve for the spectral solver (one "iteration")."""
+def sync_flops(solver: str, samples: int, rank: int, candidates: int, iterations: int) -> float:
+    """Flops of a sync solve on V = ``samples`` at ``rank``: ``iterations`` MatchALS iterations of the sparse
+    (``candidates`` = nnz) or dense solver, or the spectral solver's one Lanczos run."""
     if solver == "spectral":
         return 2.0 * samples * rank**2
     factors = 2.0 * samples * rank**2 + 4.0 * samples * rank**2  # two Grams; the ridge solves or inverse products
     if solver == "sparse":
-        return 3 * 2.0 * candidates * rank + factors
-    return 4 * 2.0 * samples**2 * rank + factors
+        return iterations * (3 * 2.0 * candidates * rank + factors)
+    return iterations * (4 * 2.0 * samples**2 * rank + factors)
 
 
 def ransac_flops(hypotheses: int, correspondences: int) -> float:

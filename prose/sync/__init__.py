@@ -129,11 +129,11 @@ def synchronise(
     if rank is not None and (not isinstance(rank, (int, np.integer)) or rank < 1):
         raise ValueError(f"rank must be an integer >= 1 or None; got {rank!r}")
     k = rank if rank is not None else default_rank(np.diff(offsets), solver)
+    if solver == "spectral":
+        return synchronise_spectral(S, offsets, rank=k, rng=rng)
     options = dict(alpha=alpha, lambda_=lambda_, max_iterations=max_iterations, tol=tol, mu=mu, rank=k, rng=rng)
     if solver == "dense":
         return synchronise_dense(S, offsets, **options)
-    if solver == "spectral":
-        return synchronise_spectral(S, offsets, rank=k, rng=rng)
     return synchronise_sparse(S, offsets, threads=threads, **options)
 
 
