@@ -42,7 +42,7 @@ class NeighbourGrid:
         # a margin over the distance, so that rounding cannot put a point within it two cells away
         cell = max(self.max_distance * (1.0 + 1e-6), extent / MAX_CELLS_PER_AXIS)
         self._lo, self._cell = lo, cell
-        self._dims, self._order, self._start = _bin(self.points, lo, cell)
+        self._dims, self._order, self._start = bin_points(self.points, lo, cell)
 
     def nearest(self, queries: np.ndarray) -> np.ndarray:
         """Index of the nearest point strictly within ``max_distance`` of each query, -1 where none.
@@ -78,7 +78,7 @@ class NeighbourGrid:
 
 
 @numba.njit(cache=True, nogil=True)
-def _bin(points, lo, cell):
+def bin_points(points, lo, cell):
     """Cells per axis (3,) int64, the point indices sorted by cell (m,) int64 and where each cell's
     run of them starts (cells + 1,) int64, of a grid of ``cell`` metres from corner ``lo`` (3,)."""
     dims = np.empty(3, dtype=np.int64)

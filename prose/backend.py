@@ -19,13 +19,13 @@ from __future__ import annotations
 
 import functools
 import time
-from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from typing import Callable, Iterator, Mapping
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from ._threads import map_on_threads
 from .config import ProseConfig
 from .features.geometry import object_size
 from .icp import icp, icp_batch
@@ -169,7 +169,7 @@ def poses_from_matches(
             return corr, result, T
 
         poses, failed, iterations, inputs, inliers = [], [], {}, {}, {}
-        for j, (corr, result, T) in zip(others, _pairs_on_threads(register, others, threads)):
+        for j, (corr, result, T) in zip(others, map_on_threads(register, others, threads)):
             inputs[j] = corr
             if result is None:
                 failed.append(Failure(j, f"too few correspondences with the anchor for RANSAC: {len(corr)} < 3"))
@@ -191,19 +191,6 @@ def poses_from_matches(
         registration_inliers=inliers,
     )
     return Estimate(anchor=anchor, poses=tuple(poses), failed=tuple(failed), timings=timings, diagnostics=diagnostics)
-
-
-def _pairs_on_threads(register: Callable, others: list[int], threads: int) -> list:
-    """``[register(j) for j in others]``, the pairs shared by ``threads`` threads.
-
-    A pair's registration depends on its own inputs and random stream alone (seeded per pair), and
-    its compiled kernels and numpy's loops release the GIL, so the pairs run side by side with the
-    same results in the same order.
-    """
-    if threads == 1 or len(others) < 2:
-        return [register(j) for j in others]
-    with ThreadPoolExecutor(max_workers=min(threads, len(others))) as pool:
-        return list(pool.map(register, others))
 
 
 @contextmanager

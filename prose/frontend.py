@@ -15,7 +15,7 @@ import numpy as np
 from .config import ProseConfig
 from .features.appearance import ViTExtractor, best_rotation
 from .features.fuse import fuse_frame
-from .features.geometry import FpfhParams, OnnxPointDescriptor, fpfh, object_size
+from .features.geometry import FpfhParams, OnnxPointDescriptor, fpfh_clouds, object_size
 from .lift import InstanceCloud, lift_mask
 from .observation import Observation, choose_anchor
 from .results import Failure, FrameFeatures
@@ -29,6 +29,7 @@ def frame_features(
     *,
     vit: ViTExtractor | None = None,
     point_model: OnnxPointDescriptor | None = None,
+    threads: int = 1,
 ) -> FrameFeatures:
     """Lift, sample and describe every instance of a frame (everything before matching).
 
@@ -42,6 +43,8 @@ def frame_features(
     point_model : OnnxPointDescriptor, optional
         The geometric descriptor, required when ``config.geometry_descriptor == "onnx"`` and
         ``config.features != "appearance"``.
+    threads : int, optional
+        Instances whose FPFH descriptors are computed side by side (the same bits at any count).
 
     Returns
     -------
@@ -82,7 +85,7 @@ def frame_features(
     t0 = time.perf_counter()
     geometry = None
     if c.features != "appearance":
-        geometry = _geometry(clouds, picks, c, point_model)
+        geometry = _geometry(clouds, picks, c, point_model, threads)
     timings["geometry"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -170,6 +173,7 @@ def _geometry(
     picks: Mapping[int, np.ndarray],
     config: ProseConfig,
     point_model: OnnxPointDescriptor | None,
+    threads: int,
 ) -> dict[int, np.ndarray]:
     """Geometric descriptors of the sampled points of every instance.
 
@@ -184,7 +188,8 @@ def _geometry(
     -------
     dict of int -> (W_i, G) float32
         Row k describes ``clouds[i].points[picks[i][k]]``: FPFH is computed at those points only
-        (:func:`prose.features.geometry.fpfh`), an ONNX point model runs on the whole cloud.
+        (:func:`prose.features.geometry.fpfh_clouds`, ``threads`` instances at a time), an ONNX
+        point model runs on the whole cloud.
     """
     if config.geometry_descriptor == "onnx":
         return {i: point_model(cl.points)[picks[i]] for i, cl in clouds.items()}
@@ -193,4 +198,7 @@ def _geometry(
         config.fpfh_voxel,
     )
     size = object_size([cl.points for cl in clouds.values()])
-    return {i: fpfh(cl.points, size=size, params=params, at=picks[i]) for i, cl in clouds.items()}
+    ids = list(clouds)
+    described = fpfh_clouds([clouds[i].points for i in ids], size=size, params=params, at=[picks[i] for i in ids],
+                            threads=threads)
+    return dict(zip(ids, described))

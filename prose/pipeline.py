@@ -108,7 +108,7 @@ class ProseEstimator:
         c = self.config
         vit = self.appearance_model() if c.features != "geometry" else None
         points = self.point_model() if c.features != "appearance" and c.geometry_descriptor == "onnx" else None
-        return frame_features(obs, c, vit=vit, point_model=points)
+        return frame_features(obs, c, vit=vit, point_model=points, threads=self.threads)
 
     def estimate_from_features(
         self, frame: FrameFeatures, config: ProseConfig | None = None, *, matches: PresyncMatches | None = None

@@ -1,4 +1,4 @@
-"""Geometric point descriptors: FPFH (Open3D) and an ONNX point-descriptor plug-in.
+"""Geometric point descriptors: FPFH (Open3D's, compiled here) and an ONNX point-descriptor plug-in.
 
 Stand-ins for the paper's dGeDi (G = 64), whose weights are not published: FPFH needs
 no model; any GeDi/dGeDi-type network exported to ONNX can be plugged in by path.
@@ -12,7 +12,9 @@ from typing import Sequence
 
 import numpy as np
 
+from .._threads import map_on_threads
 from ..onnx_session import INTRA_OP_THREADS, make_session
+from ._fpfh_kernels import fpfh_at
 
 
 def object_size(clouds: Sequence[np.ndarray]) -> float:
@@ -75,14 +77,15 @@ class FpfhParams:
 def fpfh(
     points: np.ndarray, *, size: float, params: FpfhParams = FpfhParams(), at: np.ndarray | None = None
 ) -> np.ndarray:
-    """FPFH descriptors of the points ``at`` (Open3D), normals oriented towards the camera.
+    """FPFH descriptors of the points ``at``, normals oriented towards the camera.
 
     With ``params.voxel > 0`` the descriptors are computed on the voxel-downsampled cloud
     and every input point takes the descriptor of its nearest downsampled point. Only the
-    downsampled points some point of ``at`` takes its descriptor from are described: the
-    histograms (SPFH) of their neighbours are still computed, but not the descriptors of the
-    other points (the same bits as describing every point, at about two thirds of the time for
-    400 of 5000 points).
+    downsampled points some point of ``at`` takes its descriptor from are described (the
+    histograms, SPFH, of their neighbours are computed, not the descriptors of the others).
+    The downsampling and the normals are Open3D's; the descriptors are Open3D's
+    ``compute_fpfh_feature``, the same bits, from :func:`prose.features._fpfh_kernels.fpfh_at`
+    (a third of its time on one thread, and it releases the GIL: :func:`fpfh_clouds`).
 
     Parameters
     ----------
@@ -100,6 +103,46 @@ def fpfh(
     (m, 33) float32
         Row k describes ``points[at[k]]``.
     """
+    return fpfh_clouds([points], size=size, params=params, at=[at])[0]
+
+
+def fpfh_clouds(
+    clouds: Sequence[np.ndarray], *, size: float, params: FpfhParams = FpfhParams(),
+    at: Sequence[np.ndarray | None], threads: int = 1,
+) -> list[np.ndarray]:
+    """:func:`fpfh` of several clouds, the descriptors of ``threads`` clouds at a time.
+
+    Parameters
+    ----------
+    clouds : sequence of (n_i, 3) float64
+        Instance points, metres.
+    size, params
+        As :func:`fpfh`, shared by all clouds.
+    at : sequence of (m_i,) int64 or None
+        Per cloud, the indices to describe (None: every point).
+    threads : int, optional
+        Clouds described side by side (the same bits at any count).
+
+    Returns
+    -------
+    list of (m_i, 33) float32
+    """
+    prepared = [_with_normals(points, size, params, wanted) for points, wanted in zip(clouds, at)]
+    radius_m = params.feature_radius * size
+
+    def describe(job: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+        down, normals, described, rows = job
+        return fpfh_at(down, normals, radius_m, params.feature_max_nn, described).astype(np.float32)[rows]
+
+    return map_on_threads(describe, prepared, threads)
+
+
+def _with_normals(
+    points: np.ndarray, size: float, params: FpfhParams, at: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The cloud FPFH describes (voxel-downsampled, (d, 3) float64), its normals towards the camera
+    ((d, 3) float64, Open3D), the sorted distinct points to describe ((k,) int64) and, per wanted
+    point, the row of its descriptor among them ((m,) int64)."""
     import open3d as o3d
     from scipy.spatial import cKDTree
 
@@ -108,14 +151,11 @@ def fpfh(
         cloud = cloud.voxel_down_sample(params.voxel * size)
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(params.normal_radius * size, params.normal_max_nn))
     cloud.orient_normals_towards_camera_location(np.zeros(3))
+    down = np.asarray(cloud.points)
     wanted = np.arange(len(points)) if at is None else np.asarray(at, dtype=np.int64)
-    nearest = cKDTree(np.asarray(cloud.points)).query(points[wanted])[1] if params.voxel > 0 else wanted
-    described, rows = np.unique(nearest, return_inverse=True)  # sorted distinct points of ``cloud``
-    feature = o3d.pipelines.registration.compute_fpfh_feature(
-        cloud, o3d.geometry.KDTreeSearchParamHybrid(params.feature_radius * size, params.feature_max_nn),
-        described.tolist(),
-    )
-    return np.asarray(feature.data, dtype=np.float32).T[rows]
+    nearest = cKDTree(down).query(points[wanted])[1] if params.voxel > 0 else wanted
+    described, rows = np.unique(nearest, return_inverse=True)
+    return down, np.asarray(cloud.normals), described.astype(np.int64), rows
 
 
 class OnnxPointDescriptor:
