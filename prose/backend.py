@@ -11,8 +11,9 @@ Threads: the feature products of the matching (:func:`prose.matching.nearest_nei
 Pi^0 and for the similarity matrix S) run BLAS on one thread, as the synchroniser does. OpenBLAS
 splits a product differently at another thread count, which moved S by up to 1.4e-6 and the
 synchroniser, which amplifies such bits, moved C* by up to 0.012 (1 vs 2 threads,
-docs/reproducibility.md). The caller's ``threads`` share the synchroniser's fixed row chunks
-(:mod:`prose.sync._chunks`) and the registration's pairs, which gives the same bits at any count.
+docs/reproducibility.md). The caller's ``threads`` share the instances' rows of S (each product on
+one BLAS thread), the synchroniser's fixed row chunks (:mod:`prose.sync._chunks`) and the
+registration's pairs, which gives the same bits at any count.
 """
 
 from __future__ import annotations
@@ -147,7 +148,7 @@ def poses_from_matches(
 
     with _timed(timings, "matching"):  # Sec. 3.2 as well: the similarities of all instance pairs for the sync
         with threadpool_limits(limits=1, user_api="blas"):  # the same bits at any thread count (module docstring)
-            S = sparse_similarity([features[i] for i in instances]) if config.sync else None
+            S = sparse_similarity([features[i] for i in instances], threads) if config.sync else None
     timings["matching"] += matches.seconds
 
     with _timed(timings, "sync"):  # Sec. 3.3: the cycle-consistent C*, read out by the row argmax, Pi

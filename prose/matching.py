@@ -12,6 +12,8 @@ from typing import Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from ._threads import map_on_threads
+
 
 @dataclass(frozen=True)
 class Correspondences:
@@ -107,7 +109,7 @@ def nearest_neighbours(features_i: np.ndarray, features_j: np.ndarray) -> Corres
     )
 
 
-def sparse_similarity(features: Sequence[np.ndarray]) -> sp.csr_matrix:
+def sparse_similarity(features: Sequence[np.ndarray], threads: int = 1) -> sp.csr_matrix:
     """The sparse block matrix S of the synchronisation problem.
 
     For every ordered pair i != j, each point of i gets one entry at its nearest
@@ -123,6 +125,9 @@ def sparse_similarity(features: Sequence[np.ndarray]) -> sp.csr_matrix:
     ----------
     features : sequence of (V_i, F) float32
         Row-normalised features per instance, N >= 2.
+    threads : int, optional
+        Instances whose rows of S are found side by side (each product is the same at any count
+        as long as BLAS runs it on one thread, which the caller sets).
 
     Returns
     -------
@@ -130,12 +135,15 @@ def sparse_similarity(features: Sequence[np.ndarray]) -> sp.csr_matrix:
         V = sum V_i, blocks ordered as ``features``.
     """
     offsets = block_offsets([f.shape[0] for f in features])
+
+    def block_row(i: int) -> list[tuple[int, Correspondences]]:
+        fi = features[i]
+        return [(j, nearest_neighbours(fi, fj)) for j, fj in enumerate(features)
+                if i != j and fi.shape[0] and fj.shape[0]]
+
     rows, cols, vals = [], [], []
-    for i, fi in enumerate(features):
-        for j, fj in enumerate(features):
-            if i == j or fi.shape[0] == 0 or fj.shape[0] == 0:
-                continue
-            nn = nearest_neighbours(fi, fj)
+    for i, matches in enumerate(map_on_threads(block_row, range(len(features)), threads)):
+        for j, nn in matches:
             rows.append(nn.source + offsets[i])
             cols.append(nn.target + offsets[j])
             vals.append(nn.score)

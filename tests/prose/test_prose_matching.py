@@ -55,3 +55,11 @@ def test_union_keeps_distinct_pairs_once():
     u = union(a, b)
     assert list(zip(u.source.tolist(), u.target.tolist())) == [(0, 5), (1, 6), (2, 3), (2, 7)]
     np.testing.assert_allclose(u.score, [0.9, 0.8, 0.2, 0.7])
+
+
+def test_sparse_similarity_is_the_same_on_two_threads():
+    rng = np.random.default_rng(4)
+    feats = [_features(rng, n) for n in (30, 20, 25, 12)]
+    one, two = sparse_similarity(feats), sparse_similarity(feats, threads=2)
+    for a, b in [(one.data, two.data), (one.indices, two.indices), (one.indptr, two.indptr)]:
+        np.testing.assert_array_equal(a, b)

@@ -34,3 +34,16 @@ def test_fps_returns_everything_for_small_clouds():
     idx = farthest_point_sampling(points, 400)
     assert sorted(idx.tolist()) == list(range(7))
     assert farthest_point_sampling(np.zeros((0, 3)), 10).shape == (0,)
+
+
+def test_fps_is_the_greedy_rule_with_ties_to_the_lowest_index():
+    """On integer points every squared distance is exact, so a plain greedy FPS written here must
+    give the same order, ties included."""
+    points = np.stack(np.meshgrid(np.arange(6.0), np.arange(5.0), np.arange(3.0), indexing="ij"), -1).reshape(-1, 3)
+    centred = points - points.mean(axis=0)
+    chosen = [int(np.argmax((centred**2).sum(axis=1)))]
+    nearest = np.full(len(points), np.inf)
+    for _ in range(39):
+        nearest = np.minimum(nearest, ((points - points[chosen[-1]]) ** 2).sum(axis=1))
+        chosen.append(int(np.argmax(nearest)))
+    np.testing.assert_array_equal(farthest_point_sampling(points, 40), chosen)
