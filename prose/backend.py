@@ -29,7 +29,7 @@ from threadpoolctl import threadpool_limits
 from ._threads import map_on_threads
 from .config import ProseConfig
 from .features.geometry import object_size
-from .icp import icp, icp_batch
+from .icp import MIN_ICP_PAIRS, icp, icp_batch
 from .matching import Correspondences, block_offsets, nearest_neighbours, row_argmax, sparse_similarity, union
 from .registration import RansacResult, ransac
 from .results import Diagnostics, Estimate, Failure, PresyncMatches, RelativePose
@@ -264,6 +264,11 @@ def _register_pair(
     return _register(src[corr.source], dst[corr.target], j, config, verify, extra, refine, expand)
 
 
+#: The coarse steps of the verification's ICP pair the first 1 / COARSE_SHARE of the anchor's
+#: samples (farthest-point order: an even subset) (``verification_refine_coarse_iterations``).
+COARSE_SHARE = 4
+
+
 def _view_checks(
     src: np.ndarray, dst: np.ndarray, i: int, j: int, config: ProseConfig, view: FrameView,
     refine_distance_m: float | None,
@@ -279,7 +284,9 @@ def _view_checks(
     refine = None
     if config.verification_refine_iterations > 0:
         refine = functools.partial(icp_batch, source=src, target=dst, max_distance=refine_distance_m,
-                                   iterations=config.verification_refine_iterations)
+                                   iterations=config.verification_refine_iterations,
+                                   coarse_iterations=config.verification_refine_coarse_iterations,
+                                   coarse_points=max(len(src) // COARSE_SHARE, MIN_ICP_PAIRS))
     return verify, refine, expand
 
 

@@ -183,6 +183,10 @@ class ProseConfig:
         With view verification, point-to-point ICP steps on the two instances' samples applied
         to every candidate before it is scored (:func:`prose.icp.icp_batch`); the chosen refined
         pose is the result. 0 = candidates as RANSAC gives them.
+    verification_refine_coarse_iterations : int
+        Of those ICP steps, how many come first on the first quarter of the anchor's samples (an
+        even subset of them, farthest-point order) before the rest pair all of them
+        (``coarse_iterations`` of :func:`prose.icp.icp_batch`); 0 = every step on every sample.
     verification_refine_distance : float
         Pairing distance of that ICP, metres (unless ``verification_refine_size_fraction`` > 0).
     verification_refine_size_fraction : float
@@ -261,6 +265,7 @@ class ProseConfig:
     verification_hypotheses: int = 128
     verification_tolerance: float = 0.005
     verification_refine_iterations: int = 20
+    verification_refine_coarse_iterations: int = 0
     verification_refine_distance: float = 0.01
     verification_refine_size_fraction: float = 0.0
     verification_photometric_weight: float = 0.5
@@ -323,6 +328,11 @@ class ProseConfig:
             raise ValueError(f"{p}ransac_confidence must be in (0, 1]; got {self.ransac_confidence!r}")
         check_choice(p + "verification", self.verification, VERIFICATIONS)
         check_positive(p + "verification_tolerance", self.verification_tolerance)
+        if self.verification_refine_coarse_iterations > self.verification_refine_iterations:
+            raise ValueError(
+                f"{p}verification_refine_coarse_iterations must be at most verification_refine_iterations = "
+                f"{self.verification_refine_iterations}; got {self.verification_refine_coarse_iterations}"
+            )
         check_positive(p + "verification_refine_distance", self.verification_refine_distance)
         check_positive(p + "verification_refine_size_fraction", self.verification_refine_size_fraction, allow_zero=True)
         check_positive(p + "verification_photometric_weight", self.verification_photometric_weight, allow_zero=True)

@@ -62,6 +62,8 @@ def icp_batch(
     *,
     max_distance: float,
     iterations: int,
+    coarse_iterations: int = 0,
+    coarse_points: int = 0,
 ) -> np.ndarray:
     """Point-to-point ICP of many hypotheses at once (numpy, the pairs found by
     :class:`~prose._neighbours.NeighbourGrid`; deterministic).
@@ -85,21 +87,33 @@ def icp_batch(
         Pairing distance, metres.
     iterations : int
         ICP steps (a fixed count: no early stop but for the hypotheses that no longer move).
+    coarse_iterations : int, optional
+        Of those steps, how many come first on ``source[:coarse_points]`` alone (for farthest-point
+        samples, an even subset of the same points): each of them costs that share of a full step,
+        and the last ``iterations - coarse_iterations`` steps pair every point. 0 = every step on
+        every point.
+    coarse_points : int, optional
+        Source points of the coarse steps (>= MIN_ICP_PAIRS; all of them when larger than n).
 
     Returns
     -------
     (b, 4, 4) float64
         Refined hypotheses.
     """
+    if not 0 <= coarse_iterations <= iterations:
+        raise ValueError(f"coarse_iterations must be in [0, iterations = {iterations}]; got {coarse_iterations}")
+    if coarse_iterations and coarse_points < MIN_ICP_PAIRS:
+        raise ValueError(f"coarse_points must be at least {MIN_ICP_PAIRS} for coarse steps; got {coarse_points}")
     T = np.array(T_init, dtype=np.float64, copy=True)
     grid = NeighbourGrid(target, max_distance)
-    moving = np.arange(len(T))
-    for _ in range(iterations):
-        if not moving.size:
-            break
-        before = T[moving]
-        T[moving] = _icp_step(before, source, grid)
-        moving = moving[np.any(T[moving] != before, axis=(1, 2))]
+    for points, steps in ((source[:coarse_points], coarse_iterations), (source, iterations - coarse_iterations)):
+        moving = np.arange(len(T))  # a hypothesis at rest on the subset may move again on every point
+        for _ in range(steps):
+            if not moving.size:
+                break
+            before = T[moving]
+            T[moving] = _icp_step(before, points, grid)
+            moving = moving[np.any(T[moving] != before, axis=(1, 2))]
     return T
 
 

@@ -242,6 +242,8 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(hypothesis_sources="modalities"), "ProseConfig.hypothesis_sources must be one of"),
         (dict(verification_refine_iterations=-1), "verification_refine_iterations"),
         (dict(verification_refine_distance=0.0), "verification_refine_distance"),
+        (dict(verification_refine_coarse_iterations=21),
+         "ProseConfig.verification_refine_coarse_iterations must be at most verification_refine_iterations = 20; got 21"),
         (dict(verification_refine_size_fraction=-0.05),
          "ProseConfig.verification_refine_size_fraction must be a finite number >= 0; got -0.05"),
         (dict(verification_photometric_weight=-0.5), "verification_photometric_weight"),

@@ -111,6 +111,24 @@ def test_icp_batch_steps_each_hypothesis_as_if_it_were_alone():
         np.testing.assert_array_equal(icp_batch(one[None], cloud, _apply(T, cloud), max_distance=0.01, iterations=20)[0], batched)
 
 
+def test_icp_batch_coarse_steps_pair_the_first_points_then_every_point():
+    rng = np.random.default_rng(7)
+    cloud = rng.uniform(-0.03, 0.03, size=(400, 3)) + [0, 0, 0.6]
+    T = _pose(7)
+    target = _apply(T, cloud)
+    start = np.stack([to_matrix(Rotation.from_rotvec(rng.normal(0, 0.03, 3)).as_matrix(), rng.normal(0, 0.003, 3)) @ T
+                      for _ in range(4)])
+    staged = icp_batch(start, cloud, target, max_distance=0.01, iterations=12, coarse_iterations=8, coarse_points=100)
+    by_hand = icp_batch(icp_batch(start, cloud[:100], target, max_distance=0.01, iterations=8), cloud, target,
+                        max_distance=0.01, iterations=4)
+    np.testing.assert_array_equal(staged, by_hand)
+    assert not np.array_equal(staged, icp_batch(start, cloud, target, max_distance=0.01, iterations=12))
+    with pytest.raises(ValueError, match=r"coarse_iterations must be in \[0, iterations = 12\]; got 13"):
+        icp_batch(start, cloud, target, max_distance=0.01, iterations=12, coarse_iterations=13, coarse_points=100)
+    with pytest.raises(ValueError, match="coarse_points must be at least 3 for coarse steps; got 2"):
+        icp_batch(start, cloud, target, max_distance=0.01, iterations=12, coarse_iterations=4, coarse_points=2)
+
+
 def test_neighbour_grid_answers_as_the_kd_tree():
     from scipy.spatial import cKDTree
 
