@@ -75,10 +75,8 @@ VARIANTS: dict[str, tuple[str, Mapping[str, Any]]] = {
     "defaults+sync-rank-800": ("prose", {"sync_solver": "sparse", "sync_rank": 800}),
     # the defaults with the paper's synchroniser, MatchALS (the defaults before 2026-12-25)
     "defaults+sync-matchals": ("prose", {"sync_solver": "sparse"}),
-    # the verification's ICP: its first steps on a quarter of the anchor's samples
-    "defaults+icp-coarse-15": ("prose", {"verification_refine_coarse_iterations": 15}),
-    "defaults+icp-coarse-30+5": ("prose", {"verification_refine_iterations": 35,
-                                           "verification_refine_coarse_iterations": 30}),
+    # the verification's ICP with every step on every sample (the defaults before 2026-12-25)
+    "defaults+icp-all-samples": ("prose", {"verification_refine_full_iterations": 20}),
     # bins of small metal parts
     "defaults-no-sync+final-icp": ("prose-coarse", {"icp": True}),
     "defaults-no-sync+size-refine": ("prose-coarse", SIZE_REFINE),

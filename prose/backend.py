@@ -264,8 +264,8 @@ def _register_pair(
     return _register(src[corr.source], dst[corr.target], j, config, verify, extra, refine, expand)
 
 
-#: The coarse steps of the verification's ICP pair the first 1 / COARSE_SHARE of the anchor's
-#: samples (farthest-point order: an even subset) (``verification_refine_coarse_iterations``).
+#: The coarse steps of the verification's ICP (all but its last ``verification_refine_full_iterations``)
+#: pair the first 1 / COARSE_SHARE of the anchor's samples (farthest-point order: an even subset).
 COARSE_SHARE = 4
 
 
@@ -283,9 +283,10 @@ def _view_checks(
     expand = functools.partial(principal_flips, target_points=dst) if config.verification_flips > 0 else None
     refine = None
     if config.verification_refine_iterations > 0:
+        iterations = config.verification_refine_iterations
         refine = functools.partial(icp_batch, source=src, target=dst, max_distance=refine_distance_m,
-                                   iterations=config.verification_refine_iterations,
-                                   coarse_iterations=config.verification_refine_coarse_iterations,
+                                   iterations=iterations,
+                                   coarse_iterations=max(iterations - config.verification_refine_full_iterations, 0),
                                    coarse_points=max(len(src) // COARSE_SHARE, MIN_ICP_PAIRS))
     return verify, refine, expand
 

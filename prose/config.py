@@ -67,6 +67,10 @@ class ProseConfig:
     - vit_block 6 (paper 4): a middle block of the ViT, +5.8 AR.
     - match_union True (paper False): late fusion, the single-modality matches join the input, +2.2 AR.
     - fusion "centred" (paper "paper"): each modality centred over the frame before fusion, +1.1 AR.
+    - verification_refine_full_iterations 5 (the paper has no ICP): of the 20 ICP steps, the
+      first 15 on a quarter of the samples, held out on four sets against all 20 on every sample
+      (BOP AR +0.2, ADD(S) +0.2 pooled, intervals through 0) with the registration 0.39-0.88x
+      (docs/prose_accuracy.md, "The verification's ICP on a quarter of the samples, held out").
     - ransac_local_refits 5 (paper 0): LO-RANSAC, +0.3 AR (within noise; kept for the metal sets).
     - hypothesis_sources "coarse" (paper "input"): RANSAC on Pi^0 beside the synchronised matches,
       +0.7 AR over the previous defaults on five sets, with sync (section "RANSAC on Pi^0 as well as on the
@@ -183,10 +187,11 @@ class ProseConfig:
         With view verification, point-to-point ICP steps on the two instances' samples applied
         to every candidate before it is scored (:func:`prose.icp.icp_batch`); the chosen refined
         pose is the result. 0 = candidates as RANSAC gives them.
-    verification_refine_coarse_iterations : int
-        Of those ICP steps, how many come first on the first quarter of the anchor's samples (an
-        even subset of them, farthest-point order) before the rest pair all of them
-        (``coarse_iterations`` of :func:`prose.icp.icp_batch`); 0 = every step on every sample.
+    verification_refine_full_iterations : int
+        Of those ICP steps, how many come last and pair every sample of the anchor; the ones
+        before them pair its first quarter (an even subset, in farthest-point order), at a
+        quarter of the cost (``coarse_iterations`` of :func:`prose.icp.icp_batch`). At least
+        ``verification_refine_iterations``: every step on every sample.
     verification_refine_distance : float
         Pairing distance of that ICP, metres (unless ``verification_refine_size_fraction`` > 0).
     verification_refine_size_fraction : float
@@ -265,7 +270,7 @@ class ProseConfig:
     verification_hypotheses: int = 128
     verification_tolerance: float = 0.005
     verification_refine_iterations: int = 20
-    verification_refine_coarse_iterations: int = 0
+    verification_refine_full_iterations: int = 5
     verification_refine_distance: float = 0.01
     verification_refine_size_fraction: float = 0.0
     verification_photometric_weight: float = 0.5
@@ -328,11 +333,6 @@ class ProseConfig:
             raise ValueError(f"{p}ransac_confidence must be in (0, 1]; got {self.ransac_confidence!r}")
         check_choice(p + "verification", self.verification, VERIFICATIONS)
         check_positive(p + "verification_tolerance", self.verification_tolerance)
-        if self.verification_refine_coarse_iterations > self.verification_refine_iterations:
-            raise ValueError(
-                f"{p}verification_refine_coarse_iterations must be at most verification_refine_iterations = "
-                f"{self.verification_refine_iterations}; got {self.verification_refine_coarse_iterations}"
-            )
         check_positive(p + "verification_refine_distance", self.verification_refine_distance)
         check_positive(p + "verification_refine_size_fraction", self.verification_refine_size_fraction, allow_zero=True)
         check_positive(p + "verification_photometric_weight", self.verification_photometric_weight, allow_zero=True)

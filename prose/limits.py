@@ -30,7 +30,7 @@ COUNT_LIMITS: dict[str, tuple[int, int]] = {
     "ransac_local_refits": (0, 100),
     "verification_hypotheses": (1, 10_000),
     "verification_refine_iterations": (0, 1_000),
-    "verification_refine_coarse_iterations": (0, 1_000),
+    "verification_refine_full_iterations": (0, 1_000),
     "verification_flips": (0, 64),
     "icp_iterations": (1, 1_000),
 }
