@@ -77,6 +77,8 @@ VARIANTS: dict[str, tuple[str, Mapping[str, Any]]] = {
     "defaults+sync-matchals": ("prose", {"sync_solver": "sparse"}),
     # the verification's ICP with every step on every sample (the defaults before 2026-12-25)
     "defaults+icp-all-samples": ("prose", {"verification_refine_full_iterations": 20}),
+    # RANSAC without its local refits (LO), the paper's plain RANSAC, on top of the defaults
+    "defaults+lo-refits-0": ("prose", {"ransac_local_refits": 0}),
     # bins of small metal parts
     "defaults-no-sync+final-icp": ("prose-coarse", {"icp": True}),
     "defaults-no-sync+size-refine": ("prose-coarse", SIZE_REFINE),
