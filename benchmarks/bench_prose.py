@@ -130,7 +130,7 @@ def _seconds_per_hypothesis(est, config, batches: int = 10) -> float:
     count = batches * config.ransac_batch_size
     t0 = time.perf_counter()
     ransac(src, dst, threshold=config.ransac_threshold, max_iterations=count, confidence=1.0,
-           batch_size=config.ransac_batch_size, local_refits=config.ransac_local_refits, rng=np.random.default_rng(0))
+           batch_size=config.ransac_batch_size, rng=np.random.default_rng(0))
     return (time.perf_counter() - t0) / count
 
 

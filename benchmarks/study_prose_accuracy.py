@@ -65,7 +65,6 @@ VARIANTS: dict[str, tuple[str, Mapping[str, Any]]] = {
     "paper-no-sync+rotations-8": ("prose-paper-coarse", {"appearance_rotations": 8}),
     "paper-no-sync+vit-block-6": ("prose-paper-coarse", {"vit_block": 6}),
     "paper-no-sync+match-union": ("prose-paper-coarse", {"match_union": True}),
-    "paper-no-sync+lo-refits-5": ("prose-paper-coarse", {"ransac_local_refits": 5}),
     "paper-no-sync+view-verification": ("prose-paper-coarse", VIEW_VERIFICATION),
     # the hypotheses of sync before RANSAC on Pi^0 joined them (the paper's hypothesis_sources)
     "defaults+sync-hypotheses-input": ("prose", {"hypothesis_sources": "input"}),
@@ -77,8 +76,6 @@ VARIANTS: dict[str, tuple[str, Mapping[str, Any]]] = {
     "defaults+sync-matchals": ("prose", {"sync_solver": "sparse"}),
     # the verification's ICP with every step on every sample (the defaults before 2026-12-25)
     "defaults+icp-all-samples": ("prose", {"verification_refine_full_iterations": 20}),
-    # RANSAC without its local refits (LO), the paper's plain RANSAC, on top of the defaults
-    "defaults+lo-refits-0": ("prose", {"ransac_local_refits": 0}),
     # bins of small metal parts
     "defaults-no-sync+final-icp": ("prose-coarse", {"icp": True}),
     "defaults-no-sync+size-refine": ("prose-coarse", SIZE_REFINE),

@@ -304,7 +304,7 @@ def _register(
     """
     options = dict(
         threshold=config.ransac_threshold, max_iterations=config.ransac_iterations, confidence=config.ransac_confidence,
-        batch_size=config.ransac_batch_size, local_refits=config.ransac_local_refits,
+        batch_size=config.ransac_batch_size,
     )
     rng = np.random.default_rng([config.seed, 1, instance])
     if verify is None:

@@ -32,7 +32,6 @@ PAPER_SETTINGS = {
     "appearance_rotations": 1,
     "match_union": False,
     "vit_block": 4,
-    "ransac_local_refits": 0,
     "verification": "inliers",
     "verification_refine_iterations": 0,
     "verification_photometric_weight": 0.0,
@@ -71,7 +70,6 @@ class ProseConfig:
       first 15 on a quarter of the samples, held out on four sets against all 20 on every sample
       (BOP AR +0.2, ADD(S) +0.2 pooled, intervals through 0) with the registration 0.39-0.88x
       (docs/prose_accuracy.md, "The verification's ICP on a quarter of the samples, held out").
-    - ransac_local_refits 5 (paper 0): LO-RANSAC, +0.3 AR (within noise; kept for the metal sets).
     - hypothesis_sources "coarse" (paper "input"): RANSAC on Pi^0 beside the synchronised matches,
       +0.7 AR over the previous defaults on five sets, with sync (section "RANSAC on Pi^0 as well as on the
       synchronised matches").
@@ -171,9 +169,6 @@ class ProseConfig:
         ``ransac_iterations`` hypotheses.
     ransac_batch_size : int
         Hypotheses per vectorised batch.
-    ransac_local_refits : int
-        Best hypotheses per batch polished by iterated least squares on their inliers
-        (LO-RANSAC, :func:`prose.registration.local_optimisation`); 0 = the paper's plain RANSAC.
     verification : {"inliers", "view"}
         How the pose is chosen among RANSAC's hypotheses: most feature inliers (the paper),
         or best agreement with the frame's depth and masks
@@ -265,7 +260,6 @@ class ProseConfig:
     ransac_iterations: int = 100_000
     ransac_confidence: float = 0.999
     ransac_batch_size: int = 1000
-    ransac_local_refits: int = 5
     verification: str = "view"
     verification_hypotheses: int = 128
     verification_tolerance: float = 0.005

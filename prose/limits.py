@@ -27,7 +27,6 @@ COUNT_LIMITS: dict[str, tuple[int, int]] = {
     "sync_iterations": (1, 10_000),
     "ransac_iterations": (1, 10_000_000),
     "ransac_batch_size": (1, 100_000),
-    "ransac_local_refits": (0, 100),
     "verification_hypotheses": (1, 10_000),
     "verification_refine_iterations": (0, 1_000),
     "verification_refine_full_iterations": (0, 1_000),

@@ -1,4 +1,4 @@
-"""Rigid registration from correspondences: Kabsch and seeded RANSAC with local refits.
+"""Rigid registration from correspondences: Kabsch and seeded RANSAC.
 
 The pool of distinct hypotheses: :mod:`prose.hypothesis_pool`; ICP: :mod:`prose.icp`.
 
@@ -145,7 +145,6 @@ def ransac(
     max_iterations: int = 100_000,
     confidence: float = 0.999,
     batch_size: int = 1000,
-    local_refits: int = 0,
     pool: HypothesisPool | None = None,
     rng: np.random.Generator,
 ) -> RansacResult:
@@ -154,10 +153,7 @@ def ransac(
     Hypotheses are drawn in batches of ``batch_size`` triplets of distinct
     correspondences, solved with :func:`kabsch_batch` and scored by the number of
     correspondences with ``||R src + t - dst|| < threshold``; the best (first on ties)
-    is kept. With ``local_refits`` = L > 0, the L best hypotheses of every batch are
-    first polished by :func:`local_optimisation` (LO-RANSAC): a pose from three noisy
-    right matches often explains only part of the true inliers, and the refit on its
-    inliers is what reaches the right pose's count. After each batch the run stops early
+    is kept. After each batch the run stops early
     once the iterations done reach :func:`required_iterations` for the best inlier ratio
     so far and ``confidence`` (as Open3D does); ``confidence = 1.0`` runs exactly
     ``max_iterations`` hypotheses, the paper's fixed 100k. Finally the pose is refitted
@@ -176,12 +172,9 @@ def ransac(
         Early-stop confidence in (0, 1]; 1.0 disables early stopping.
     batch_size : int, optional
         Hypotheses per vectorised batch.
-    local_refits : int, optional
-        Hypotheses per batch polished by :func:`local_optimisation` (0 = plain RANSAC,
-        the paper's).
     pool : HypothesisPool, optional
-        Receives the :data:`POOL_OFFERS_PER_BATCH` most-supported hypotheses of every batch
-        (after the local refits), for verification by other evidence than inliers.
+        Receives the :data:`POOL_OFFERS_PER_BATCH` most-supported hypotheses of every batch,
+        for verification by other evidence than inliers.
     rng : numpy.random.Generator
         Source of the samples.
 
@@ -203,11 +196,6 @@ def ransac(
         idx = _sample_triplets(m, count, rng)
         R, t = kabsch_batch(src_c[idx], dst_c[idx])
         scores = np.count_nonzero(_squared_residuals(point_terms, R, t) < threshold**2, axis=0)
-        if local_refits:
-            polish = np.sort(np.argsort(-scores, kind="stable")[:local_refits])
-            R[polish], t[polish], scores[polish] = local_optimisation(
-                R[polish], t[polish], scores[polish], point_terms, src_c, dst_c, threshold
-            )
         if pool is not None:
             offered = np.argsort(-scores, kind="stable")[:POOL_OFFERS_PER_BATCH]
             T_batch = np.tile(np.eye(4), (len(offered), 1, 1))
@@ -226,67 +214,6 @@ def ransac(
 
 #: Most-supported hypotheses per RANSAC batch offered to a :class:`HypothesisPool`.
 POOL_OFFERS_PER_BATCH = 256
-
-
-#: Inlier thresholds of the refits of :func:`local_optimisation`, in units of the threshold.
-LOCAL_REFIT_SCHEDULE = (3.0, 2.0, 1.5, 1.0, 1.0)
-
-
-def local_optimisation(
-    R: np.ndarray,
-    t: np.ndarray,
-    counts: np.ndarray,
-    point_terms: np.ndarray,
-    src: np.ndarray,
-    dst: np.ndarray,
-    threshold: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Iterated least-squares refits of hypotheses on their inliers (LO-RANSAC's inner step).
-
-    Each hypothesis is refitted on the correspondences within ``k x threshold`` of it for
-    k in :data:`LOCAL_REFIT_SCHEDULE` (a shrinking band, so that inliers the noisy
-    3-point pose just missed can join), and the refit is kept only when it has at least as
-    many inliers at ``threshold`` as the hypothesis it came from.
-
-    Parameters
-    ----------
-    R : (b, 3, 3) float64
-    t : (b, 3) float64
-        Hypotheses in the coordinates of ``src`` / ``dst``.
-    counts : (b,) int64
-        Their inliers at ``threshold``.
-    point_terms : (m, 17) float64
-        :func:`_point_terms` of ``src`` and ``dst``.
-    src, dst : (m, 3) float64
-        Correspondences, metres.
-    threshold : float
-        Inlier distance, metres.
-
-    Returns
-    -------
-    R : (b, 3, 3) float64
-    t : (b, 3) float64
-    counts : (b,) int64
-        Inliers at ``threshold`` of the returned poses.
-    """
-    best_R, best_t, best_counts = R.copy(), t.copy(), np.array(counts, dtype=np.int64)
-    cur_R, cur_t = R, t
-    squared = _squared_residuals(point_terms, cur_R, cur_t)  # (m, b)
-    for k in LOCAL_REFIT_SCHEDULE:
-        band = (squared < (k * threshold) ** 2).T.astype(np.float64)  # (b, m)
-        usable = band.sum(axis=1) >= 3
-        if not usable.any():
-            break
-        new_R, new_t = cur_R.copy(), cur_t.copy()
-        src_b = np.broadcast_to(src, (int(usable.sum()), *src.shape))
-        dst_b = np.broadcast_to(dst, (int(usable.sum()), *dst.shape))
-        new_R[usable], new_t[usable] = kabsch_batch(src_b, dst_b, band[usable])
-        cur_R, cur_t = new_R, new_t
-        squared = _squared_residuals(point_terms, cur_R, cur_t)
-        counts = np.count_nonzero(squared < threshold**2, axis=0)
-        better = counts >= best_counts
-        best_R[better], best_t[better], best_counts[better] = cur_R[better], cur_t[better], counts[better]
-    return best_R, best_t, best_counts
 
 
 def refit_on_inliers(T: np.ndarray, src: np.ndarray, dst: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:

@@ -388,8 +388,7 @@ def verified_ransac(
     rng : numpy.random.Generator
         Used by every RANSAC run in turn.
     **ransac_options
-        Passed to :func:`prose.registration.ransac` (max_iterations, confidence, batch_size,
-        local_refits).
+        Passed to :func:`prose.registration.ransac` (max_iterations, confidence, batch_size).
 
     Returns
     -------

@@ -236,7 +236,6 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(fusion="sum"), "ProseConfig.fusion must be one of"),
         (dict(appearance_rotations=0), r"ProseConfig.appearance_rotations must be an integer in \[1, 36\]; got 0"),
         (dict(fpfh_voxel=-0.01), "ProseConfig.fpfh_voxel must be a finite number >= 0; got -0.01"),
-        (dict(ransac_local_refits=-1), r"ProseConfig.ransac_local_refits must be an integer in \[0, 100\]; got -1"),
         (dict(verification="depth"), "ProseConfig.verification must be one of"),
         (dict(match_union=1), "ProseConfig.match_union must be True or False; got 1"),
         (dict(hypothesis_sources="modalities"), "ProseConfig.hypothesis_sources must be one of"),
@@ -273,7 +272,7 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     assert prose.ProseConfig.paper(n_samples=50).n_samples == 50
     changed = {k for k, v in c.to_dict().items() if paper.to_dict()[k] != v}
     assert changed == {
-        "fusion", "appearance_rotations", "match_union", "vit_block", "ransac_local_refits", "verification",
+        "fusion", "appearance_rotations", "match_union", "vit_block", "verification",
         "verification_refine_iterations", "verification_photometric_weight", "verification_photometric_gate",
         "verification_flips", "hypothesis_sources", "sync_solver",
     } and changed <= set(PAPER_SETTINGS)
@@ -288,7 +287,7 @@ def _pairs(corr) -> set:
     dict(appearance_rotations=4),
     dict(sync=False, match_union=False, verification="inliers"),
     dict(fusion="paper", sync_solver="dense"),
-    dict(sync=False, ransac_local_refits=3, verification="view"),
+    dict(sync=False, verification="view"),
     dict(sync=False, verification_refine_iterations=5, verification_photometric_weight=0.5, verification_flips=4),
     dict(sync=False, verification_refine_iterations=5, verification_refine_size_fraction=0.05),
     dict(sync=False, icp=True),
@@ -435,7 +434,7 @@ def test_estimate_from_features_reuses_features_and_refuses_other_feature_settin
     config = _fast_config(tiny_vit_path, sync=False)
     estimator = prose.ProseEstimator(config)
     frame = estimator.frame_features(obs)
-    other = _fast_config(tiny_vit_path, sync=False, match_union=False, ransac_local_refits=2)
+    other = _fast_config(tiny_vit_path, sync=False, match_union=False)
     direct = prose.ProseEstimator(other).estimate(obs)
     reused = estimator.estimate_from_features(frame, other)
     for a, b in zip(direct.poses, reused.poses):

@@ -152,15 +152,3 @@ def test_weighted_kabsch_with_a_mask_equals_kabsch_on_the_subset():
     src, dst, _, good = _correspondences(4, m=60, outliers=0.5, noise=0.001)
     R, t = kabsch_batch(src[None], dst[None], good[None].astype(float))
     np.testing.assert_allclose(to_matrix(R[0], t[0]), kabsch(src[good], dst[good]), atol=1e-10)
-
-
-@pytest.mark.parametrize("seed", range(4))
-def test_local_refits_reach_the_true_poses_inlier_count_on_noisy_matches(seed):
-    # 2.5 mm noise against a 5 mm threshold: 3-point poses explain only part of the true inliers.
-    src, dst, T, _ = _correspondences(seed, m=400, outliers=0.85, noise=0.0025)
-    plain = ransac(src, dst, rng=np.random.default_rng(0))
-    polished = ransac(src, dst, rng=np.random.default_rng(0), local_refits=5)
-    true_count = int(inlier_mask(T, src, dst, 0.005).sum())
-    assert polished.n_inliers >= max(true_count, plain.n_inliers)
-    R_err = np.degrees(Rotation.from_matrix(polished.T[:3, :3] @ T[:3, :3].T).magnitude())
-    assert R_err < 3.0
