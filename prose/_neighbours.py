@@ -7,7 +7,8 @@ are binned in a uniform grid of cells no smaller than ``r``, so a query looks at
 and the neighbouring ones that can still hold a nearer point. The squared distance is summed
 as cKDTree sums it for three coordinates, ``(dx dx + dy dy) + dz dz``, and a point counts
 when it is strictly nearer than ``r``; where two points are exactly as near, cKDTree itself
-answers (which one it returns depends on its tree).
+answers (which one it returns depends on its tree). The binning, :func:`bin_points`, is also the
+FPFH's radius search (:mod:`prose.features._fpfh_kernels`).
 """
 
 from __future__ import annotations
