@@ -153,12 +153,11 @@ def ransac(
     Hypotheses are drawn in batches of ``batch_size`` triplets of distinct
     correspondences, solved with :func:`kabsch_batch` and scored by the number of
     correspondences with ``||R src + t - dst|| < threshold``; the best (first on ties)
-    is kept. After each batch the run stops early
-    once the iterations done reach :func:`required_iterations` for the best inlier ratio
-    so far and ``confidence`` (as Open3D does); ``confidence = 1.0`` runs exactly
-    ``max_iterations`` hypotheses, the paper's fixed 100k. Finally the pose is refitted
-    by least squares on the inliers of the best hypothesis, kept if it has at least as
-    many inliers. Same inputs and same ``rng`` state -> identical output.
+    is kept. After each batch the run stops early once the iterations done reach
+    :func:`required_iterations` for the best inlier ratio so far and ``confidence`` (as
+    Open3D does); ``confidence = 1.0`` runs exactly ``max_iterations`` hypotheses, the
+    paper's fixed 100k. Finally the pose is refitted by least squares on the inliers of the
+    best hypothesis, kept if it has at least as many inliers. Same inputs and same ``rng`` state -> identical output.
 
     Parameters
     ----------

@@ -408,6 +408,24 @@ def test_refine_distance_is_metres_or_a_share_of_the_object_size(synth, tiny_vit
     assert 0.05 < size_m < 0.5
 
 
+@pytest.mark.parametrize("full, coarse", [(5, 15), (20, 0), (30, 0)])
+def test_verification_icp_takes_its_coarse_steps_on_a_quarter_of_the_samples(synth, tiny_vit_path, monkeypatch,
+                                                                              full, coarse):
+    """All but the last verification_refine_full_iterations ICP steps pair the first W / 4 anchor samples."""
+    _, obs = _scene(synth, n=3, seed=1)
+    config = _fast_config(tiny_vit_path, sync=False, verification_refine_iterations=20,
+                          verification_refine_full_iterations=full)
+    calls = []
+
+    def recording_icp(*args, coarse_iterations, coarse_points, **kwargs):
+        calls.append((kwargs["iterations"], coarse_iterations, coarse_points))
+        return icp_batch(*args, coarse_iterations=coarse_iterations, coarse_points=coarse_points, **kwargs)
+
+    monkeypatch.setattr(prose.backend, "icp_batch", recording_icp)
+    prose.ProseEstimator(config).estimate(obs)
+    assert calls and set(calls) == {(20, coarse, 120 // 4)}
+
+
 def test_relative_poses_input_errors():
     pts, feats = {0: np.zeros((5, 3)), 1: np.zeros((5, 3))}, {0: np.zeros((5, 4)), 1: np.zeros((4, 4))}
     with pytest.raises(ValueError, match=r"features\[1\] must have shape \(5, F\); got \(4, 4\)"):
