@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._ransac_kernels import column_counts_below, triplet_kabsch
 from .hypothesis_pool import HypothesisPool
 
 
@@ -151,7 +152,8 @@ def ransac(
     """Correspondence RANSAC with batched 3-point Kabsch hypotheses.
 
     Hypotheses are drawn in batches of ``batch_size`` triplets of distinct
-    correspondences, solved with :func:`kabsch_batch` and scored by the number of
+    correspondences, solved by least squares (:func:`prose._ransac_kernels.triplet_kabsch`, the
+    optimum :func:`kabsch_batch` finds, compiled) and scored by the number of
     correspondences with ``||R src + t - dst|| < threshold``; the best (first on ties)
     is kept. After each batch the run stops early once the iterations done reach
     :func:`required_iterations` for the best inlier ratio so far and ``confidence`` (as
@@ -193,8 +195,8 @@ def ransac(
     while done < max_iterations:
         count = min(batch_size, max_iterations - done)
         idx = _sample_triplets(m, count, rng)
-        R, t = kabsch_batch(src_c[idx], dst_c[idx])
-        scores = np.count_nonzero(_squared_residuals(point_terms, R, t) < threshold**2, axis=0)
+        R, t = triplet_kabsch(src_c, dst_c, idx)
+        scores = column_counts_below(_squared_residuals(point_terms, R, t), threshold**2)
         if pool is not None:
             offered = np.argsort(-scores, kind="stable")[:POOL_OFFERS_PER_BATCH]
             T_batch = np.tile(np.eye(4), (len(offered), 1, 1))

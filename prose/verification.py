@@ -22,6 +22,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
+import numba
 import numpy as np
 from scipy.ndimage import gaussian_filter, map_coordinates
 
@@ -81,13 +82,44 @@ class FrameView:
 def _moved_and_projected(T: np.ndarray, points: np.ndarray, K: np.ndarray):
     """Points moved by each hypothesis and projected.
 
-    Returns depth z (b, n) in metres and pixel coordinates u, v (b, n), unrounded (not finite
-    where z = 0).
+    Parameters
+    ----------
+    T : (b, 4, 4) float64
+        Hypotheses, metres.
+    points : (n, 3) float64
+        Points, metres.
+    K : (3, 3) float64
+        Camera intrinsics.
+
+    Returns
+    -------
+    z, u, v : (b, n) float64
+        Depth in metres and pixel coordinates, unrounded (NaN where z = 0).
     """
-    moved = np.einsum("bij,nj->bni", T[:, :3, :3], points) + T[:, None, :3, 3]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        pix = np.einsum("ij,bnj->bni", K, moved)
-        return moved[..., 2], pix[..., 0] / moved[..., 2], pix[..., 1] / moved[..., 2]
+    T = np.ascontiguousarray(T, dtype=np.float64)
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    z, u, v = (np.empty((T.shape[0], points.shape[0])) for _ in range(3))
+    _project(T, points, np.ascontiguousarray(K, dtype=np.float64), z, u, v)
+    return z, u, v
+
+
+@numba.njit(cache=True, nogil=True)
+def _project(T, points, K, z, u, v):
+    for b in range(T.shape[0]):
+        r00, r01, r02, t0 = T[b, 0, 0], T[b, 0, 1], T[b, 0, 2], T[b, 0, 3]
+        r10, r11, r12, t1 = T[b, 1, 0], T[b, 1, 1], T[b, 1, 2], T[b, 1, 3]
+        r20, r21, r22, t2 = T[b, 2, 0], T[b, 2, 1], T[b, 2, 2], T[b, 2, 3]
+        for n in range(points.shape[0]):
+            p0, p1, p2 = points[n, 0], points[n, 1], points[n, 2]
+            m0 = r00 * p0 + r01 * p1 + r02 * p2 + t0
+            m1 = r10 * p0 + r11 * p1 + r12 * p2 + t1
+            m2 = r20 * p0 + r21 * p1 + r22 * p2 + t2
+            z[b, n] = m2
+            if m2 == 0.0:
+                u[b, n] = v[b, n] = np.nan
+            else:
+                u[b, n] = (K[0, 0] * m0 + K[0, 1] * m1 + K[0, 2] * m2) / m2
+                v[b, n] = (K[1, 0] * m0 + K[1, 1] * m1 + K[1, 2] * m2) / m2
 
 
 def surface_agreement(

@@ -77,6 +77,50 @@ def test_hypothesis_pool_keeps_distinct_poses_with_most_inliers():
     np.testing.assert_array_equal(kept[1], turned)
 
 
+def _pool_by_the_rule(size, centre, separation_m, offers, min_cos=np.cos(np.radians(10.0))):
+    """The pool's rule, one offer at a time in plain numpy: (kept poses, counts)."""
+    kept_T, kept_moved, kept_counts = np.zeros((0, 4, 4)), np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    for T, inliers in offers:
+        for k in np.argsort(-inliers, kind="stable"):
+            if len(kept_counts) == size and inliers[k] <= kept_counts[-1]:
+                break
+            moved = T[k, :3, :3] @ centre + T[k, :3, 3]
+            cos = (np.einsum("hij,ij->h", kept_T[:, :3, :3], T[k, :3, :3]) - 1.0) / 2.0
+            same = np.flatnonzero((np.linalg.norm(kept_moved - moved, axis=1) < separation_m) & (cos > min_cos))
+            if same.size:
+                if inliers[k] > kept_counts[same[0]]:
+                    kept_T[same[0]], kept_moved[same[0]], kept_counts[same[0]] = T[k], moved, inliers[k]
+            else:
+                kept_T = np.concatenate([kept_T, T[k][None]])
+                kept_moved = np.concatenate([kept_moved, moved[None]])
+                kept_counts = np.append(kept_counts, inliers[k])
+            order = np.argsort(-kept_counts, kind="stable")[:size]
+            kept_T, kept_moved, kept_counts = kept_T[order], kept_moved[order], kept_counts[order]
+    return kept_T, kept_counts
+
+
+def test_hypothesis_pool_keeps_what_its_rule_keeps():
+    """Many batches of near-duplicate poses with tied counts: the compiled pool equals the rule applied offer by offer."""
+    rng = np.random.default_rng(7)
+    centre = np.array([0.0, 0.0, 0.6])
+    base = Rotation.random(6, random_state=8).as_matrix()
+    offers = []
+    for _ in range(40):
+        T = np.tile(np.eye(4), (50, 1, 1))
+        T[:, :3, :3] = (Rotation.from_matrix(base[rng.integers(0, 6, 50)])
+                        * Rotation.from_rotvec(rng.normal(scale=0.1, size=(50, 3)))).as_matrix()
+        T[:, :3, 3] = rng.normal(scale=0.01, size=(50, 3))
+        offers.append((T, rng.integers(0, 12, size=50)))
+    for size in (1, 5, 16):
+        pool = HypothesisPool(size, centre=centre, separation_m=0.01)
+        for T, inliers in offers:
+            pool.offer(T, inliers)
+        kept, counts = pool.poses()
+        want_T, want_counts = _pool_by_the_rule(size, centre, 0.01, offers)
+        np.testing.assert_array_equal(counts, want_counts)
+        np.testing.assert_allclose(kept, want_T, atol=0.0)
+
+
 def test_verified_ransac_prefers_the_explained_pose_over_the_best_supported(two_boxes):
     view, (a, b), T_true, poses = two_boxes
     T_wrong = _turned(T_true, poses[0], a)
