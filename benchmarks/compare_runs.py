@@ -1,7 +1,7 @@
 """Two evaluations of one dataset side by side: AR and ADD(S) of each, the paired differences with their intervals.
 
     .venv/bin/python benchmarks/compare_runs.py BEFORE_RUN AFTER_RUN [BEFORE_RUN AFTER_RUN ...] \\
-        [--names before after] [--no-vsd] [--pooled]
+        [--names before after] [--no-vsd] [--pooled] [--stages STAGE ...] [--precision STAGE ...]
 
 Each argument is a run folder of ``binsim eval`` (or of ``study_prose_accuracy.py``'s
 ``OUT/<dataset>/<variant>/``) holding ``records.jsonl``, and they come in (before, after) pairs of
@@ -15,6 +15,8 @@ pair is wrong). "holds" is yes when the interval of the difference contains 0 or
 the adoption rule of a faster default, which both metrics must pass. With ``--pooled``, the
 difference of each metric over all the pairs together follows (its interval resamples the images of
 every set): a small loss on every set shows there when no single set's interval excludes 0.
+``--precision appearance ...`` adds a row per stage for the share of right correspondences of
+that stage (the records' ``correspondences``, e.g. to judge a change of the features).
 """
 
 from __future__ import annotations
@@ -33,32 +35,40 @@ from sim_to_real import BOOTSTRAP_SAMPLES, BOOTSTRAP_SEED
 from study_prose_accuracy import seconds_per_image
 
 
-def scores_by_pair(records, *, vsd: bool) -> dict[str, dict]:
-    """Metric ("BOP" or "(MSSD+MSPD)/2", and "ADD(S)") -> pair key -> the pair's score in [0, 1]
-    (:func:`binsim.study.stats.pair_scores`; :func:`binsim.eval.scoring.correct_adds`)."""
+def scores_by_pair(records, *, vsd: bool, precision=()) -> dict[str, dict]:
+    """Metric ("BOP" or "(MSSD+MSPD)/2", "ADD(S)", and "precision STAGE" for each of ``precision``) ->
+    pair key -> the pair's score in [0, 1] (:func:`binsim.study.stats.pair_scores`;
+    :func:`binsim.eval.scoring.correct_adds`; the share of right matches of that stage, from the
+    records' ``correspondences``, pairs without it left out)."""
     targets = [r.target() for r in records]
     keys = [r.key for r in records]
-    return {"BOP" if vsd else "(MSSD+MSPD)/2": dict(zip(keys, map(float, pair_scores(targets, vsd=vsd)))),
-            "ADD(S)": dict(zip(keys, map(float, correct_adds(targets))))}
+    scores = {"BOP" if vsd else "(MSSD+MSPD)/2": dict(zip(keys, map(float, pair_scores(targets, vsd=vsd)))),
+              "ADD(S)": dict(zip(keys, map(float, correct_adds(targets))))}
+    for stage in precision:
+        scores[f"precision {stage}"] = {r.key: float(r.correspondences[stage].precision) for r in records
+                                        if stage in r.correspondences and r.correspondences[stage].precision is not None}
+    return scores
 
 
-def compare(before_dir: Path, after_dir: Path, *, vsd: bool, stages=()) -> dict:
+def compare(before_dir: Path, after_dir: Path, *, vsd: bool, stages=(), precision=()) -> dict:
     """The figures of one (before, after) pair of run folders (module docstring): per metric, the
     paired differences and their interval; the seconds per image."""
     before, after = (read_records(Path(d) / "records.jsonl") for d in (before_dir, after_dir))
     vsd = vsd and all(r.errors.vsd is not None for r in before + after)
-    a, b = scores_by_pair(after, vsd=vsd), scores_by_pair(before, vsd=vsd)
+    a, b = scores_by_pair(after, vsd=vsd, precision=precision), scores_by_pair(before, vsd=vsd, precision=precision)
     metrics = {}
     for metric in a:
         keys, diff = paired_differences(a[metric], b[metric])
         interval = bootstrap_mean(diff, groups=[image_of(k) for k in keys], samples=BOOTSTRAP_SAMPLES, rng=BOOTSTRAP_SEED)
+        if not keys:
+            raise SystemExit(f"error: {before_dir} and {after_dir} share no pair with {metric}")
         metrics[metric] = {
             "keys": keys, "differences": diff,
             "before": 100 * statistics.fmean(b[metric][k] for k in keys),
             "after": 100 * statistics.fmean(a[metric][k] for k in keys),
             "diff": 100 * interval.value, "low": 100 * interval.low, "high": 100 * interval.high,
         }
-    keys = next(iter(metrics.values()))["keys"]
+    keys = metrics["ADD(S)"]["keys"]
     return {
         "metrics": metrics, "pairs": len(keys), "images": len({image_of(k) for k in keys}),
         "s_before": seconds_per_image(before), "s_after": seconds_per_image(after),
@@ -75,6 +85,9 @@ def main(argv=None) -> int:
                         help="also the difference over the pairs of every pair of runs together")
     parser.add_argument("--stages", nargs="*", default=["sync", "registration"],
                         help="stages of the records' timings_s whose seconds per image are shown too")
+    parser.add_argument("--precision", nargs="*", default=[], metavar="STAGE",
+                        help="also the paired difference of the correspondence precision of these stages "
+                             "(the records' correspondences: appearance, geometry, coarse, sync, ...)")
     args = parser.parse_args(argv)
     if len(args.runs) % 2:
         parser.error(f"runs come in (before, after) pairs; got {len(args.runs)} folders")
@@ -82,18 +95,19 @@ def main(argv=None) -> int:
     columns = "".join(f" {stage} s {b} | {a} |" for stage in args.stages)
     print(f"| runs | pairs (images) | metric | {b} | {a} | {a} - {b} [95 %] | holds | s / image {b} | {a} |{columns}")
     print("|---|---|---|---|---|---|---|---|---|" + "---|---|" * len(args.stages))
-    pooled_groups, pooled_diff = [], {}
+    pooled_groups, pooled_diff = {}, {}
     for index, (before_dir, after_dir) in enumerate(zip(args.runs[::2], args.runs[1::2])):
         for d in (before_dir, after_dir):
             if not (d / "records.jsonl").is_file():
                 print(f"error: {d}: no records.jsonl (a run folder of binsim eval is expected)", file=sys.stderr)
                 return 2
-        r = compare(before_dir, after_dir, vsd=not args.no_vsd, stages=args.stages)
-        pooled_groups += [(index, *image_of(k)) for k in next(iter(r["metrics"].values()))["keys"]]
+        r = compare(before_dir, after_dir, vsd=not args.no_vsd, stages=args.stages, precision=args.precision)
         stage_cells = "".join(f" {x:.2f} | {y:.2f} |" for x, y in r["stages"].values())
         for metric, m in r["metrics"].items():
             # pool by metric kind, so that a BOP AR and an AR without VSD are not mixed under one name
-            pooled_diff.setdefault("ADD(S)" if metric == "ADD(S)" else "AR", []).append(m["differences"])
+            pooled = "AR" if metric in ("BOP", "(MSSD+MSPD)/2") else metric
+            pooled_diff.setdefault(pooled, []).append(m["differences"])
+            pooled_groups.setdefault(pooled, []).extend((index, *image_of(k)) for k in m["keys"])
             print(f"| {before_dir} vs {after_dir} | {r['pairs']} ({r['images']}) | {metric} "
                   f"| {m['before']:.1f} | {m['after']:.1f} | {m['diff']:+.1f} [{m['low']:+.1f}, {m['high']:+.1f}] "
                   f"| {'yes' if m['high'] >= 0 else 'no'} | {r['s_before']:.1f} | {r['s_after']:.1f} |{stage_cells}")
@@ -102,8 +116,9 @@ def main(argv=None) -> int:
         print()
         for metric, parts in pooled_diff.items():
             diff = np.concatenate(parts)
-            interval = bootstrap_mean(diff, groups=pooled_groups, samples=BOOTSTRAP_SAMPLES, rng=BOOTSTRAP_SEED)
-            print(f"pooled {metric} over the {runs} pairs of runs: {len(diff)} pairs ({len(set(pooled_groups))} images), "
+            groups = pooled_groups[metric]
+            interval = bootstrap_mean(diff, groups=groups, samples=BOOTSTRAP_SAMPLES, rng=BOOTSTRAP_SEED)
+            print(f"pooled {metric} over the {runs} pairs of runs: {len(diff)} pairs ({len(set(groups))} images), "
                   f"{a} - {b} = {100 * interval.value:+.2f} [{100 * interval.low:+.2f}, {100 * interval.high:+.2f}] "
                   "(each pair weighted alike; the interval resamples whole images of every set)")
     return 0
