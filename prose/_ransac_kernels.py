@@ -14,7 +14,7 @@ triangle (collinear or repeated points: any rotation about the line is optimal) 
 quaternion instead (Horn 1987, "Closed-form solution of absolute orientation using unit
 quaternions", Sec. 4): the eigenvector of the largest eigenvalue of his symmetric 4 x 4 matrix
 of the cross-covariance, by cyclic Jacobi sweeps, which is one of the optima as the SVD's is.
-About 0.1 ms per 1000 triplets on one core, against about 4.6 for the batched SVD route.
+What it saves: docs/throughput.md, "RANSAC compiled".
 """
 
 from __future__ import annotations
