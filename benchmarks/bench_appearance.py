@@ -5,8 +5,8 @@ Each textured family is built at each ``label_richness`` (``--seeds`` label draw
 rendered twice at 640x480 (f = 550 px, 0.6 m, 35 deg elevation: IC-BIN's camera and range)
 with the object turned about its vertical axis by each ``--rotations`` angle between the views
 (``binsim.inspection.realism.render_pair``). Features come from the same extractor, block, crop size and
-padding as the PROSE pipeline's defaults (``prose.features.vit_model.default_vit``,
-``prose.features.appearance.ViTExtractor``). View-0 samples on a 4 px grid, view-1 samples on a
+padding as the PROSE pipeline's defaults (``prose.pipeline.ProseEstimator.appearance_model``:
+the default ViT in int8, ``prose.features.appearance.ViTExtractor``). View-0 samples on a 4 px grid, view-1 samples on a
 2 px grid (both 3 px inside the mask); a cosine nearest-neighbour match is correct when its
 surface point lies within 5 % of the object diameter of the query's (queries whose point is
 not visible in view 1 are not scored). Printed: median precision over seeds x rotations, and
@@ -38,9 +38,8 @@ import binsim  # noqa: E402,F401  (sets the headless GL default)
 import assets_procedural as ap  # noqa: E402
 from binsim.inspection.realism import match_precision, render_pair, sample_pixels  # noqa: E402
 from binsim.generation.render.base import Light, Lighting  # noqa: E402
-from prose.config import ProseConfig  # noqa: E402
+from prose import ProseConfig, ProseEstimator  # noqa: E402
 from prose.features.appearance import ViTExtractor  # noqa: E402
-from prose.features.vit_model import default_vit  # noqa: E402
 
 TEXTURED = ("coffee_cup", "juice_carton", "shampoo_bottle", "milk_carton", "soda_can", "cereal_box")
 #: World-fixed light of both views: a lamp up and to the side, plus ambient.
@@ -125,7 +124,7 @@ def main() -> None:
     args = parser.parse_args()
     print(describe_machine(("numpy", "mujoco", "onnxruntime")))
     config = ProseConfig()
-    extractor = ViTExtractor(default_vit(config.vit_block), crop_size=config.crop_size, padding=config.crop_padding)
+    extractor = ProseEstimator(config).appearance_model()
     print(
         f"ViT block {config.vit_block}, crop {config.crop_size} px, padding {config.crop_padding}; renderer {args.renderer}; "
         f"rotations {args.rotations} deg; {args.seeds} label draws; correct within {THRESHOLD_FRACTION:.0%} of the diameter"

@@ -1,7 +1,7 @@
 """PROSE on 1 and on 2 threads side by side: seconds per stage, and the same output bits.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_threads.py [--counts 10 30] [--repeats 3]
-        [--threads 1 2] [--config default|paper]
+        [--threads 1 2] [--config default|paper] [--set FIELD=VALUE ...]
 
 The thread count is ``ProseEstimator(config, threads=K)``, what ``prose estimate --threads K``
 gives (its default is every usable core): onnxruntime's intra-op threads, the synchroniser's row
@@ -23,6 +23,7 @@ import sys
 import time
 
 import numpy as np
+import yaml
 
 from bench_prose import frame
 from machine import describe_machine
@@ -42,12 +43,19 @@ def output_digest(est) -> str:
     return h.hexdigest()
 
 
-def measure(n: int, thread_counts: list[int], repeats: int, preset: str) -> dict:
-    """Per thread count, the stage seconds and CPU seconds of ``repeats`` estimates of the N-box frame."""
+def measure(n: int, thread_counts: list[int], repeats: int, preset: str, overrides: dict | None = None) -> dict:
+    """Per thread count, the stage seconds and CPU seconds of ``repeats`` estimates of the N-box frame
+    (the preset's ``ProseConfig`` with ``overrides`` replaced)."""
+    import dataclasses
+
     import prose
     from prose.testing import frames as synth
 
     config = prose.ProseConfig.paper() if preset == "paper" else prose.ProseConfig()
+    unknown = sorted(set(overrides or {}) - {f.name for f in dataclasses.fields(config)})
+    if unknown:
+        raise SystemExit(f"--set: no ProseConfig field {', '.join(unknown)}")
+    config = dataclasses.replace(config, **(overrides or {}))
     estimators = {t: prose.ProseEstimator(config, threads=t) for t in thread_counts}
     for estimator in estimators.values():
         estimator.estimate(frame(synth, 2)[0])  # warm-up: models, compiled kernels
@@ -84,7 +92,15 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--config", choices=("default", "paper"), default="default")
+    parser.add_argument("--set", nargs="+", default=[], metavar="FIELD=VALUE",
+                        help="ProseConfig fields to override (values read as YAML), e.g. vit_precision=int8")
     args = parser.parse_args(argv)
+    overrides = {}
+    for item in args.set:
+        field, sep, value = item.partition("=")
+        if not sep:
+            parser.error(f"--set takes FIELD=VALUE; got {item!r}")
+        overrides[field] = yaml.safe_load(value)
     if any(t < 1 for t in args.threads) or len(set(args.threads)) != len(args.threads):
         parser.error(f"--threads must be distinct integers >= 1; got {args.threads}")
     print(describe_machine(("numpy", "onnxruntime", "open3d-cpu", "numba")))
@@ -93,7 +109,7 @@ def main(argv=None) -> int:
     print(f"\n| N | stage | {counts} | {args.threads[0]} / {args.threads[-1]} |")
     print("| --- | --- |" + " ---: |" * (len(args.threads) + 1))
     for n in args.counts:
-        print(table(n, measure(n, args.threads, args.repeats, args.config)), flush=True)
+        print(table(n, measure(n, args.threads, args.repeats, args.config, overrides)), flush=True)
     print("\n(outputs identical at every thread count: checked)")
     return 0
 

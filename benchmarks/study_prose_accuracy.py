@@ -76,6 +76,7 @@ VARIANTS: dict[str, tuple[str, Mapping[str, Any]]] = {
     "defaults+sync-matchals": ("prose", {"sync_solver": "sparse"}),
     # the verification's ICP with every step on every sample (the defaults before 2026-12-25)
     "defaults+icp-all-samples": ("prose", {"verification_refine_full_iterations": 20}),
+    "defaults+vit-float32": ("prose", {"vit_precision": "float32"}),
     # bins of small metal parts
     "defaults-no-sync+final-icp": ("prose-coarse", {"icp": True}),
     "defaults-no-sync+size-refine": ("prose-coarse", SIZE_REFINE),

@@ -13,13 +13,14 @@ from .sync import SOLVERS as SYNC_SOLVERS
 
 GEOMETRY_DESCRIPTORS = ("fpfh", "onnx")
 VERIFICATIONS = ("inliers", "view")
+VIT_PRECISIONS = ("int8", "float32")
 HYPOTHESIS_SOURCES = ("input", "coarse")
 
 #: The fields that :func:`prose.frontend.frame_features` reads: two configs equal on them give
 #: the same features, so matching and registration options can be compared on one set of
 #: features (:meth:`prose.pipeline.ProseEstimator.estimate_from_features`).
 FEATURE_FIELDS = (
-    "n_samples", "features", "appearance_weight", "geometry_weight", "vit_model", "vit_block", "crop_size",
+    "n_samples", "features", "appearance_weight", "geometry_weight", "vit_model", "vit_block", "vit_precision", "crop_size",
     "crop_padding", "vit_batch_size", "geometry_descriptor", "point_model", "fpfh_normal_radius",
     "fpfh_feature_radius", "fpfh_normal_max_nn", "fpfh_feature_max_nn", "fpfh_voxel", "fusion",
     "appearance_rotations", "providers", "cache_dir", "min_points",
@@ -32,6 +33,7 @@ PAPER_SETTINGS = {
     "appearance_rotations": 1,
     "match_union": False,
     "vit_block": 4,
+    "vit_precision": "float32",
     "verification": "inliers",
     "verification_refine_iterations": 0,
     "verification_photometric_weight": 0.0,
@@ -64,6 +66,10 @@ class ProseConfig:
       verification_photometric_weight 0.5, verification_photometric_gate 0.6, verification_flips 8
       (paper: none of them): the pose chosen by the frame's depth, masks and image, +14.6 AR.
     - vit_block 6 (paper 4): a middle block of the ViT, +5.8 AR.
+    - vit_precision "int8" (paper: the encoder in float32): the ViT's matrix products in int8,
+      held out on four sets against float32 (BOP AR +0.03, ADD(S) -0.35 pooled, intervals through
+      0; appearance-match precision -0.03 points) with the appearance stage about twice as fast
+      (docs/prose_accuracy.md, "The int8 ViT, held out").
     - match_union True (paper False): late fusion, the single-modality matches join the input, +2.2 AR.
     - fusion "centred" (paper "paper"): each modality centred over the frame before fusion, +1.1 AR.
     - verification_refine_full_iterations 5 (the paper has no ICP): of the 20 ICP steps, the
@@ -102,6 +108,11 @@ class ProseConfig:
         backbone cut at ``vit_block`` (see :mod:`prose.features.vit_model`).
     vit_block : int
         Transformer block of the default model (-1 = final LayerNorm output).
+    vit_precision : {"int8", "float32"}
+        "int8" (default): the ViT (default or ``vit_model``) with its matrix products quantised to
+        int8, activations quantised at run time (:func:`prose.features.vit_model.quantised_vit`,
+        cached); about twice as fast on CPU, its tokens not the float32 model's (docs/throughput.md,
+        "The int8 ViT"). "float32": the model as it is (the paper's).
     crop_size : int
         Side in pixels of the square instance crop fed to the ViT (multiple of 14).
     crop_padding : float
@@ -232,6 +243,7 @@ class ProseConfig:
     geometry_weight: float = 1.0
     vit_model: str | None = None
     vit_block: int = DEFAULT_BLOCK
+    vit_precision: str = "int8"
     crop_size: int = 224
     crop_padding: float = 0.1
     vit_batch_size: int = 8
@@ -291,6 +303,7 @@ class ProseConfig:
             if value is not None and not isinstance(value, str):
                 raise ValueError(f"{p}{name} must be a path string or None; got {value!r}")
         check_int(p + "vit_block", self.vit_block, minimum=-1)
+        check_choice(p + "vit_precision", self.vit_precision, VIT_PRECISIONS)
         if self.crop_size % 14:
             raise ValueError(f"{p}crop_size must be a multiple of 14; got {self.crop_size}")
         check_positive(p + "crop_padding", self.crop_padding, allow_zero=True)

@@ -16,7 +16,7 @@ from .backend import poses_from_matches, presync_matches
 from .config import ProseConfig
 from .features.appearance import ViTExtractor
 from .features.geometry import OnnxPointDescriptor
-from .features.vit_model import default_vit
+from .features.vit_model import default_vit, quantised_vit
 from .frontend import frame_features
 from .observation import Observation
 from .onnx_session import INTRA_OP_THREADS
@@ -49,10 +49,10 @@ class ProseEstimator:
         """The ViT extractor (opened on first use; the default model is cut and cached then)."""
         if self._vit is None:
             c = self.config
-            if c.vit_model is not None:
-                path = Path(c.vit_model)
-            else:
-                path = default_vit(c.vit_block, cache_dir=Path(c.cache_dir) if c.cache_dir else None)
+            cache_dir = Path(c.cache_dir) if c.cache_dir else None
+            path = Path(c.vit_model) if c.vit_model is not None else default_vit(c.vit_block, cache_dir=cache_dir)
+            if c.vit_precision == "int8":
+                path = quantised_vit(path, cache_dir=cache_dir)
             self._vit = ViTExtractor(
                 path, crop_size=c.crop_size, padding=c.crop_padding, batch_size=c.vit_batch_size, providers=c.providers,
                 threads=self.threads,

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import logging
 import os
 import tempfile
 from pathlib import Path
@@ -167,16 +168,69 @@ def cut_vit(source: str | Path, block: int, dest: str | Path, *, prefix: str = "
         [init for init in graph.initializer if init.name in needed],
     )
     cut_model = helper.make_model(cut, opset_imports=model.opset_import, ir_version=model.ir_version)
+    return _written_atomically(dest, lambda tmp: onnx.save(cut_model, tmp))
+
+
+def _written_atomically(dest: Path, write) -> Path:
+    """``write(tmp)`` into a temporary file beside ``dest``, then renamed to ``dest``; returns ``dest``."""
     dest.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=dest.parent, prefix=dest.name, suffix=".tmp")
     os.close(fd)
     try:
-        onnx.save(cut_model, tmp)
+        write(tmp)
         os.replace(tmp, dest)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
     return dest
+
+
+def quantised_vit(source: str | Path, *, cache_dir: str | Path | None = None) -> Path:
+    """An int8 copy of an ONNX ViT, from the cache or written now and cached.
+
+    The weights of its matrix products are quantised to int8 once, per tensor, and their
+    activations at run time, per tensor (``onnxruntime.quantization.quantize_dynamic``, QInt8
+    weights); everything else stays float32. ``ProseConfig.vit_precision = "int8"``, the default
+    (docs/throughput.md, "The int8 ViT").
+
+    Parameters
+    ----------
+    source : str or pathlib.Path
+        Float32 ONNX ViT (e.g. :func:`default_vit`).
+    cache_dir : pathlib.Path, optional
+        Cache folder; default :func:`default_cache_dir`.
+
+    Returns
+    -------
+    pathlib.Path
+        ``{source stem}-{sha256[:16]}-int8.onnx`` in the cache, keyed by the source's bytes.
+    """
+    import onnx
+
+    from ..onnx_session import onnxruntime_module
+
+    onnxruntime_module()  # imported with telemetry off before its quantisation tools load it
+    from onnxruntime.quantization import QuantType, quantize_dynamic
+
+    source = Path(source)
+    if not source.is_file():
+        raise FileNotFoundError(f"appearance model not found: {source}")
+    folder = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    dest = folder / f"{source.stem}-{file_sha256(source)[:16]}-int8.onnx"
+    if dest.is_file():
+        return dest
+    try:
+        onnx.load(str(source))
+    except Exception as err:  # onnx raises its own DecodeError / ValidationError types
+        reason = str(err).splitlines()[0][:200] if str(err) else type(err).__name__
+        raise ValueError(f"appearance model {source}: not a loadable ONNX model; expected an ONNX file ({reason})") from None
+    root = logging.getLogger()  # the quantiser advises "pre-processing" through the root logger
+    level = root.level
+    root.setLevel(logging.ERROR)
+    try:
+        return _written_atomically(dest, lambda tmp: quantize_dynamic(source, tmp, weight_type=QuantType.QInt8))
+    finally:
+        root.setLevel(level)
 
 
 def default_vit(block: int = DEFAULT_BLOCK, *, cache_dir: str | Path | None = None) -> Path:

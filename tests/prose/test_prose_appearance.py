@@ -157,6 +157,43 @@ def test_default_vit_is_cut_once_and_cached_by_hash_and_block(tmp_path, tiny_mod
     assert sorted(p.suffix for p in cache.iterdir()) == [".onnx", ".onnx"]  # no temporary files left
 
 
+def test_quantised_vit_is_written_once_keyed_by_the_source_and_runs_in_int8(tmp_path, tiny_models):
+    import onnx
+    import onnxruntime as ort
+
+    source = tiny_models.tiny_vit(tmp_path / "vit.onnx", channels=16)
+    cache = tmp_path / "cache"
+    first = vit_model.quantised_vit(source, cache_dir=cache)
+    assert first.name == f"vit-{vit_model.file_sha256(source)[:16]}-int8.onnx"
+    stamp = os.stat(first).st_mtime_ns
+    assert vit_model.quantised_vit(source, cache_dir=cache) == first and os.stat(first).st_mtime_ns == stamp
+    assert [p.name for p in cache.iterdir()] == [first.name]  # no temporary files left
+    graph = onnx.load(first).graph
+    assert any(init.data_type == onnx.TensorProto.INT8 for init in graph.initializer)  # int8 weights
+    x = np.random.default_rng(0).normal(size=(2, 3, 28, 42)).astype(np.float32)
+    tokens, want = (ort.InferenceSession(str(p)).run(None, {"pixel_values": x})[0] for p in (first, source))
+    assert tokens.shape == want.shape and np.abs(tokens - want).max() < 0.05  # a quantised copy, not the same bits
+    with pytest.raises(FileNotFoundError, match="appearance model not found"):
+        vit_model.quantised_vit(tmp_path / "missing.onnx", cache_dir=cache)
+    (tmp_path / "garbage.onnx").write_bytes(bytes(range(256)))
+    with pytest.raises(ValueError, match="garbage.onnx: not a loadable ONNX model"):
+        vit_model.quantised_vit(tmp_path / "garbage.onnx", cache_dir=cache)
+
+
+def test_int8_tokens_do_not_depend_on_the_thread_count():
+    """The int8 default ViT at 1 and 2 intra-op threads: the same bits (integer products, the rest as float32)."""
+    try:
+        path = vit_model.quantised_vit(vit_model.default_vit())
+    except vit_model.ModelNotFoundError as err:
+        pytest.skip(f"default ViT not installed: {err}")
+    image = _ramp_image(240, 320)
+    masks = [np.zeros((240, 320), bool) for _ in range(2)]
+    masks[0][20:120, 30:150] = True
+    masks[1][100:220, 160:300] = True
+    grids = [ViTExtractor(path, threads=t).crop_grids(image, masks)[0] for t in (1, 2)]
+    assert grids[0].tobytes() == grids[1].tobytes()
+
+
 def test_default_cache_dir_follows_xdg(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert vit_model.default_cache_dir() == tmp_path / "prose"

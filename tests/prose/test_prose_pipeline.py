@@ -234,6 +234,7 @@ def test_observation_accepts_bool_mask_lists_and_is_read_only():
         (dict(providers="CPUExecutionProvider"), "ProseConfig.providers must be a list or tuple of provider names"),
         (dict(providers=[1]), "ProseConfig.providers must be a list or tuple of provider names"),
         (dict(fusion="sum"), "ProseConfig.fusion must be one of"),
+        (dict(vit_precision="float16"), "ProseConfig.vit_precision must be one of"),
         (dict(appearance_rotations=0), r"ProseConfig.appearance_rotations must be an integer in \[1, 36\]; got 0"),
         (dict(fpfh_voxel=-0.01), "ProseConfig.fpfh_voxel must be a finite number >= 0; got -0.01"),
         (dict(verification="depth"), "ProseConfig.verification must be one of"),
@@ -272,7 +273,7 @@ def test_config_defaults_are_the_papers_where_not_measured_better():
     assert prose.ProseConfig.paper(n_samples=50).n_samples == 50
     changed = {k for k, v in c.to_dict().items() if paper.to_dict()[k] != v}
     assert changed == {
-        "fusion", "appearance_rotations", "match_union", "vit_block", "verification",
+        "fusion", "appearance_rotations", "match_union", "vit_block", "vit_precision", "verification",
         "verification_refine_iterations", "verification_photometric_weight", "verification_photometric_gate",
         "verification_flips", "hypothesis_sources", "sync_solver",
     } and changed <= set(PAPER_SETTINGS)
