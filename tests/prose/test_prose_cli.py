@@ -95,6 +95,18 @@ def test_cli_anchor_and_npz(tmp_path, scene, vit):
     assert main(["estimate", "--npz", str(path), "--threads", "0", "--model", vit]) == 2
 
 
+def test_cli_vit_precision_picks_the_quantised_or_the_given_model(tmp_path, scene, vit, monkeypatch):
+    """int8 (the default) quantises --model once into the cache; float32 runs the file as it is."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    path = tmp_path / "frame.npz"
+    np.savez(path, image=scene.image, depth=scene.depth, K=scene.K, masks=scene.ids)
+    command = ["estimate", "--npz", str(path), "--model", vit, "--samples", "60", "--no-sync"]
+    assert main(command + ["--vit-precision", "float32"]) == 0
+    assert not (tmp_path / "cache").exists()
+    assert main(command) == 0
+    assert [p.name.endswith("-int8.onnx") for p in (tmp_path / "cache" / "prose").iterdir()] == [True]
+
+
 def test_cli_prints_a_progress_line_per_half_on_many_instances(tmp_path, scene, vit, capsys, monkeypatch):
     import prose.cli
 
