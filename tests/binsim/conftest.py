@@ -33,17 +33,10 @@ def tiny_scenario_fixture():
 
 
 @pytest.fixture(scope="session")
-def tiny_dataset(tmp_path_factory):
+def tiny_dataset(generated_dataset):
     """``tiny_dataset(scenes, **overrides) -> Path``: a new dataset of :func:`tiny_scenario` with
-    ``overrides``, the user cache (convex pieces, the cut ViT) in the session's temporary folder."""
-
-    def make(scenes: int, **overrides):
-        os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
-        root = tmp_path_factory.mktemp("tiny-ds")
-        generate_dataset(tiny_scenario(**overrides), root, scenes=scenes)
-        return root
-
-    return make
+    ``overrides`` (:func:`generated_dataset`: the user cache in the session's temporary folder)."""
+    return lambda scenes, **overrides: generated_dataset("tiny-ds", tiny_scenario(**overrides), scenes)
 
 
 @pytest.fixture
@@ -78,7 +71,6 @@ def check_dataset():
 def generated_dataset(tmp_path_factory):
     """Factory ``generated_dataset(name, scenario, scenes, **generate_options) -> Path``: a fresh dataset
     folder, with the user cache pointed at a per-worker temporary folder."""
-    from binsim.generation.dataset import generate_dataset
     from binsim.generation.pipeline import GenerateOptions
 
     os.environ.setdefault("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
