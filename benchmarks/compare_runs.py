@@ -22,6 +22,7 @@ that stage (the records' ``correspondences``, e.g. to judge a change of the feat
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 from pathlib import Path
@@ -46,7 +47,7 @@ def scores_by_pair(records, *, vsd: bool, precision=()) -> dict[str, dict]:
               "ADD(S)": dict(zip(keys, map(float, correct_adds(targets))))}
     for stage in precision:
         scores[f"precision {stage}"] = {r.key: float(r.correspondences[stage].precision) for r in records
-                                        if stage in r.correspondences and r.correspondences[stage].precision is not None}
+                                        if stage in r.correspondences and math.isfinite(r.correspondences[stage].precision)}
     return scores
 
 
@@ -59,9 +60,9 @@ def compare(before_dir: Path, after_dir: Path, *, vsd: bool, stages=(), precisio
     metrics = {}
     for metric in a:
         keys, diff = paired_differences(a[metric], b[metric])
-        interval = bootstrap_mean(diff, groups=[image_of(k) for k in keys], samples=BOOTSTRAP_SAMPLES, rng=BOOTSTRAP_SEED)
         if not keys:
             raise SystemExit(f"error: {before_dir} and {after_dir} share no pair with {metric}")
+        interval = bootstrap_mean(diff, groups=[image_of(k) for k in keys], samples=BOOTSTRAP_SAMPLES, rng=BOOTSTRAP_SEED)
         metrics[metric] = {
             "keys": keys, "differences": diff,
             "before": 100 * statistics.fmean(b[metric][k] for k in keys),

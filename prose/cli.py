@@ -1,7 +1,7 @@
 """Command line: ``prose estimate``.
 
-    prose estimate --scene BOP_SCENE_DIR --image ID [--anchor K] [--out JSON] [--model PATH] [--threads K]
-    prose estimate --npz FILE [--anchor K] [--out JSON] [--model PATH] [--threads K]
+    prose estimate --scene BOP_SCENE_DIR --image ID [--anchor K] [--out JSON] [--model PATH] [--vit-precision int8|float32] [--threads K]
+    prose estimate --npz FILE [--anchor K] [--out JSON] [--model PATH] [--vit-precision int8|float32] [--threads K]
 
 Inputs are described in :mod:`prose.io`. A short table goes to stdout; ``--out`` writes
 the result as JSON, a stable interface::

@@ -68,7 +68,7 @@ class ProseConfig:
     - vit_block 6 (paper 4): a middle block of the ViT, +5.8 AR.
     - vit_precision "int8" (paper: the encoder in float32): the ViT's matrix products in int8,
       held out on four sets against float32 (BOP AR +0.03, ADD(S) -0.35 pooled, intervals through
-      0; appearance-match precision -0.03 points) with the appearance stage about twice as fast
+      0; appearance-match precision -0.03 points) with the appearance stage 1.3-2x as fast
       (docs/prose_accuracy.md, "The int8 ViT, held out").
     - match_union True (paper False): late fusion, the single-modality matches join the input, +2.2 AR.
     - fusion "centred" (paper "paper"): each modality centred over the frame before fusion, +1.1 AR.
@@ -84,7 +84,8 @@ class ProseConfig:
       four held-out sets against 40 MatchALS iterations (pooled -0.1 and -0.7 points, intervals
       through 0) with the sync stage 28-53x faster there (docs/prose_accuracy.md, "The spectral sync, held out").
     - geometry_descriptor "fpfh" (paper: dGeDi, whose weights are not public).
-    - numpy RANSAC seeded per (seed, instance) (paper: Open3D's, which is not deterministic).
+    - our RANSAC (numpy, its hypotheses compiled), seeded per (seed, instance) (paper: Open3D's,
+      which is not deterministic).
 
     The integer count options are bounded by :data:`prose.limits.COUNT_LIMITS`.
 
@@ -111,7 +112,7 @@ class ProseConfig:
     vit_precision : {"int8", "float32"}
         "int8" (default): the ViT (default or ``vit_model``) with its matrix products quantised to
         int8, activations quantised at run time (:func:`prose.features.vit_model.quantised_vit`,
-        cached); about twice as fast on CPU, its tokens not the float32 model's (docs/throughput.md,
+        cached); its stage 1.3-2x as fast on CPU, its tokens not the float32 model's (docs/throughput.md,
         "The int8 ViT"). "float32": the model as it is (the paper's).
     crop_size : int
         Side in pixels of the square instance crop fed to the ViT (multiple of 14).

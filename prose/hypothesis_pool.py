@@ -43,8 +43,11 @@ class HypothesisPool:
     def offer(self, T: np.ndarray, inliers: np.ndarray) -> None:
         """Add poses ``T`` (b, 4, 4) with their inlier counts (b,), most-supported first."""
         inliers = np.ascontiguousarray(inliers, dtype=np.int64)
+        T = np.ascontiguousarray(T, dtype=np.float64)
+        if inliers.ndim != 1 or T.shape != (inliers.shape[0], 4, 4):
+            raise ValueError(f"offer takes poses (b, 4, 4) and counts (b,); got {T.shape} and {inliers.shape}")
         order = np.argsort(-inliers, kind="stable")
-        _offer(np.ascontiguousarray(T, dtype=np.float64), inliers, order, self.centre, self.separation_m,
+        _offer(T, inliers, order, self.centre, self.separation_m,
                self.min_cos, self._T, self._moved, self._counts, self._kept)
 
     def poses(self) -> tuple[np.ndarray, np.ndarray]:

@@ -46,7 +46,8 @@ class ProseEstimator:
         self._point_model: OnnxPointDescriptor | None = None
 
     def appearance_model(self) -> ViTExtractor:
-        """The ViT extractor (opened on first use; the default model is cut and cached then)."""
+        """The ViT extractor (opened on first use; the default model is cut, and quantised to int8 unless
+        ``vit_precision`` is float32, and cached then)."""
         if self._vit is None:
             c = self.config
             cache_dir = Path(c.cache_dir) if c.cache_dir else None

@@ -98,8 +98,11 @@ def _moved_and_projected(T: np.ndarray, points: np.ndarray, K: np.ndarray):
     """
     T = np.ascontiguousarray(T, dtype=np.float64)
     points = np.ascontiguousarray(points, dtype=np.float64)
+    K = np.ascontiguousarray(K, dtype=np.float64)
+    if T.ndim != 3 or T.shape[1:] != (4, 4) or points.ndim != 2 or points.shape[1] != 3 or K.shape != (3, 3):
+        raise ValueError(f"poses must be (b, 4, 4), points (n, 3) and K (3, 3); got {T.shape}, {points.shape}, {K.shape}")
     z, u, v = (np.empty((T.shape[0], points.shape[0])) for _ in range(3))
-    _project(T, points, np.ascontiguousarray(K, dtype=np.float64), z, u, v)
+    _project(T, points, K, z, u, v)
     return z, u, v
 
 

@@ -35,6 +35,7 @@ and pass the result.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.util
 import logging
@@ -188,9 +189,10 @@ def _written_atomically(dest: Path, write) -> Path:
 def quantised_vit(source: str | Path, *, cache_dir: str | Path | None = None) -> Path:
     """An int8 copy of an ONNX ViT, from the cache or written now and cached.
 
-    The weights of its matrix products are quantised to int8 once, per tensor, and their
-    activations at run time, per tensor (``onnxruntime.quantization.quantize_dynamic``, QInt8
-    weights); everything else stays float32. ``ProseConfig.vit_precision = "int8"``, the default
+    The operators onnxruntime quantises dynamically (the matrix products, the patch embedding's
+    convolution) get int8 weights, quantised once per tensor, and int8 activations, quantised at
+    run time per tensor (``onnxruntime.quantization.quantize_dynamic``, QInt8 weights); the rest
+    (LayerNorm, softmax, GELU) stays float32. ``ProseConfig.vit_precision = "int8"``, the default
     (docs/throughput.md, "The int8 ViT").
 
     Parameters
@@ -203,34 +205,65 @@ def quantised_vit(source: str | Path, *, cache_dir: str | Path | None = None) ->
     Returns
     -------
     pathlib.Path
-        ``{source stem}-{sha256[:16]}-int8.onnx`` in the cache, keyed by the source's bytes.
+        ``{source stem}-{sha256[:16]}-int8-ort{version}.onnx`` in the cache, keyed by the source's
+        bytes and the onnxruntime version that quantised it.
+
+    Raises
+    ------
+    FileNotFoundError
+        No file at ``source``.
+    ValueError
+        ``source`` is not a loadable ONNX model, or onnxruntime cannot quantise it (both naming
+        the file; ``vit_precision: float32`` runs such a model as it is).
     """
     import onnx
 
     from ..onnx_session import onnxruntime_module
 
-    onnxruntime_module()  # imported with telemetry off before its quantisation tools load it
+    ort = onnxruntime_module()  # imported with telemetry off before its quantisation tools load it
     from onnxruntime.quantization import QuantType, quantize_dynamic
 
     source = Path(source)
     if not source.is_file():
         raise FileNotFoundError(f"appearance model not found: {source}")
     folder = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    dest = folder / f"{source.stem}-{file_sha256(source)[:16]}-int8.onnx"
+    dest = folder / f"{source.stem}-{file_sha256(source)[:16]}-int8-ort{ort.__version__}.onnx"
     if dest.is_file():
         return dest
     try:
         onnx.load(str(source))
     except Exception as err:  # onnx raises its own DecodeError / ValidationError types
-        reason = str(err).splitlines()[0][:200] if str(err) else type(err).__name__
-        raise ValueError(f"appearance model {source}: not a loadable ONNX model; expected an ONNX file ({reason})") from None
-    root = logging.getLogger()  # the quantiser advises "pre-processing" through the root logger
-    level = root.level
-    root.setLevel(logging.ERROR)
+        raise ValueError(f"appearance model {source}: not a loadable ONNX model; expected an ONNX file ({_first_line(err)})") from None
+    with _quiet_root_logger():
+        try:
+            return _written_atomically(dest, lambda tmp: quantize_dynamic(source, tmp, weight_type=QuantType.QInt8))
+        except Exception as err:  # the quantiser's own errors (shape inference, unsupported operators)
+            raise ValueError(f"appearance model {source}: onnxruntime could not quantise it to int8 ({_first_line(err)}); "
+                             "vit_precision float32 (--vit-precision float32) runs it as it is") from None
+
+
+def _first_line(err: Exception) -> str:
+    """The first line of an error's message (at most 200 characters), or its type's name."""
+    return str(err).splitlines()[0][:200] if str(err) else type(err).__name__
+
+
+@contextlib.contextmanager
+def _quiet_root_logger():
+    """The root logger's records below ERROR dropped, and no default handler installed, meanwhile.
+
+    onnxruntime's quantiser advises "pre-processing" with ``logging.warning``, which would also
+    give the root logger a lasting stderr handler (``logging.basicConfig``) if it had none.
+    """
+    root = logging.getLogger()
+    handler, errors_only = logging.NullHandler(), logging.Filter()
+    errors_only.filter = lambda record: record.levelno >= logging.ERROR
+    root.addHandler(handler)
+    root.addFilter(errors_only)
     try:
-        return _written_atomically(dest, lambda tmp: quantize_dynamic(source, tmp, weight_type=QuantType.QInt8))
+        yield
     finally:
-        root.setLevel(level)
+        root.removeFilter(errors_only)
+        root.removeHandler(handler)
 
 
 def default_vit(block: int = DEFAULT_BLOCK, *, cache_dir: str | Path | None = None) -> Path:

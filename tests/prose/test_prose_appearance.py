@@ -1,4 +1,5 @@
 import importlib.util
+import logging
 import os
 
 import numpy as np
@@ -163,8 +164,10 @@ def test_quantised_vit_is_written_once_keyed_by_the_source_and_runs_in_int8(tmp_
 
     source = tiny_models.tiny_vit(tmp_path / "vit.onnx", channels=16)
     cache = tmp_path / "cache"
+    handlers = list(logging.getLogger().handlers)
     first = vit_model.quantised_vit(source, cache_dir=cache)
-    assert first.name == f"vit-{vit_model.file_sha256(source)[:16]}-int8.onnx"
+    assert logging.getLogger().handlers == handlers  # the quantiser's warning installed no handler
+    assert first.name == f"vit-{vit_model.file_sha256(source)[:16]}-int8-ort{ort.__version__}.onnx"
     stamp = os.stat(first).st_mtime_ns
     assert vit_model.quantised_vit(source, cache_dir=cache) == first and os.stat(first).st_mtime_ns == stamp
     assert [p.name for p in cache.iterdir()] == [first.name]  # no temporary files left
@@ -178,6 +181,19 @@ def test_quantised_vit_is_written_once_keyed_by_the_source_and_runs_in_int8(tmp_
     (tmp_path / "garbage.onnx").write_bytes(bytes(range(256)))
     with pytest.raises(ValueError, match="garbage.onnx: not a loadable ONNX model"):
         vit_model.quantised_vit(tmp_path / "garbage.onnx", cache_dir=cache)
+
+
+def test_a_model_the_quantiser_refuses_is_named(tmp_path, tiny_models, monkeypatch):
+    import onnxruntime.quantization as quantization
+
+    def refuse(*args, **kwargs):
+        raise RuntimeError("shape inference failed")
+
+    monkeypatch.setattr(quantization, "quantize_dynamic", refuse)
+    source = tiny_models.tiny_vit(tmp_path / "vit.onnx")
+    with pytest.raises(ValueError, match=r"vit.onnx: onnxruntime could not quantise it to int8 \(shape inference failed\)"):
+        vit_model.quantised_vit(source, cache_dir=tmp_path / "cache")
+    assert not list((tmp_path / "cache").iterdir())  # no temporary file left
 
 
 def test_int8_tokens_do_not_depend_on_the_thread_count():

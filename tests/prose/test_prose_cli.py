@@ -104,7 +104,7 @@ def test_cli_vit_precision_picks_the_quantised_or_the_given_model(tmp_path, scen
     assert main(command + ["--vit-precision", "float32"]) == 0
     assert not (tmp_path / "cache").exists()
     assert main(command) == 0
-    assert [p.name.endswith("-int8.onnx") for p in (tmp_path / "cache" / "prose").iterdir()] == [True]
+    assert ["-int8-ort" in p.name for p in (tmp_path / "cache" / "prose").iterdir()] == [True]
 
 
 def test_cli_prints_a_progress_line_per_half_on_many_instances(tmp_path, scene, vit, capsys, monkeypatch):
