@@ -86,13 +86,12 @@ def dataset_frames(dataset: Path, scenes: list[int]):
     """(label, observation) of the first image of each scene: its first anchor entry's instances, ground-truth masks."""
     from binsim.runner.method_problems import gt_problem
     from probe_sync_iterations import problems
-    from prose.observation import Observation
+    from prose.plugin import observation_of
 
     for scene in scenes:
         for scene_id, im_id, obs, entry, _ in problems(dataset, scenes=[scene], images=1, entries=1):
             given = gt_problem(obs, entry).method_input
-            yield (f"scene {scene_id} image {im_id} (N={len(given.masks)})",
-                   Observation(image=given.image, depth=given.depth_m, K=given.K, masks=list(given.masks), anchor=given.anchor))
+            yield f"scene {scene_id} image {im_id} (N={len(given.masks)})", observation_of(given)
 
 
 def register(backend, verification, p: Problem):

@@ -23,7 +23,7 @@ from machine import describe_machine
 from probe_sync_iterations import problems
 from prose import ProseConfig, ProseEstimator, frontend
 from prose.features import appearance
-from prose.observation import Observation
+from prose.plugin import observation_of
 
 
 def einsum_scores(reference: np.ndarray, candidates: np.ndarray) -> np.ndarray:
@@ -58,10 +58,9 @@ def main(argv=None) -> int:
         scenes = [int(s) for s in listed.split(",")] if listed else None
         t0, first = time.perf_counter(), len(searches)
         for *_, obs, entry, _model in problems(dataset, scenes=scenes):
-            mi = gt_problem(obs, entry).method_input
+            frame = observation_of(gt_problem(obs, entry).method_input)
             try:
-                frontend.frame_features(Observation(image=mi.image, depth=mi.depth_m, K=mi.K, masks=list(mi.masks),
-                                                    anchor=mi.anchor), config, vit=vit)
+                frontend.frame_features(frame, config, vit=vit)
             except ValueError:
                 continue  # fewer than two instances with enough points: no rotation search either
         mine = searches[first:]

@@ -34,11 +34,11 @@ class HypothesisPool:
             raise ValueError(f"centre must be (3,); got shape {self.centre.shape}")
         self.separation_m = float(separation_m)
         self.min_cos = float(np.cos(np.radians(separation_deg)))
-        # the kept poses, most inliers first, in the first self._kept[0] slots
+        # the kept poses, most inliers first, in the first self._kept slots
         self._T = np.zeros((self.size, 4, 4))
         self._moved = np.zeros((self.size, 3))  # where each kept pose moves the centre
         self._counts = np.zeros(self.size, dtype=np.int64)
-        self._kept = np.zeros(1, dtype=np.int64)
+        self._kept = 0
 
     def offer(self, T: np.ndarray, inliers: np.ndarray) -> None:
         """Add poses ``T`` (b, 4, 4) with their inlier counts (b,), most-supported first."""
@@ -47,26 +47,25 @@ class HypothesisPool:
         if inliers.ndim != 1 or T.shape != (inliers.shape[0], 4, 4):
             raise ValueError(f"offer takes poses (b, 4, 4) and counts (b,); got {T.shape} and {inliers.shape}")
         order = np.argsort(-inliers, kind="stable")
-        _offer(T, inliers, order, self.centre, self.separation_m,
-               self.min_cos, self._T, self._moved, self._counts, self._kept)
+        self._kept = _offer(T, inliers, order, self.centre, self.separation_m, self.min_cos,
+                            self._T, self._moved, self._counts, self._kept)
 
     def poses(self) -> tuple[np.ndarray, np.ndarray]:
         """The kept poses, most inliers first: (h, 4, 4) float64, and their inlier counts (h,) int64."""
-        kept = int(self._kept[0])
-        return self._T[:kept].copy(), self._counts[:kept].copy()
+        return self._T[:self._kept].copy(), self._counts[:self._kept].copy()
 
 
 @numba.njit(cache=True, nogil=True)
-def _offer(T, inliers, order, centre, separation_m, min_cos, kept_T, kept_moved, kept_counts, kept):
-    """The offers in ``order``, one after another; the kept slots stay sorted by count, stably
-    (a pose that gains inliers, or a new one, moves up past the poses with fewer only)."""
+def _offer(T, inliers, order, centre, separation_m, min_cos, kept_T, kept_moved, kept_counts, n):
+    """The offers in ``order``, one after another, into the ``n`` kept slots; returns how many are
+    kept then. The slots stay sorted by count, stably (a pose that gains inliers, or a new one,
+    moves up past the poses with fewer only)."""
     size = kept_counts.shape[0]
     moved = np.empty(3)
     for k in order:
         count = inliers[k]
-        n = kept[0]
         if n == size and count <= kept_counts[n - 1]:
-            return  # the rest have no more inliers than the weakest kept pose
+            return n  # the rest have no more inliers than the weakest kept pose
         for r in range(3):
             moved[r] = T[k, r, 0] * centre[0] + T[k, r, 1] * centre[1] + T[k, r, 2] * centre[2] + T[k, r, 3]
         slot = -1
@@ -83,8 +82,7 @@ def _offer(T, inliers, order, centre, separation_m, min_cos, kept_T, kept_moved,
             continue  # the same hypothesis is kept with at least as many inliers
         if slot < 0:
             slot = n if n < size else size - 1  # a new pose: appended, or in place of the weakest
-            if n < size:
-                kept[0] = n + 1
+            n = min(n + 1, size)
         kept_T[slot] = T[k]
         kept_moved[slot] = moved
         kept_counts[slot] = count
@@ -96,3 +94,4 @@ def _offer(T, inliers, order, centre, separation_m, min_cos, kept_T, kept_moved,
                 kept_moved[slot - 1, r], kept_moved[slot, r] = kept_moved[slot, r], kept_moved[slot - 1, r]
             kept_counts[slot - 1], kept_counts[slot] = kept_counts[slot], kept_counts[slot - 1]
             slot -= 1
+    return n

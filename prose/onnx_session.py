@@ -97,5 +97,15 @@ def make_session(path: Path, *, providers: Sequence[str] | None, what: str, thre
             str(path), sess_options=options, providers=list(providers or default_providers())
         )
     except (state.InvalidProtobuf, state.InvalidGraph, state.NotImplemented, state.Fail) as err:
-        reason = str(err).splitlines()[0][:200] if str(err) else type(err).__name__
-        raise ValueError(f"{what} {path}: not a loadable ONNX model; expected an ONNX file ({reason})") from None
+        raise not_loadable(what, path, err) from None
+
+
+def not_loadable(what: str, path: Path, err: Exception) -> ValueError:
+    """The error for a file that is not a loadable ONNX model: its role, its path and the first
+    line (at most 200 characters) of why."""
+    return ValueError(f"{what} {path}: not a loadable ONNX model; expected an ONNX file ({first_line(err)})")
+
+
+def first_line(err: Exception) -> str:
+    """The first line of an error's message (at most 200 characters), or its type's name."""
+    return str(err).splitlines()[0][:200] if str(err) else type(err).__name__

@@ -45,6 +45,14 @@ from prose.results import FrameFeatures, PresyncMatches
 FPFH_BASELINE_SAMPLES = 1500
 
 
+def observation_of(problem: Any) -> Observation:
+    """The :class:`prose.observation.Observation` of a harness problem's method input (its
+    ``image``, ``depth_m``, ``K``, ``masks`` and ``anchor``)."""
+    return Observation(
+        image=problem.image, depth=problem.depth_m, K=problem.K, masks=list(problem.masks), anchor=problem.anchor
+    )
+
+
 class ProseMethod:
     """PROSE with a fixed configuration and its models loaded once."""
 
@@ -78,10 +86,7 @@ class ProseMethod:
 
     def shared_work(self, problem: Any) -> tuple[FrameFeatures, PresyncMatches]:
         """Lift, samples and features of the problem's frame, and their matches before sync."""
-        obs = Observation(
-            image=problem.image, depth=problem.depth_m, K=problem.K, masks=list(problem.masks), anchor=problem.anchor
-        )
-        frame = self._estimator.frame_features(obs)
+        frame = self._estimator.frame_features(observation_of(problem))
         return frame, frame_matches(frame)
 
     def estimate_with(self, problem: Any, shared: tuple[FrameFeatures, PresyncMatches]) -> dict[str, Any]:

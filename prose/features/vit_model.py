@@ -218,7 +218,7 @@ def quantised_vit(source: str | Path, *, cache_dir: str | Path | None = None) ->
     """
     import onnx
 
-    from ..onnx_session import onnxruntime_module
+    from ..onnx_session import first_line, not_loadable, onnxruntime_module
 
     ort = onnxruntime_module()  # imported with telemetry off before its quantisation tools load it
     from onnxruntime.quantization import QuantType, quantize_dynamic
@@ -233,18 +233,13 @@ def quantised_vit(source: str | Path, *, cache_dir: str | Path | None = None) ->
     try:
         onnx.load(str(source))
     except Exception as err:  # onnx raises its own DecodeError / ValidationError types
-        raise ValueError(f"appearance model {source}: not a loadable ONNX model; expected an ONNX file ({_first_line(err)})") from None
+        raise not_loadable("appearance model", source, err) from None
     with _quiet_root_logger():
         try:
             return _written_atomically(dest, lambda tmp: quantize_dynamic(source, tmp, weight_type=QuantType.QInt8))
         except Exception as err:  # the quantiser's own errors (shape inference, unsupported operators)
-            raise ValueError(f"appearance model {source}: onnxruntime could not quantise it to int8 ({_first_line(err)}); "
+            raise ValueError(f"appearance model {source}: onnxruntime could not quantise it to int8 ({first_line(err)}); "
                              "vit_precision float32 (--vit-precision float32) runs it as it is") from None
-
-
-def _first_line(err: Exception) -> str:
-    """The first line of an error's message (at most 200 characters), or its type's name."""
-    return str(err).splitlines()[0][:200] if str(err) else type(err).__name__
 
 
 @contextlib.contextmanager
